@@ -1,0 +1,29 @@
+// Fixed-size Eigen aliases shared by the whole method.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace syclop {
+
+template <typename T>
+using Vec2 = Eigen::Matrix<T, 2, 1>;
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+template <typename T, int R, int C>
+using Mat = Eigen::Matrix<T, R, C>;
+
+template <typename T>
+constexpr T kPi = T(3.14159265358979323846);
+
+template <typename T>
+constexpr T degToRad(T deg) {
+  return deg * (kPi<T> / T(180));
+}
+template <typename T>
+constexpr T radToDeg(T rad) {
+  return rad * (T(180) / kPi<T>);
+}
+
+}  // namespace syclop

@@ -1,0 +1,15 @@
+// `syclop`: host tools for the SYCLOP sensor (model, and later simulator, base, calibration).
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+#include "model_commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"SYCLOP host tools: sensor model, simulation, image base, calibration"};
+  app.require_subcommand(1);
+  std::function<int()> run;
+  syclop::cli::addModelCommands(app, &run);
+  CLI11_PARSE(app, argc, argv);
+  return run ? run() : 0;
+}

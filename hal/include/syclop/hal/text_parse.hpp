@@ -1,0 +1,19 @@
+// Side-effect-free parsing of numbers from text lines and arguments, shared by the host tools.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace syclop {
+
+// One finite decimal number making up the whole of `text` (no blanks, no nan/inf).
+std::optional<double> parseFinite(std::string_view text);
+
+// Splits `text` on `sep` (on runs of blanks and tabs when sep == ' ') into exactly out.size()
+// finite numbers. On failure returns false and sets `reason` (e.g. "expected 3 numbers, got 2",
+// "'abc' is not a finite number").
+bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason);
+
+}  // namespace syclop
