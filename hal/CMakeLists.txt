@@ -1,9 +1,11 @@
-# hal: small interfaces, value types and file formats read at start-up; links algo only.
+# hal: small interfaces, value types and the file formats read at start-up; links algo only
+# (plus the parsing libraries for those formats).
 find_package(tomlplusplus REQUIRED)
-add_library(syclop_hal
-  src/sensor_file.cpp
-  src/text_parse.cpp
-)
+find_package(tinyobjloader REQUIRED)
+find_package(PNG REQUIRED)
+file(GLOB SYCLOP_HAL_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(syclop_hal ${SYCLOP_HAL_SOURCES})
 add_library(syclop::hal ALIAS syclop_hal)
 target_include_directories(syclop_hal PUBLIC include)
-target_link_libraries(syclop_hal PUBLIC syclop::algo PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(syclop_hal PUBLIC syclop::algo Threads::Threads
+                      PRIVATE tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader PNG::PNG)

@@ -1,1 +1,8 @@
 syclop_add_test(test_hal SOURCES test_sensor_file.cpp test_text_parse.cpp LIBS syclop::hal)
+
+file(GLOB children LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(child ${children})
+  if(IS_DIRECTORY ${child} AND EXISTS ${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()
