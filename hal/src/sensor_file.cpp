@@ -47,7 +47,19 @@ std::string where(const std::string& name, const toml::node& node) {
   return line > 0 ? name + ":" + std::to_string(line) : name;
 }
 
-std::string show(const toml::node& node) {
+// The value as written in the file (so the message quotes the user's own text), or as toml++
+// prints it where the source position is not usable.
+std::string show(const std::string& text, const toml::node& node) {
+  const toml::source_region& src = node.source();
+  if (src.begin.line > 0 && src.begin.line == src.end.line && src.end.column > src.begin.column) {
+    size_t pos = 0;  // start of the value's line
+    for (toml::source_index line = 1; line < src.begin.line && pos != std::string::npos; ++line) {
+      pos = text.find('\n', pos);
+      if (pos != std::string::npos) ++pos;
+    }
+    if (pos != std::string::npos && pos + src.end.column - 1 <= text.size())
+      return text.substr(pos + src.begin.column - 1, src.end.column - src.begin.column);
+  }
   std::ostringstream s;
   node.visit([&s](const auto& v) { s << v; });
   return s.str();
@@ -89,19 +101,19 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
     double v = 0;
     if (k.kind == Kind::kInteger) {
       if (!node->is_integer())
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(*node) +
+        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
                      ": must be an integer"};
       v = double(node->as_integer()->get());
       if (v < 16 || v > 16384)
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(*node) +
+        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
                      ": must be 16..16384"};
     } else {
       if (!node->is_number())
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(*node) +
+        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
                      ": must be a number"};
       v = node->value<double>().value();
       if (!std::isfinite(v))
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(*node) +
+        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
                      ": must be finite"};
       if (k.kind == Kind::kAngle) v = degToRad(v);
     }
@@ -110,7 +122,7 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
 
   if (const auto bad = validateSensorParams(p)) {
     const toml::node* node = root.at_path(bad->key).node();
-    return Error{where(name, *node) + ": key '" + bad->key + "' = " + show(*node) + ": " +
+    return Error{where(name, *node) + ": key '" + bad->key + "' = " + show(text, *node) + ": " +
                  bad->reason};
   }
   return p;
