@@ -2,7 +2,9 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -27,8 +29,11 @@ inline std::string slurp(const std::string& path) {
 // `args` is appended to the tool's path as shell words; run from the source tree's root.
 inline CommandResult runTool(const std::string& tool, const std::string& args,
                              const std::string& stdinText = "") {
-  const std::string dir = testing::TempDir();
-  const std::string in = dir + "/cmd.in", out = dir + "/cmd.out", err = dir + "/cmd.err";
+  // ctest runs test processes in parallel: name the files by process and call.
+  static int calls = 0;
+  const std::string base = testing::TempDir() + "/syclop-cmd-" + std::to_string(getpid()) + "-" +
+                           std::to_string(calls++);
+  const std::string in = base + ".in", out = base + ".out", err = base + ".err";
   std::ofstream(in, std::ios::binary) << stdinText;
   const std::string cmd = "cd '" SYCLOP_SOURCE_DIR "' && '" + tool + "' " + args + " <'" + in +
                           "' >'" + out + "' 2>'" + err + "'";
@@ -37,6 +42,7 @@ inline CommandResult runTool(const std::string& tool, const std::string& args,
   r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(out);
   r.err = slurp(err);
+  for (const std::string& f : {in, out, err}) std::remove(f.c_str());
   return r;
 }
 
