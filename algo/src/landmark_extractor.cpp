@@ -18,6 +18,51 @@ bool weaker(const ImagePoint& a, const ImagePoint& b) {
   return a.strength > b.strength;
 }
 
+// The filters run in integers so that they vectorise: the binomial [1 4 6 4 1] smoothing keeps
+// 16 x grey (<= 4080, uint16) after each pass (the second pass divides its sum by 16, rounded);
+// the saddle strength (4 Ixy)^2 - 16 Ixx Iyy = 16 (Ixy^2 - Ixx Iyy) on that scale stays within
+// int32. Hence one unit of response is 1 / (16 * 16 * 16) grey^2.
+constexpr float kSmoothToGrey = 1.0f / 16;
+constexpr float kResponseScale = 16.0f * 16.0f * 16.0f;
+
+#if defined(__x86_64__)
+#define SYCLOP_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define SYCLOP_VECTOR_CLONES
+#endif
+
+SYCLOP_VECTOR_CLONES
+void smoothRow(const std::uint8_t* __restrict in, std::uint16_t* __restrict out, int x0, int x1) {
+  for (int i = x0; i < x1; ++i)
+    out[i] = std::uint16_t(in[i - 2] + in[i + 2] + 4 * (in[i - 1] + in[i + 1]) + 6 * in[i]);
+}
+
+// `in` points at row j - 2 of the row-smoothed image; writes row j.
+SYCLOP_VECTOR_CLONES
+void smoothColumns(const std::uint16_t* __restrict in, int stride, std::uint16_t* __restrict out,
+                   int x0, int x1) {
+  const std::uint16_t* a = in;
+  const std::uint16_t* b = a + stride;
+  const std::uint16_t* c = b + stride;
+  const std::uint16_t* d = c + stride;
+  const std::uint16_t* e = d + stride;
+  for (int i = x0; i < x1; ++i)
+    out[i] = std::uint16_t((a[i] + e[i] + 4 * (b[i] + d[i]) + 6 * c[i] + 8) >> 4);
+}
+
+SYCLOP_VECTOR_CLONES
+void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t* __restrict out, int x0,
+               int x1) {
+  const std::uint16_t* up = p - stride;
+  const std::uint16_t* dn = p + stride;
+  for (int i = x0; i < x1; ++i) {
+    const std::int32_t ixx = p[i + 1] - 2 * p[i] + p[i - 1];
+    const std::int32_t iyy = up[i] - 2 * p[i] + dn[i];
+    const std::int32_t ixy4 = dn[i + 1] - dn[i - 1] - up[i + 1] + up[i - 1];
+    out[i] = ixy4 * ixy4 - 16 * ixx * iyy;
+  }
+}
+
 }  // namespace
 
 LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
@@ -60,9 +105,9 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   // The apex's neighbourhood is cut out of the spans as a separate test in extract(); keep the
   // apex for that.
   apexU_ = float(apex.x()), apexV_ = float(apex.y());
-  rowBlur_.assign(size_t(width_) * height_, 0.0f);
-  smooth_.assign(size_t(width_) * height_, 0.0f);
-  response_.assign(size_t(width_) * height_, 0.0f);
+  rowBlur_.assign(size_t(width_) * height_, 0);
+  smooth_.assign(size_t(width_) * height_, 0);
+  response_.assign(size_t(width_) * height_, 0);
   candidates_.reserve(size_t(config.maxCandidates));
   for (int k = 0; k < kRingSamples; ++k) {
     const float a = float(k) * (2.0f * kPi<float> / kRingSamples);
@@ -73,9 +118,9 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
 float LandmarkExtractor::smoothedAt(float u, float v) const {
   const int i = int(std::floor(u)), j = int(std::floor(v));
   const float fu = u - float(i), fv = v - float(j);
-  const float* p = &smooth_[size_t(j) * width_ + i];
-  return (1 - fv) * ((1 - fu) * p[0] + fu * p[1]) +
-         fv * ((1 - fu) * p[width_] + fu * p[width_ + 1]);
+  const std::uint16_t* p = &smooth_[size_t(j) * width_ + i];
+  return kSmoothToGrey * ((1 - fv) * ((1 - fu) * float(p[0]) + fu * float(p[1])) +
+                          fv * ((1 - fu) * float(p[width_]) + fu * float(p[width_ + 1])));
 }
 
 // Catmull-Rom bicubic value of the smoothed image and its gradient; bilinear interpolation
@@ -95,16 +140,37 @@ float LandmarkExtractor::cubicAt(float u, float v, float* du, float* dv) const {
   weights(tv, wv, dwv);
   float val = 0, gu = 0, gv = 0;
   for (int b = 0; b < 4; ++b) {
-    const float* p = &smooth_[size_t(j - 1 + b) * width_ + (i - 1)];
+    const std::uint16_t* q = &smooth_[size_t(j - 1 + b) * width_ + (i - 1)];
+    const float p[4] = {float(q[0]), float(q[1]), float(q[2]), float(q[3])};
     const float row = wu[0] * p[0] + wu[1] * p[1] + wu[2] * p[2] + wu[3] * p[3];
     const float drow = dwu[0] * p[0] + dwu[1] * p[1] + dwu[2] * p[2] + dwu[3] * p[3];
     val += wv[b] * row, gu += wv[b] * drow, gv += dwv[b] * row;
   }
-  *du = gu, *dv = gv;
-  return val;
+  *du = kSmoothToGrey * gu, *dv = kSmoothToGrey * gv;
+  return kSmoothToGrey * val;
 }
 
 // Four alternating sectors around the point, point-symmetric, with enough contrast.
+bool LandmarkExtractor::quickSymmetryTest(int i, int j) const {
+  // Point symmetry on 8 grid neighbours at distance ~ringRadius: at an X-corner opposite samples
+  // agree; on the flank of a blob or an edge they differ by the contrast. No interpolation.
+  const int r = int(std::lround(config_.ringRadius)),
+            d = int(std::lround(config_.ringRadius * 0.7071f));
+  const std::uint16_t* p = &smooth_[size_t(j) * width_ + i];
+  const int w = width_;
+  const int a[4][2] = {{p[r], p[-r]},
+                       {p[r * w], p[-r * w]},
+                       {p[d * w + d], p[-d * w - d]},
+                       {p[d * w - d], p[-d * w + d]}};
+  int lo = 1 << 30, hi = -1, asym = 0;
+  for (const auto& pair : a) {
+    lo = std::min({lo, pair[0], pair[1]}), hi = std::max({hi, pair[0], pair[1]});
+    asym += std::abs(pair[0] - pair[1]);
+  }
+  const int range = hi - lo;
+  return float(range) * kSmoothToGrey >= config_.minContrast && asym <= 2 * range;
+}
+
 bool LandmarkExtractor::sectorTest(float u, float v) const {
   float s[kRingSamples];
   float lo = 1e9f, hi = -1e9f, mean = 0;
@@ -172,49 +238,27 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
 
 int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out) {
   if (frame.width != width_ || frame.height != height_ || frame.data == nullptr) return -1;
-  // Binomial [1 4 6 4 1] / 16 smoothing, separable, over the box around the spans.
-  for (int j = boxY0_ - 2; j < boxY1_ + 2; ++j) {
-    const std::uint8_t* r = frame.row(j);
-    float* o = &rowBlur_[size_t(j) * width_];
-    for (int i = boxX0_; i < boxX1_; ++i)
-      o[i] = (float(r[i - 2]) + float(r[i + 2]) + 4.0f * (float(r[i - 1]) + float(r[i + 1])) +
-              6.0f * float(r[i])) *
-             (1.0f / 16);
-  }
-  for (int j = boxY0_; j < boxY1_; ++j) {
-    const float* a = &rowBlur_[size_t(j - 2) * width_];
-    const float* b = a + width_;
-    const float* c = b + width_;
-    const float* d = c + width_;
-    const float* e = d + width_;
-    float* o = &smooth_[size_t(j) * width_];
-    for (int i = boxX0_; i < boxX1_; ++i)
-      o[i] = (a[i] + e[i] + 4.0f * (b[i] + d[i]) + 6.0f * c[i]) * (1.0f / 16);
-  }
-  // Saddle strength -det(H) = Ixy^2 - Ixx Iyy from central differences.
+  for (int j = boxY0_ - 2; j < boxY1_ + 2; ++j)
+    smoothRow(frame.row(j), &rowBlur_[size_t(j) * width_], boxX0_, boxX1_);
+  for (int j = boxY0_; j < boxY1_; ++j)
+    smoothColumns(&rowBlur_[size_t(j - 2) * width_], width_, &smooth_[size_t(j) * width_], boxX0_,
+                  boxX1_);
   for (int j = 0; j < height_; ++j) {
     const Span s = spans_[j];
-    if (s.end <= s.begin) continue;
-    const float* p = &smooth_[size_t(j) * width_];
-    const float* up = p - width_;
-    const float* dn = p + width_;
-    float* o = &response_[size_t(j) * width_];
-    for (int i = s.begin; i < s.end; ++i) {
-      const float ixx = p[i + 1] - 2 * p[i] + p[i - 1];
-      const float iyy = up[i] - 2 * p[i] + dn[i];
-      const float ixy = 0.25f * (dn[i + 1] - dn[i - 1] - up[i + 1] + up[i - 1]);
-      o[i] = ixy * ixy - ixx * iyy;
-    }
+    if (s.end > s.begin)
+      saddleRow(&smooth_[size_t(j) * width_], width_, &response_[size_t(j) * width_], s.begin,
+                s.end);
   }
   // Local maxima above the threshold, the strongest maxCandidates kept in a min-heap.
   candidates_.clear();
   const float r2Inner = float(config_.innerRadius * config_.innerRadius);
+  const std::int32_t threshold = std::int32_t(std::min(config_.minStrength * kResponseScale, 2e9f));
   for (int j = 0; j < height_; ++j) {
     const Span s = spans_[j];
-    const float* o = &response_[size_t(j) * width_];
+    const std::int32_t* o = &response_[size_t(j) * width_];
     for (int i = s.begin; i < s.end; ++i) {
-      const float r = o[i];
-      if (r <= config_.minStrength) continue;
+      const std::int32_t r = o[i];
+      if (r <= threshold) continue;
       // Ties go to the first pixel in raster order.
       if (!(r > o[i - 1] && r >= o[i + 1] && r > o[i - width_ - 1] && r > o[i - width_] &&
             r > o[i - width_ + 1] && r >= o[i + width_ - 1] && r >= o[i + width_] &&
@@ -222,11 +266,11 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
         continue;
       const float du = float(i) - apexU_, dv = float(j) - apexV_;
       if (du * du + dv * dv < r2Inner) continue;
-      const ImagePoint c{float(i), float(j), r};
+      const ImagePoint c{float(i), float(j), float(r) / kResponseScale};
       if (int(candidates_.size()) < config_.maxCandidates) {
         candidates_.push_back(c);
         std::push_heap(candidates_.begin(), candidates_.end(), weaker);
-      } else if (r > candidates_.front().strength) {
+      } else if (c.strength > candidates_.front().strength) {
         std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
         candidates_.back() = c;
         std::push_heap(candidates_.begin(), candidates_.end(), weaker);
@@ -240,7 +284,9 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
     if (n == int(out.size())) break;
     float u = c.u, v = c.v;
     // The cheap ring test first: most maxima (noise, edges, blobs) stop there.
-    if (!sectorTest(u, v) || !refine(&u, &v) || !sectorTest(u, v)) continue;
+    if (!quickSymmetryTest(int(c.u), int(c.v)) || !sectorTest(u, v) || !refine(&u, &v) ||
+        !sectorTest(u, v))
+      continue;
     bool duplicate = false;  // two maxima of one saddle refine to the same point
     for (int k = 0; k < n && !duplicate; ++k)
       duplicate = std::abs(out[k].u - u) < 1.5f && std::abs(out[k].v - v) < 1.5f;

@@ -18,7 +18,7 @@ struct ImagePoint {
 };
 
 struct ExtractorConfig {
-  float minStrength = 100.0f;  // -det H of the smoothed image; a 200-grey corner gives ~1500
+  float minStrength = 300.0f;  // -det H of the smoothed image; a 200-grey corner gives ~1400
   float minContrast = 40.0f;   // grey levels between the bright and dark sectors of the ring
   float ringRadius = 4.0f;     // px, radius of the sector test around a candidate
   int rimMargin = 6;           // px kept clear of the mirror rim (housing edge makes T-junctions)
@@ -54,6 +54,7 @@ class LandmarkExtractor {
   int lastCandidates() const { return int(candidates_.size()); }
 
  private:
+  bool quickSymmetryTest(int i, int j) const;
   bool sectorTest(float u, float v) const;
   float smoothedAt(float u, float v) const;
   float cubicAt(float u, float v, float* du, float* dv) const;
@@ -61,9 +62,9 @@ class LandmarkExtractor {
   ExtractorConfig config_;
   int width_, height_;
   std::vector<Span> spans_;             // per row, the disc minus margins
-  std::vector<float> rowBlur_;          // horizontally smoothed frame
-  std::vector<float> smooth_;           // smoothed frame
-  std::vector<float> response_;         // saddle strength
+  std::vector<std::uint16_t> rowBlur_;  // frame smoothed along rows, 16 x grey
+  std::vector<std::uint16_t> smooth_;   // smoothed frame, 16 x grey
+  std::vector<std::int32_t> response_;  // saddle strength, fixed point (see the source)
   std::vector<ImagePoint> candidates_;  // capacity fixed at construction
   static constexpr int kRingSamples = 24;
   std::array<ImagePoint, kRingSamples> ring_;          // sample offsets of the sector test
