@@ -1,6 +1,7 @@
 // 8-bit grey images (pixel (i, j) centred at (u, v) = (i, j), SPEC §2) and views on them.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -20,14 +21,14 @@ class Image {
  public:
   Image() = default;
   Image(int width, int height, std::uint8_t fill = 0)
-      : width_(width), height_(height), pixels_(size_t(width) * size_t(height), fill) {}
+      : width_(width), height_(height), pixels_(std::size_t(width) * std::size_t(height), fill) {}
 
   int width() const { return width_; }
   int height() const { return height_; }
   std::uint8_t* data() { return pixels_.data(); }
   const std::uint8_t* data() const { return pixels_.data(); }
-  std::uint8_t& at(int i, int j) { return pixels_[size_t(j) * width_ + i]; }
-  std::uint8_t at(int i, int j) const { return pixels_[size_t(j) * width_ + i]; }
+  std::uint8_t& at(int i, int j) { return pixels_[std::size_t(j) * width_ + i]; }
+  std::uint8_t at(int i, int j) const { return pixels_[std::size_t(j) * width_ + i]; }
   ImageView view() const { return {pixels_.data(), width_, height_, width_}; }
 
  private:
