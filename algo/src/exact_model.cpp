@@ -128,6 +128,99 @@ Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, c
   return projectExactCone(m, pose.toCone(pw), px);
 }
 
+// The same reflection law in a form that is cheaper to solve and to differentiate. With n.t = 0,
+// X . t = c.t + lambda (P.t - c.t), so f s = g with s = c.n + P.n > 0 where both are valid and
+//   g(phi) = (c.t)(P.n) + (c.n)(P.t)
+//          = cos a (A sin 2phi + B cos 2phi) - sin a (E cos phi - C sin phi),
+//   A = c_y P_y - c_x P_x, B = c_x P_y + c_y P_x, C = P_z c_x + c_z P_x, E = P_z c_y + c_z P_y
+// (cone frame, SPEC §4): same roots as f, no division. Newton runs on the unit vector
+// e = (cos phi, sin phi) from P's own azimuth, a step d rotating e by atan(d) (normalizing
+// e + d t); atan(d) - d = O(d^3) stays below Newton's own O(d^2) error, and no trigonometric
+// function is evaluated. Validity is checked on every iterate, as the solve above does. The two
+// solves stay separate so that the one above keeps its output bit for bit; they agree to ~1e-12
+// px (tests/algo/solver/test_exact_jacobians.cpp).
+//
+// The Jacobian follows from g(phi(P), P) = 0: dg/dP = (c.t) n^T + (c.n) t^T, so
+// dphi/dP = -(dg/dP) / (dg/dphi); at fixed phi, dpn/dP = n^T, dP'/dP = I - 2 n n^T and
+// dlambda/dP = -cn / s^2 n^T give dX/dP|phi, and dX/dP = dX/dP|phi + dX/dphi dphi/dP.
+template <typename T>
+Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
+                            Vec3<T>* mirrorPoint, Mat<T, 2, 3>* jCone) {
+  const T sa = m.sinAlpha(), ca = m.cosAlpha();
+  const T rho = std::sqrt(pc.x() * pc.x() + pc.y() * pc.y());
+  if (!(rho * ca - pc.z() * sa > T(0))) return Visibility::kBehindMirror;
+  if (!(rho > T(0))) return Visibility::kOnAxis;
+
+  const Vec3<T>& c = m.camCentre();
+  const T ga = c.y() * pc.y() - c.x() * pc.x(), gb = c.x() * pc.y() + c.y() * pc.x();
+  const T gc = pc.z() * c.x() + c.z() * pc.x(), ge = pc.z() * c.y() + c.z() * pc.y();
+  const T irho = T(1) / rho;
+  T cp = pc.x() * irho, sp = pc.y() * irho;
+  const T tol = T(64) * std::numeric_limits<T>::epsilon();
+  bool converged = false;
+  for (int it = 0; it < 30 && !converged; ++it) {
+    const T pn = ca * (pc.x() * cp + pc.y() * sp) - sa * pc.z();
+    const T cn = ca * (c.x() * cp + c.y() * sp) - sa * c.z();
+    if (!(pn > T(0) && cn > T(0))) return Visibility::kNoSolution;
+    const T s2 = T(2) * sp * cp, c2 = cp * cp - sp * sp;
+    const T g = ca * (ga * s2 + gb * c2) - sa * (ge * cp - gc * sp);
+    const T dg = T(2) * ca * (ga * c2 - gb * s2) + sa * (ge * sp + gc * cp);
+    if (dg == T(0)) return Visibility::kNoSolution;
+    const T d = -g / dg;
+    // 1 / sqrt(1 + d^2); past the first step d is tiny and three terms of the series are exact
+    // to below 1e-18 for |d| <= 1e-3, which keeps a square root and a division off the chain.
+    const T d2 = d * d;
+    const T norm =
+        std::abs(d) <= T(1e-3) ? T(1) - d2 * (T(0.5) - T(0.375) * d2) : T(1) / std::sqrt(T(1) + d2);
+    const T ncp = (cp - d * sp) * norm;
+    sp = (sp + d * cp) * norm, cp = ncp;
+    converged = std::abs(d) <= tol;
+  }
+  if (!converged) return Visibility::kNoSolution;
+
+  const Vec3<T> n(ca * cp, ca * sp, -sa), t(-sp, cp, T(0));
+  const T pn = pc.dot(n), cn = c.dot(n);
+  if (!(pn > T(0) && cn > T(0))) return Visibility::kNoSolution;
+  const T s = cn + pn;
+  const T lambda = cn / s;
+  const Vec3<T> pm = pc - T(2) * pn * n;
+  const Vec3<T> x = c + lambda * (pm - c);
+  if (!(x.z() > T(0) && x.z() <= m.params().mirrorHeight)) return Visibility::kOffMirror;
+  Mat<T, 2, 3> jK;
+  if (!projectPinhole(m.params(), m.coneToCamera(x), px, jCone != nullptr ? &jK : nullptr))
+    return Visibility::kBehindCamera;
+  if (mirrorPoint != nullptr) *mirrorPoint = x;
+  if (jCone == nullptr) return Visibility::kSeen;
+
+  const T pt = pc.dot(t), ct = c.dot(t);
+  const T s2 = T(2) * sp * cp, c2 = cp * cp - sp * sp;
+  const T dg = T(2) * ca * (ga * c2 - gb * s2) + sa * (ge * sp + gc * cp);
+  const Mat<T, 1, 3> dphi = (ct * n.transpose() + cn * t.transpose()) / (-dg);
+  // dX/dphi at fixed P, with dn/dphi = cos a t.
+  const T dpn = ca * pt, dcn = ca * ct;
+  const Vec3<T> dpm = T(-2) * (dpn * n + pn * ca * t);
+  const T is2 = T(1) / (s * s);
+  const Vec3<T> dxPhi = ((dcn * pn - cn * dpn) * is2) * (pm - c) + lambda * dpm;
+  // d(pixel)/d(X_C) times dX/dP, the outer products kept as 2-vectors times rows.
+  const Mat<T, 2, 3> jx = jK * m.camRotation();
+  const Vec2<T> jq = jx * (pm - c), jn = jx * n, jphi = jx * dxPhi;
+  *jCone = lambda * jx + (-cn * is2 * jq - T(2) * lambda * jn) * n.transpose() + jphi * dphi;
+  return Visibility::kSeen;
+}
+
+template <typename T>
+Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, const Vec3<T>& pw,
+                        Vec2<T>* px, Mat<T, 2, 3>* jPoint, Mat<T, 2, kPoseParams>* jPose) {
+  Mat<T, 2, 3> jc;
+  const bool wantCone = jPoint != nullptr || jPose != nullptr;
+  const Visibility vis =
+      projectExactCone<T>(m, pose.toCone(pw), px, nullptr, wantCone ? &jc : nullptr);
+  if (vis != Visibility::kSeen) return vis;
+  if (jPoint != nullptr) *jPoint = jc * pose.rotationT();
+  if (jPose != nullptr) *jPose = jc * pose.coneJacobianPose(pw);
+  return vis;
+}
+
 #define SYCLOP_INSTANTIATE(T)                                                                  \
   template bool backProjectCone<T>(const SensorModel<T>&, const Vec2<T>&, Ray<T>*);            \
   template bool backProject<T>(const SensorModel<T>&, const PoseTransform<T>&, const Vec2<T>&, \
@@ -135,7 +228,12 @@ Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, c
   template Visibility projectExactCone<T>(const SensorModel<T>&, const Vec3<T>&, Vec2<T>*,     \
                                           Vec3<T>*);                                           \
   template Visibility projectExact<T>(const SensorModel<T>&, const PoseTransform<T>&,          \
-                                      const Vec3<T>&, Vec2<T>*);
+                                      const Vec3<T>&, Vec2<T>*);                               \
+  template Visibility projectExactCone<T>(const SensorModel<T>&, const Vec3<T>&, Vec2<T>*,     \
+                                          Vec3<T>*, Mat<T, 2, 3>*);                            \
+  template Visibility projectExact<T>(const SensorModel<T>&, const PoseTransform<T>&,          \
+                                      const Vec3<T>&, Vec2<T>*, Mat<T, 2, 3>*,                 \
+                                      Mat<T, 2, kPoseParams>*);
 SYCLOP_INSTANTIATE(double)
 SYCLOP_INSTANTIATE(float)
 #undef SYCLOP_INSTANTIATE

@@ -32,8 +32,24 @@ template <typename T>
 Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
                             Vec3<T>* mirrorPoint = nullptr);
 
+// The same projection, optionally with d(pixel)/d(P_C) (2x3, written only when the result is
+// Visibility::kSeen), for solvers: the azimuth equation is solved in a division-free form
+// without trigonometric calls (about twice as fast; same visibility, pixels within ~1e-12 px of
+// the overload above), and the Jacobian comes from implicit differentiation of that equation,
+// dphi/dP = -(dg/dP) / (dg/dphi), chained through the mirror point X(phi, P) and the pinhole.
+template <typename T>
+Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
+                            Vec3<T>* mirrorPoint, Mat<T, 2, 3>* jCone);
+
 template <typename T>
 Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, const Vec3<T>& pw,
                         Vec2<T>* px);
+
+// World point (mm) to observed pixel by true reflection, with optional Jacobians with respect to
+// the world point (2x3) and the pose (2x6, x y z rx ry rz, radians), written only when the result
+// is Visibility::kSeen. With both null it is the overload above.
+template <typename T>
+Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, const Vec3<T>& pw,
+                        Vec2<T>* px, Mat<T, 2, 3>* jPoint, Mat<T, 2, kPoseParams>* jPose = nullptr);
 
 }  // namespace syclop

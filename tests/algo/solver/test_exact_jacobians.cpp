@@ -1,0 +1,150 @@
+// Analytic Jacobians of the exact forward projection (SPEC §4) against central differences, and
+// the Jacobian-capable solve against the tangent-plane solve it stands beside.
+#include <gtest/gtest.h>
+
+#include "../model_fixtures.hpp"
+#include "syclop/algo/virtual_model.hpp"
+
+namespace syclop {
+namespace {
+
+constexpr int kSamples = 1000;
+constexpr double kMaxRelError = 1e-6;
+
+// Worst column-wise relative error, each column against the block's scale so that a column near
+// zero is not amplified (as in tests/algo/test_jacobians.cpp).
+template <int C>
+double relError(const Mat<double, 2, C>& analytic, const Mat<double, 2, C>& numeric) {
+  double worst = 0;
+  for (int c = 0; c < C; ++c) {
+    const double scale = std::max(numeric.col(c).norm(), 1e-9 * numeric.norm());
+    worst = std::max(worst, (analytic.col(c) - numeric.col(c)).norm() / scale);
+  }
+  return worst;
+}
+
+// The pixel by the original tangent-plane solve, so that the differences check the new solve's
+// Jacobian against an independent implementation.
+Vec2<double> pixelOf(const SensorModel<double>& m, const Pose<double>& pose,
+                     const Vec3<double>& pw) {
+  Vec2<double> px;
+  EXPECT_EQ(projectExact(m, PoseTransform<double>(pose), pw, &px), Visibility::kSeen);
+  return px;
+}
+
+SensorParams<double> offAxisSensor() {
+  SensorParams<double> p = test::paperSensor();
+  p.ct.x() += 3.0, p.ct.y() -= 1.8;  // camera centre ~3.5 mm off the cone axis
+  return p;
+}
+
+// Property: over 1,000 random poses and seen points (fixed seed), for the paper's sensor and one
+// 3.5 mm off the axis, d(pixel)/d(world point) and d(pixel)/d(pose) of the exact model match
+// central differences to a relative error below 1e-6.
+TEST(ExactJacobians, MatchCentralDifferences) {
+  for (const SensorParams<double>& sp : {test::paperSensor(), offAxisSensor()}) {
+    std::mt19937 rng(20261213);
+    const SensorModel<double> model(sp);
+    double worstPoint = 0, worstPose = 0;
+    int done = 0;
+    while (done < kSamples) {
+      const Pose<double> pose = test::randomPose(rng);
+      const PoseTransform<double> tf(pose);
+      // Keep clear of the rim, where a difference step can leave the mirror.
+      const Vec3<double> pw = test::randomSeenPoint(model, tf, rng);
+      Vec3<double> mirror;
+      Vec2<double> px;
+      if (projectExactCone(model, tf.toCone(pw), &px, &mirror) != Visibility::kSeen ||
+          mirror.z() > sp.mirrorHeight - 0.1)
+        continue;
+      Mat<double, 2, 3> jPoint;
+      Mat<double, 2, 6> jPose;
+      ASSERT_EQ(projectExact(model, tf, pw, &px, &jPoint, &jPose), Visibility::kSeen);
+      ++done;
+
+      // Steps of 1e-2 mm: moving along the viewing ray changes the pixel by only ~0.005 px/mm,
+      // so a smaller step lets the solve's round-off (~1e-12 px) dominate that column.
+      Mat<double, 2, 3> nPoint;
+      for (int k = 0; k < 3; ++k) {
+        const double h = 1e-2;  // mm
+        Vec3<double> a = pw, b = pw;
+        a[k] += h, b[k] -= h;
+        nPoint.col(k) = (pixelOf(model, pose, a) - pixelOf(model, pose, b)) / (2 * h);
+      }
+      Mat<double, 2, 6> nPose;
+      for (int k = 0; k < 6; ++k) {
+        const double h = k < 3 ? 1e-2 : 1e-6;  // mm, rad
+        Mat<double, 6, 1> a = pose.toVector(), b = a;
+        a[k] += h, b[k] -= h;
+        nPose.col(k) = (pixelOf(model, Pose<double>::fromVector(a), pw) -
+                        pixelOf(model, Pose<double>::fromVector(b), pw)) /
+                       (2 * h);
+      }
+      worstPoint = std::max(worstPoint, relError(jPoint, nPoint));
+      worstPose = std::max(worstPose, relError(jPose, nPose));
+    }
+    std::printf(
+        "exact model, centre %.2f mm off axis: worst relative Jacobian error point %.2e, "
+        "pose %.2e\n",
+        model.camCentre().head<2>().norm(), worstPoint, worstPose);
+    EXPECT_LT(worstPoint, kMaxRelError);
+    EXPECT_LT(worstPose, kMaxRelError);
+  }
+}
+
+// Property: the solve behind the Jacobian overload and the original tangent-plane solve agree
+// on every point: same visibility, pixels within 1e-9 px, mirror points within 1e-9 mm; over
+// 20,000 random world points around random poses (seen and unseen alike), for both sensors.
+TEST(ExactJacobians, SolveAgreesWithTangentPlaneSolve) {
+  for (const SensorParams<double>& sp : {test::paperSensor(), offAxisSensor()}) {
+    const SensorModel<double> model(sp);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> offset(-3000, 3000), height(-1000, 1000);
+    double worstPx = 0, worstMirror = 0;
+    int seen = 0;
+    for (int i = 0; i < 20000; ++i) {
+      const PoseTransform<double> tf(test::randomPose(rng));
+      const Vec3<double> anywhere = tf.pointToWorld(Vec3<double>::Zero()) +
+                                    Vec3<double>(offset(rng), offset(rng), height(rng));
+      const Vec3<double> pw = i % 2 == 0 ? test::randomSeenPoint(model, tf, rng) : anywhere;
+      const Vec3<double> pc = tf.toCone(pw);
+      Vec2<double> a, b;
+      Vec3<double> ma, mb;
+      Mat<double, 2, 3> j;
+      const Visibility va = projectExactCone(model, pc, &a, &ma);
+      const Visibility vb = projectExactCone<double>(model, pc, &b, &mb, &j);
+      ASSERT_EQ(va, vb) << "point " << pc.transpose();
+      if (va != Visibility::kSeen) continue;
+      ++seen;
+      worstPx = std::max(worstPx, (a - b).norm());
+      worstMirror = std::max(worstMirror, (ma - mb).norm());
+    }
+    std::printf("solves agree on %d seen points: worst %.1e px, mirror point %.1e mm\n", seen,
+                worstPx, worstMirror);
+    EXPECT_GT(seen, 10000);
+    EXPECT_LT(worstPx, 1e-9);
+    EXPECT_LT(worstMirror, 1e-9);
+  }
+}
+
+// Property: with the camera centre on the cone axis the exact model is the virtual-point model
+// (SPEC §3), and so are their pose Jacobians, to 1e-6 relative, on 1,000 random seen points.
+TEST(ExactJacobians, EqualVirtualJacobiansWhenCameraOnAxis) {
+  const SensorModel<double> model(test::alignedSensor());
+  std::mt19937 rng(23);
+  double worst = 0;
+  for (int done = 0; done < kSamples;) {
+    const PoseTransform<double> tf(test::randomPose(rng));
+    const Vec3<double> pw = test::randomSeenPoint(model, tf, rng);
+    Vec2<double> a, b;
+    Mat<double, 2, 6> ja, jb;
+    if (projectVirtual<double>(model, tf, pw, &a, nullptr, &ja) != Visibility::kSeen) continue;
+    ASSERT_EQ(projectExact<double>(model, tf, pw, &b, nullptr, &jb), Visibility::kSeen);
+    worst = std::max(worst, relError(jb, ja));
+    ++done;
+  }
+  EXPECT_LT(worst, kMaxRelError);
+}
+
+}  // namespace
+}  // namespace syclop
