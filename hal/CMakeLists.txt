@@ -3,9 +3,10 @@
 find_package(tomlplusplus REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
 file(GLOB SYCLOP_HAL_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 add_library(syclop_hal ${SYCLOP_HAL_SOURCES})
 add_library(syclop::hal ALIAS syclop_hal)
 target_include_directories(syclop_hal PUBLIC include)
 target_link_libraries(syclop_hal PUBLIC syclop::algo Threads::Threads
-                      PRIVATE tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader PNG::PNG)
+                      PRIVATE tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader PNG::PNG ZLIB::ZLIB)

@@ -14,6 +14,10 @@ function(syclop_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Counting allocation functions for the binaries that prove a path allocates nothing.
+add_library(syclop_alloc_counter OBJECT support/alloc_counter.cpp)
+target_include_directories(syclop_alloc_counter PUBLIC support)
+
 add_subdirectory(algo)
 add_subdirectory(hal)
 add_subdirectory(app)

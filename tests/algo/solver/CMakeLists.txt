@@ -6,4 +6,4 @@ syclop_add_test(test_algo_solver
 # Its own binary: it replaces the global allocation functions to count them.
 syclop_add_test(test_algo_solver_alloc
   SOURCES test_solver_allocation.cpp
-  LIBS syclop_test_fixtures)
+  LIBS syclop_test_fixtures syclop_alloc_counter)

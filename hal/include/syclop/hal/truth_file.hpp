@@ -1,0 +1,22 @@
+// Ground-truth poses of recorded frames: truth.csv, `frame,x,y,z,rx,ry,rz` (one header line;
+// mm and degrees), frame N stored beside it as frame_NN.pgm.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "syclop/algo/pose.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct TruthPose {
+  int frame = 0;
+  Pose<double> pose;  // radians inside
+  std::string image;  // path of the frame's image file
+};
+
+// Reads `dir`/truth.csv; errors name the file and line.
+Result<std::vector<TruthPose>> loadTruth(const std::string& dir);
+
+}  // namespace syclop

@@ -1,0 +1,1 @@
+syclop_add_test(test_base_file SOURCES test_base_file.cpp LIBS syclop::hal)
