@@ -1,0 +1,21 @@
+// A localization map (a board/maps/<name>/ folder): the scene and the landmarks on it.
+#pragma once
+
+#include <vector>
+
+#include "syclop/algo/scene.hpp"
+
+namespace syclop {
+
+// A 3-D point the localizer looks for (in paper-lab, the centre of a 2x2 checker target).
+struct Landmark {
+  int id = 0;
+  Vec3<double> position = Vec3<double>::Zero();  // mm, world frame
+};
+
+struct Map {
+  Scene scene;
+  std::vector<Landmark> landmarks;  // ids unique, at least one
+};
+
+}  // namespace syclop
