@@ -1,5 +1,23 @@
-# app: the firmware (syclopd) and the host tools (syclop); the only place that picks drivers.
+# app: the firmware (syclopd) and the host tools (syclop, syclop-decode); the only place that
+# picks drivers.
 find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
 file(GLOB SYCLOP_CLI_SOURCES CONFIGURE_DEPENDS syclop/*.cpp)
 add_executable(syclop ${SYCLOP_CLI_SOURCES})
 target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11)
+
+# The firmware's loop, configuration and assembly as a library, so the tests run the very code
+# the daemon runs (tests/app/syclopd); main.cpp alone makes the executable.
+file(GLOB SYCLOPD_SOURCES CONFIGURE_DEPENDS syclopd/*.cpp)
+list(FILTER SYCLOPD_SOURCES EXCLUDE REGEX "/main\\.cpp$")
+add_library(syclopd_core STATIC ${SYCLOPD_SOURCES})
+add_library(syclop::syclopd_core ALIAS syclopd_core)
+target_include_directories(syclopd_core PUBLIC syclopd)
+target_link_libraries(syclopd_core PUBLIC syclop::drivers PRIVATE tomlplusplus::tomlplusplus)
+add_executable(syclopd syclopd/main.cpp)
+target_link_libraries(syclopd PRIVATE syclopd_core)
+
+# Decodes a candump log of the bus into poses (and errors against a truth file).
+add_executable(syclop_decode syclop_decode/main.cpp)
+set_target_properties(syclop_decode PROPERTIES OUTPUT_NAME syclop-decode)
+target_link_libraries(syclop_decode PRIVATE syclop::hal)

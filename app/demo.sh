@@ -1,19 +1,25 @@
 #!/usr/bin/env bash
 # The main job, from a fresh Debian 12 machine: installs what is missing, builds the release
-# preset and shows the sensor model at work on the worked examples of SPEC §5.
+# preset, renders a frame of the paper's lab, runs the paper's Table 4 experiment on the recorded
+# frames, then runs the real firmware loop (syclopd) over them and decodes its CAN stream next to
+# the truth. Outputs go to out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-toolchain/deps.sh host
+toolchain/deps.sh host drivers backports
 cmake --preset host-release >/dev/null
-cmake --build --preset host-release -j "$(nproc)" --target syclop >/dev/null
+cmake --build --preset host-release -j "$(nproc)" --target syclop syclopd syclop_decode >/dev/null
 syclop=build/host-release/app/syclop
-sensor=board/sensors/syclop-paper.toml
+out=out/demo
+mkdir -p "$out"
 
-echo "== Virtual-point model (paper), sensor at 1000,900,513 mm, rz 106 deg =="
-printf '2000 900 513\n1000 2000 450\n300 300 600\n1000 900 1500\n1100 900 300\n' |
-  "$syclop" project --sensor "$sensor" --pose 1000,900,513,0,0,106
-echo "== The same points with exact reflection =="
-printf '2000 900 513\n1000 2000 450\n300 300 600\n1000 900 1500\n1100 900 300\n' |
-  "$syclop" project --exact --sensor "$sensor" --pose 1000,900,513,0,0,106
-echo "== Pixel (500, 300) back-projected: mirror point and reflected ray in the world =="
-echo "500 300" | "$syclop" backproject --sensor "$sensor" --pose 1000,900,513,0,0,106
+echo "== A frame of board/maps/paper-lab at Table 4's position 11 (exact reflection) =="
+"$syclop" render --sensor board/sensors/syclop-paper.toml --map board/maps/paper-lab \
+  --pose 1430.26,1052.05,512.35,0,0,106 --blur 0.7 --noise 2 -o "$out/frame.png"
+echo "wrote $out/frame.png"
+
+echo
+echo "== The paper's experiment (Table 4) on tests/data/frames/table4 =="
+"$syclop" experiment table4 --out "$out"
+
+echo
+app/syclopd/replay-demo.sh build/host-release

@@ -4,7 +4,7 @@
 # tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-toolchain/deps.sh host
+toolchain/deps.sh host drivers backports
 jobs=$(nproc)
 
 cmake --preset host-release >/dev/null
@@ -14,3 +14,4 @@ ctest --preset host-release -j "$jobs"
 cmake --preset host-asan >/dev/null
 cmake --build --preset host-asan -j "$jobs"
 ctest --preset host-asan -j "$jobs"
+

@@ -1,28 +1,68 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the build needs, listed in toolchain/packages-*.txt, if missing.
 # Usage: toolchain/deps.sh [LIST...]   (default: host). Needs root (or sudo) only to install.
+# A list whose file holds a line "# apt-suite: SUITE" is installed from that suite
+# (apt-get -t SUITE); for bookworm-backports the apt source is added when the system lacks it.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 lists=("${@:-host}")
 
-want=()
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+updated=0
+aptUpdate() {
+  [ "$updated" -eq 1 ] && return 0
+  $sudo apt-get update -qq
+  updated=1
+}
+
+# Adds deb.debian.org's SUITE to apt's sources unless some source already names it.
+ensureSuite() {
+  local suite=$1
+  if grep -rqs -- "$suite" /etc/apt/sources.list /etc/apt/sources.list.d/; then return 0; fi
+  echo "deps.sh: enabling $suite"
+  printf 'Types: deb\nURIs: http://deb.debian.org/debian\nSuites: %s\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' \
+    "$suite" | $sudo tee "/etc/apt/sources.list.d/$suite.sources" >/dev/null
+  updated=0
+}
+
+# Debian multiarch: a list naming NAME:ARCH packages (the cross list's arm64 libraries) needs
+# ARCH known to dpkg before apt can see them; adding one forces a fresh apt-get update.
+for list in "${lists[@]}"; do
+  archs=$(sed -n 's/^[^#[:space:]][^[:space:]]*:\([a-z0-9]*\).*/\1/p' "$here/packages-$list.txt" \
+    2>/dev/null | sort -u)
+  for arch in $archs; do
+    [ "$arch" = "$(dpkg --print-architecture)" ] && continue
+    dpkg --print-foreign-architectures | grep -qx "$arch" && continue
+    echo "deps.sh: adding architecture $arch"
+    $sudo dpkg --add-architecture "$arch"
+    updated=0
+  done
+done
+
 for list in "${lists[@]}"; do
   file="$here/packages-$list.txt"
   [ -f "$file" ] || { echo "deps.sh: no package list $file" >&2; exit 2; }
+  suite=$(sed -n 's/^# *apt-suite: *\([^ ]*\).*/\1/p' "$file" | head -n 1)
+  want=()
   while read -r pkg _; do
     [ -z "$pkg" ] || [ "${pkg:0:1}" = "#" ] && continue
     want+=("$pkg")
   done <"$file"
-done
 
-missing=()
-for pkg in "${want[@]}"; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
-done
-[ ${#missing[@]} -eq 0 ] && exit 0
+  missing=()
+  for pkg in "${want[@]}"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+  done
+  [ ${#missing[@]} -eq 0 ] && continue
 
-sudo=""
-[ "$(id -u)" -eq 0 ] || sudo="sudo"
-echo "deps.sh: installing ${missing[*]}"
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  target=()
+  if [ -n "$suite" ]; then
+    ensureSuite "$suite"
+    target=(-t "$suite")
+  fi
+  echo "deps.sh: installing ${missing[*]}${suite:+ (from $suite)}"
+  aptUpdate
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+    "${target[@]}" "${missing[@]}" >/dev/null
+done

@@ -3,13 +3,21 @@
 
 #include <functional>
 
+#include "calibrate_command.hpp"
+#include "experiment_command.hpp"
+#include "localize_commands.hpp"
 #include "model_commands.hpp"
+#include "render_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"SYCLOP host tools: sensor model, simulation, image base, calibration"};
   app.require_subcommand(1);
   std::function<int()> run;
   syclop::cli::addModelCommands(app, &run);
+  syclop::cli::addRenderCommand(app, &run);
+  syclop::cli::addLocalizeCommands(app, &run);
+  syclop::cli::addExperimentCommand(app, &run);
+  syclop::cli::addCalibrateCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 0;
 }

@@ -1,3 +1,4 @@
 syclop_add_test(test_cli SOURCES test_cli_model.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_cli PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli syclop)
+add_subdirectory(syclopd)

@@ -1,0 +1,32 @@
+// The pictures of `syclop calibrate --report DIR`: an overlay per image (lines, conics, points,
+// reprojections) and residual plots over all images.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "syclop/algo/calibrator.hpp"
+#include "syclop/algo/image.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop::cli {
+
+// One calibrated image as the report shows it.
+struct ReportImage {
+  std::string name;  // the file, for the titles
+  const Image* image = nullptr;
+  const PatternDetection* detection = nullptr;
+  const ImageCalibration* calibration = nullptr;  // of the joint solve
+};
+
+// Overlay on the grey image: identified radial lines (green; others orange), the kept conic of
+// every arc (blue), the mark (magenta), each calibration point (cyan) with its residual vector
+// magnified `gain` times (yellow; red for an outlier).
+Status writeOverlay(const std::string& path, const ReportImage& r, double gain);
+
+// Two panels over all images: the residual vectors (du, dv) as a scatter with the RMS circle,
+// and the residual norm against the distance from the image centre; one colour per image.
+Status writeResidualPlots(const std::string& path, const std::vector<ReportImage>& images,
+                          double rmsPx);
+
+}  // namespace syclop::cli

@@ -1,0 +1,221 @@
+// `syclop experiment table4`: localizes the recorded Table 4 frames, prints the paper's table
+// beside ours, writes table4.csv and a plot of the trajectory (truth, paper, ours), and ends with
+// a JSON summary line.
+#include "experiment_command.hpp"
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "cli_common.hpp"
+#include "locate_json.hpp"
+#include "syclop/hal/canvas.hpp"
+#include "syclop/hal/image_io.hpp"
+#include "syclop/hal/localizer_loader.hpp"
+#include "syclop/hal/text_parse.hpp"
+#include "syclop/hal/truth_file.hpp"
+
+namespace syclop::cli {
+
+namespace {
+
+struct ExperimentArgs {
+  std::string sensor = "board/sensors/syclop-paper.toml";
+  std::string map = "board/maps/paper-lab";
+  std::string frames = "tests/data/frames/table4";
+  std::string paper = "tests/data/paper/table4.csv";
+  std::string base;  // empty: built in memory with the defaults of `syclop base build`
+  std::string out = "out/table4";
+};
+
+struct PaperRow {
+  double theoryX, theoryY, x, y, z, rx, ry, rz;
+};
+
+Result<std::vector<PaperRow>> loadPaperTable(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open"};
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<PaperRow> rows;
+  for (int n = 2; std::getline(in, line); ++n) {
+    double v[9];
+    std::string why;
+    if (!parseNumberList(line, ',', v, &why))
+      return Error{path + ":" + std::to_string(n) + ": " + why};
+    rows.push_back({v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]});
+  }
+  return rows;
+}
+
+double wrapDeg(double d) {
+  return std::remainder(d, 360.0);
+}
+
+struct Row {
+  int frame;
+  Pose<double> truth;
+  LocalizeResult ours;
+  double ms;
+  const PaperRow* paper;
+};
+
+// Trajectory plot in the style of the paper's Figure 14: x, y of truth, paper and ours.
+Status plot(const std::vector<Row>& rows, const std::string& path) {
+  const int w = 1000, h = 640, ml = 90, mr = 30, mt = 50, mb = 70;
+  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+  for (const Row& r : rows) {
+    for (double x : {r.truth.t.x(), r.ours.pose.t.x()})
+      xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+    for (double y : {r.truth.t.y(), r.ours.pose.t.y()})
+      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+    if (r.paper) {
+      xmin = std::min(xmin, r.paper->x), xmax = std::max(xmax, r.paper->x);
+      ymin = std::min(ymin, r.paper->y), ymax = std::max(ymax, r.paper->y);
+    }
+  }
+  xmin = std::floor(xmin / 100) * 100 - 50, xmax = std::ceil(xmax / 100) * 100 + 50;
+  ymin = std::floor(ymin / 100) * 100 - 50, ymax = std::ceil(ymax / 100) * 100 + 50;
+  // One scale for both axes, so the trajectory keeps its shape.
+  const double s = std::min((w - ml - mr) / (xmax - xmin), (h - mt - mb) / (ymax - ymin));
+  const auto px = [&](double x) { return ml + (x - xmin) * s; };
+  const auto py = [&](double y) { return h - mb - (y - ymin) * s; };
+  Canvas c(w, h);
+  const Rgb black{0, 0, 0}, grey{200, 200, 200}, green{0, 150, 0}, red{210, 30, 30},
+      blue{20, 60, 220};
+  for (double x = std::ceil(xmin / 100) * 100; x <= xmax; x += 100) {
+    c.line(px(x), py(ymin), px(x), py(ymax), grey);
+    if (int(x) % 200 == 0) c.text(int(px(x)) - 20, h - mb + 10, std::to_string(int(x)), black);
+  }
+  for (double y = std::ceil(ymin / 100) * 100; y <= ymax; y += 100) {
+    c.line(px(xmin), py(y), px(xmax), py(y), grey);
+    c.text(ml - 60, int(py(y)) - 7, std::to_string(int(y)), black);
+  }
+  c.line(px(xmin), py(ymin), px(xmax), py(ymin), black, 2);
+  c.line(px(xmin), py(ymin), px(xmin), py(ymax), black, 2);
+  c.text(w / 2 - 40, h - 30, "x (mm)", black);
+  c.text(10, mt - 35, "y (mm)", black);
+  for (size_t k = 0; k + 1 < rows.size(); ++k)
+    c.line(px(rows[k].truth.t.x()), py(rows[k].truth.t.y()), px(rows[k + 1].truth.t.x()),
+           py(rows[k + 1].truth.t.y()), green, 2);
+  for (const Row& r : rows) {
+    if (r.paper) c.cross(px(r.paper->x), py(r.paper->y), 5, red);
+    if (r.ours.valid) c.circle(px(r.ours.pose.t.x()), py(r.ours.pose.t.y()), 5, blue);
+    c.disc(px(r.truth.t.x()), py(r.truth.t.y()), 2.5, green);
+  }
+  int lx = w - mr - 330, ly = mt - 40;
+  c.disc(lx + 8, ly + 7, 3, green), c.text(lx + 20, ly, "truth", green);
+  c.cross(lx + 108, ly + 7, 5, red), c.text(lx + 120, ly, "paper", red);
+  c.circle(lx + 218, ly + 7, 5, blue), c.text(lx + 230, ly, "ours", blue);
+  return c.writePng(path);
+}
+
+int runTable4(const ExperimentArgs& a) {
+  auto truth = loadTruth(a.frames);
+  if (!truth) return fail(truth.error());
+  auto paper = loadPaperTable(a.paper);
+  if (!paper) return fail(paper.error());
+  auto setup = loadLocalizer(a.sensor, a.map, a.base);
+  if (!setup) return fail(setup.error());
+  Localizer& loc = *(*setup)->localizer;
+
+  std::vector<Row> rows;
+  for (const TruthPose& t : *truth) {
+    auto img = readImage(t.image);
+    if (!img) return fail(img.error());
+    const auto t0 = std::chrono::steady_clock::now();
+    const LocalizeResult r = loc.locate(img->view());  // absolute: no prior, as in the paper
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const PaperRow* p =
+        t.frame >= 1 && t.frame <= int(paper->size()) ? &(*paper)[t.frame - 1] : nullptr;
+    rows.push_back({t.frame, t.pose, r, ms, p});
+  }
+
+  mkdir(a.out.c_str(), 0755);  // an existing folder is fine; a failure shows when writing
+  std::ofstream csv(a.out + "/table4.csv");
+  if (!csv) return fail(Error{a.out + "/table4.csv: cannot create file"});
+  csv << "n,theory_x_mm,theory_y_mm,truth_z_mm,truth_rz_deg,paper_x_mm,paper_y_mm,paper_rz_deg,"
+         "paper_planar_err_mm,ours_valid,ours_x_mm,ours_y_mm,ours_z_mm,ours_rx_deg,ours_ry_deg,"
+         "ours_rz_deg,ours_planar_err_mm,ours_rz_err_deg,ours_rms_px,ours_inliers,ours_ms\n";
+  std::printf(
+      "  N | theoretical       | paper (computed)            | ours                                "
+      "                   | error ours        | error paper\n"
+      "    |   Tx       Ty     |   Tx       Ty      Rz       |   Tx        Ty        Tz      Rx   "
+      "   Ry      Rz      |  planar    Rz     |  planar    Rz\n"
+      "    |  (mm)     (mm)    |  (mm)     (mm)    (deg)    |  (mm)      (mm)      (mm)   (deg)  "
+      " (deg)   (deg)     |   (mm)    (deg)   |   (mm)    (deg)\n");
+  double maxPlanar = 0, sum2 = 0, maxRz = 0, paperMax = 0, paperSum2 = 0;
+  int valid = 0;
+  for (const Row& r : rows) {
+    const Pose<double>& o = r.ours.pose;
+    const double planar = std::hypot(o.t.x() - r.truth.t.x(), o.t.y() - r.truth.t.y());
+    const double rzErr = wrapDeg(radToDeg(o.r.z() - r.truth.r.z()));
+    const double rzDeg = wrapDeg(radToDeg(o.r.z())) < 0 ? wrapDeg(radToDeg(o.r.z())) + 360
+                                                        : wrapDeg(radToDeg(o.r.z()));
+    double pPlanar = NAN, pRz = NAN;
+    if (r.paper) {
+      pPlanar = std::hypot(r.paper->x - r.truth.t.x(), r.paper->y - r.truth.t.y());
+      pRz = wrapDeg(r.paper->rz - radToDeg(r.truth.r.z()));
+      paperMax = std::max(paperMax, pPlanar), paperSum2 += pPlanar * pPlanar;
+    }
+    if (r.ours.valid) {
+      ++valid;
+      maxPlanar = std::max(maxPlanar, planar), sum2 += planar * planar;
+      maxRz = std::max(maxRz, std::abs(rzErr));
+    }
+    std::printf(
+        "%3d | %8.2f %8.2f | %8.2f %8.2f %7.2f  | %s%8.2f  %8.2f  %7.2f  %6.3f  %6.3f  %7.3f   | "
+        "%7.2f  %7.3f  | %7.2f  %6.2f\n",
+        r.frame, r.truth.t.x(), r.truth.t.y(), r.paper ? r.paper->x : NAN,
+        r.paper ? r.paper->y : NAN, r.paper ? r.paper->rz : NAN, r.ours.valid ? " " : "!", o.t.x(),
+        o.t.y(), o.t.z(), radToDeg(o.r.x()), radToDeg(o.r.y()), rzDeg, planar, rzErr, pPlanar, pRz);
+    char line[600];
+    std::snprintf(
+        line, sizeof line,
+        "%d,%.2f,%.2f,%.3f,%.3f,%.2f,%.2f,%.2f,%.3f,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.3f,"
+        "%.4f,%.4f,%d,%.3f\n",
+        r.frame, r.truth.t.x(), r.truth.t.y(), r.truth.t.z(), radToDeg(r.truth.r.z()),
+        r.paper ? r.paper->x : NAN, r.paper ? r.paper->y : NAN, r.paper ? r.paper->rz : NAN,
+        pPlanar, r.ours.valid ? 1 : 0, o.t.x(), o.t.y(), o.t.z(), radToDeg(o.r.x()),
+        radToDeg(o.r.y()), rzDeg, planar, rzErr, r.ours.rmsPx, r.ours.inliers, r.ms);
+    csv << line;
+  }
+  csv.close();
+  if (!csv) return fail(Error{a.out + "/table4.csv: write error"});
+  const Status plotted = plot(rows, a.out + "/table4.png");
+  if (!plotted) return fail(plotted.error());
+  const double n = std::max(1, valid);
+  std::printf(
+      "paper: max planar %.1f mm, RMS %.1f mm; ours: max planar %.2f mm, RMS %.2f mm, "
+      "max rz %.3f deg, %d/%zu valid; wrote %s/table4.csv, %s/table4.png\n",
+      paperMax, std::sqrt(paperSum2 / double(rows.size())), maxPlanar, std::sqrt(sum2 / n), maxRz,
+      valid, rows.size(), a.out.c_str(), a.out.c_str());
+  std::printf(
+      "{\"max_planar_mm\":%.3f, \"rms_planar_mm\":%.3f, \"max_rz_deg\":%.4f, \"valid\":%d}\n",
+      maxPlanar, std::sqrt(sum2 / n), maxRz, valid);
+  return valid == int(rows.size()) ? 0 : kExitDataError;
+}
+
+}  // namespace
+
+void addExperimentCommand(CLI::App& app, std::function<int()>* run) {
+  CLI::App* exp = app.add_subcommand("experiment", "Run one of the paper's experiments");
+  exp->require_subcommand(1);
+  auto a = std::make_shared<ExperimentArgs>();
+  CLI::App* t4 = exp->add_subcommand(
+      "table4", "The Table 4 trajectory: localize its 21 recorded frames, compare with the paper");
+  t4->add_option("--out", a->out, "Folder for table4.csv and table4.png")->capture_default_str();
+  t4->add_option("--sensor", a->sensor, "Sensor file")->capture_default_str();
+  t4->add_option("--map", a->map, "Map folder")->capture_default_str();
+  t4->add_option("--frames", a->frames, "Recorded frames with truth.csv")->capture_default_str();
+  t4->add_option("--paper", a->paper, "The paper's Table 4 (csv)")->capture_default_str();
+  t4->add_option("--base", a->base, "Image base file (default: built in memory)");
+  t4->callback([a, run] { *run = [a] { return runTable4(*a); }; });
+}
+
+}  // namespace syclop::cli

@@ -1,0 +1,175 @@
+// Builds syclopd's parts from the configuration. Drivers a build left out (their library was
+// missing) are refused here with the key that asked for them.
+#include "daemon.hpp"
+
+#include "localizer_factory.hpp"
+#include "syclop/drivers/socketcan_sink.hpp"
+#include "syclop/drivers/v4l2_camera.hpp"
+#include "syclop/hal/candump_sink.hpp"
+#include "syclop/hal/replay_frame_source.hpp"
+#include "syclop/hal/sensor_file.hpp"
+#include "syclop/hal/timer_trigger.hpp"
+#include "syclop/hal/watchdog.hpp"
+#ifdef SYCLOP_HAVE_LIBCAMERA
+#include "syclop/drivers/libcamera_camera.hpp"
+#endif
+#ifdef SYCLOP_HAVE_GPIOD
+#include "syclop/drivers/gpiod_trigger.hpp"
+#endif
+#ifdef SYCLOP_HAVE_SYSTEMD
+#include "syclop/drivers/systemd_watchdog.hpp"
+#endif
+
+namespace syclop {
+
+namespace {
+
+template <typename T>
+Result<std::unique_ptr<FrameSource>> upcast(Result<std::unique_ptr<T>> r) {
+  if (!r) return r.error();
+  return std::unique_ptr<FrameSource>(std::move(*r));
+}
+
+Result<std::unique_ptr<FrameSource>> createCamera(const DaemonConfig& c, int width, int height,
+                                                  Clock& clock, Log& log) {
+  switch (c.camera) {
+    case CameraKind::kReplay: {
+      ReplayOptions o;
+      o.dir = c.replayDir;
+      o.rateHz = c.rateHz;
+      o.loop = c.replayLoop;
+      o.width = width;
+      o.height = height;
+      Result<std::unique_ptr<ReplayFrameSource>> r = ReplayFrameSource::create(o, clock);
+      if (!r) return Error{"camera.replay_dir: " + r.error().message};
+      log.printf(LogLevel::kNotice, "camera: replay of %zu frames from %s at %g Hz", (*r)->size(),
+                 c.replayDir.c_str(), c.rateHz);
+      return upcast(std::move(r));
+    }
+    case CameraKind::kV4l2: {
+      V4l2Options o;
+      o.device = c.device;
+      o.card = c.card;
+      o.width = width;
+      o.height = height;
+      o.format = c.pixelFormat;
+      o.buffers = c.buffers;
+      o.rateHz = c.rateHz;
+      return upcast(V4l2Camera::create(o, clock, log));
+    }
+    case CameraKind::kLibcamera: {
+#ifdef SYCLOP_HAVE_LIBCAMERA
+      LibcameraOptions o;
+      o.cameraId = c.cameraId;
+      o.width = width;
+      o.height = height;
+      o.format = c.pixelFormat;
+      o.buffers = c.buffers;
+      return upcast(LibcameraCamera::create(o, clock, log));
+#else
+      return Error{"camera.source = \"libcamera\": this syclopd was built without libcamera"};
+#endif
+    }
+  }
+  return Error{"camera.source: unknown"};
+}
+
+Result<std::unique_ptr<Trigger>> createTrigger(const DaemonConfig& c, Clock& clock, Log& log) {
+  switch (c.trigger) {
+    case TriggerKind::kFreeRunning:
+      return std::unique_ptr<Trigger>();
+    case TriggerKind::kTimer:
+      return std::unique_ptr<Trigger>(
+          std::make_unique<TimerTrigger>(clock, msToNs(c.triggerPeriodMs)));
+    case TriggerKind::kGpio: {
+#ifdef SYCLOP_HAVE_GPIOD
+      GpiodOptions o;
+      o.chip = c.gpioChip;
+      o.offset = c.gpioOffset;
+      o.line = c.gpioLine;
+      o.edge = c.edge == TriggerEdge::kRising    ? GpiodOptions::Edge::kRising
+               : c.edge == TriggerEdge::kFalling ? GpiodOptions::Edge::kFalling
+                                                 : GpiodOptions::Edge::kBoth;
+      o.debounceUs = c.debounceUs;
+      Result<std::unique_ptr<GpiodTrigger>> r = GpiodTrigger::create(o, log, clock);
+      if (!r) return r.error();
+      return std::unique_ptr<Trigger>(std::move(*r));
+#else
+      (void)log;
+      return Error{"trigger.mode = \"gpio\": this syclopd was built without libgpiod"};
+#endif
+    }
+  }
+  return Error{"trigger.mode: unknown"};
+}
+
+Result<std::unique_ptr<PoseSink>> createSink(const DaemonConfig& c, const std::string& canLog,
+                                             Clock& clock, Log& log) {
+  if (!canLog.empty() || c.sink == SinkKind::kCandump) {
+    const std::string& path = canLog.empty() ? c.logFile : canLog;
+    if (path.empty())
+      return Error{c.path +
+                   ": key 'can.log' is required with can.sink = \"candump\" (or --can-log)"};
+    Result<std::unique_ptr<CandumpSink>> r = CandumpSink::create(path, c.interface);
+    if (!r) return r.error();
+    return std::unique_ptr<PoseSink>(std::move(*r));
+  }
+  SocketCanOptions o;
+  o.interface = c.interface;
+  Result<std::unique_ptr<SocketCanSink>> r = SocketCanSink::create(o, log, clock);
+  if (!r) return r.error();
+  return std::unique_ptr<PoseSink>(std::move(*r));
+}
+
+}  // namespace
+
+LoopOptions loopOptions(const DaemonConfig& c) {
+  LoopOptions o;
+  o.timing.cycleDeadlineNs = msToNs(c.cycleDeadlineMs);
+  o.timing.triggerFrameTimeoutNs = msToNs(c.triggerFrameTimeoutMs);
+  o.timing.maxLatencyNs = msToNs(c.maxLatencyMs);
+  o.timing.startupGraceNs = msToNs(c.startupGraceMs);
+  o.timing.statusPeriodNs = msToNs(c.statusPeriodMs);
+  o.baseId = c.baseId;
+  o.tracking = c.tracking;
+  o.trackingMaxAgeNs = msToNs(c.trackingMaxAgeMs);
+  return o;
+}
+
+Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
+                                               const std::string& canLog, Log& log) {
+  std::unique_ptr<Daemon> d(new Daemon(config));
+  Result<SensorParams<double>> sensor = loadSensorFile(config.sensorFile);
+  if (!sensor) return Error{"sensor.file: " + sensor.error().message};
+
+  LocalizerSetup setup{*sensor, config.mapDir, config.baseFile};
+  Result<std::unique_ptr<FrameLocalizer>> localizer = createLocalizer(setup, log);
+  if (!localizer) return Error{"map: " + localizer.error().message};
+  d->localizer_ = std::move(*localizer);
+
+  Result<std::unique_ptr<FrameSource>> source =
+      createCamera(config, sensor->width, sensor->height, d->clock_, log);
+  if (!source) return source.error();
+  d->source_ = std::move(*source);
+
+  Result<std::unique_ptr<Trigger>> trigger = createTrigger(config, d->clock_, log);
+  if (!trigger) return trigger.error();
+  d->trigger_ = std::move(*trigger);
+
+  Result<std::unique_ptr<PoseSink>> sink = createSink(config, canLog, d->clock_, log);
+  if (!sink) return sink.error();
+  d->sink_ = std::move(*sink);
+
+#ifdef SYCLOP_HAVE_SYSTEMD
+  d->watchdog_ = SystemdWatchdog::create();
+#else
+  d->watchdog_ = std::make_unique<NullWatchdog>();
+#endif
+
+  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->sink_,
+                  *d->watchdog_, log};
+  d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
+  return d;
+}
+
+}  // namespace syclop

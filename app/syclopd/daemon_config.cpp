@@ -1,0 +1,279 @@
+// syclopd configuration parsing (toml++): a table of known keys, typed readers that name the
+// key, line and value in every error, and a final pass that refuses unknown keys.
+#include "daemon_config.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <set>
+#include <sstream>
+
+namespace syclop {
+
+namespace {
+
+class Reader {
+ public:
+  Reader(const toml::table& root, const std::string& text, const std::string& name)
+      : root_(root), text_(text), name_(name) {
+    dir_ = std::filesystem::path(name).parent_path();
+  }
+
+  bool failed() const { return failed_; }
+  const Error& error() const { return error_; }
+
+  void str(const char* key, std::string* out, bool required = false) {
+    const toml::node* n = find(key, required);
+    if (n == nullptr) return;
+    if (!n->is_string()) return fail(*n, key, "must be a string");
+    *out = n->as_string()->get();
+  }
+
+  void path(const char* key, std::string* out, bool required = false) {
+    str(key, out, required);
+    if (!failed_ && !out->empty() && std::filesystem::path(*out).is_relative())
+      *out = (dir_ / *out).lexically_normal().string();
+  }
+
+  // A string out of `choices`; returns its index in *index.
+  void choice(const char* key, std::initializer_list<const char*> choices, int* index,
+              bool required = false) {
+    const toml::node* n = find(key, required);
+    if (n == nullptr) return;
+    std::string list;
+    int i = 0;
+    for (const char* c : choices) {
+      if (n->is_string() && n->as_string()->get() == c) {
+        *index = i;
+        return;
+      }
+      list += (i++ ? ", " : "") + std::string(c);
+    }
+    fail(*n, key, "must be one of " + list);
+  }
+
+  void number(const char* key, double* out, double lo, double hi, bool required = false) {
+    const toml::node* n = find(key, required);
+    if (n == nullptr) return;
+    if (!n->is_number()) return fail(*n, key, "must be a number");
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v) || v < lo || v > hi)
+      return fail(*n, key, "must be " + fmt(lo) + " .. " + fmt(hi));
+    *out = v;
+  }
+
+  void integer(const char* key, std::int64_t* out, std::int64_t lo, std::int64_t hi,
+               bool required = false) {
+    const toml::node* n = find(key, required);
+    if (n == nullptr) return;
+    if (!n->is_integer()) return fail(*n, key, "must be an integer");
+    const std::int64_t v = n->as_integer()->get();
+    if (v < lo || v > hi)
+      return fail(*n, key, "must be " + std::to_string(lo) + " .. " + std::to_string(hi));
+    *out = v;
+  }
+  void integer(const char* key, int* out, int lo, int hi, bool required = false) {
+    std::int64_t v = *out;
+    integer(key, &v, lo, hi, required);
+    *out = int(v);
+  }
+
+  void boolean(const char* key, bool* out) {
+    const toml::node* n = find(key, false);
+    if (n == nullptr) return;
+    if (!n->is_boolean()) return fail(*n, key, "must be true or false");
+    *out = n->as_boolean()->get();
+  }
+
+  void intList(const char* key, std::vector<int>* out, int lo, int hi) {
+    const toml::node* n = find(key, false);
+    if (n == nullptr) return;
+    const toml::array* a = n->as_array();
+    if (a == nullptr) return fail(*n, key, "must be a list of integers");
+    out->clear();
+    for (const toml::node& e : *a) {
+      if (!e.is_integer() || e.as_integer()->get() < lo || e.as_integer()->get() > hi)
+        return fail(
+            *n, key,
+            "must be a list of integers " + std::to_string(lo) + " .. " + std::to_string(hi));
+      out->push_back(int(e.as_integer()->get()));
+    }
+  }
+
+  // An error about a key that is there but inconsistent with another.
+  void require(bool ok, const char* key, const std::string& what) {
+    if (failed_ || ok) return;
+    const toml::node* n = root_.at_path(key).node();
+    if (n != nullptr) return fail(*n, key, what);
+    failed_ = true;
+    error_ = Error{name_ + ": key '" + key + "' " + what};
+  }
+
+  // Every key in the file must have been asked for.
+  void refuseUnknown() {
+    if (failed_) return;
+    for (const auto& [section, node] : root_) {
+      const toml::table* t = node.as_table();
+      if (t == nullptr || !sections_.count(std::string(section.str()))) {
+        failed_ = true;
+        error_ = Error{where(node) + ": unknown section '" + std::string(section.str()) + "'"};
+        return;
+      }
+      for (const auto& [key, value] : *t) {
+        const std::string dotted = std::string(section.str()) + "." + std::string(key.str());
+        if (!known_.count(dotted)) {
+          failed_ = true;
+          error_ = Error{where(value) + ": unknown key '" + dotted + "'"};
+          return;
+        }
+      }
+    }
+  }
+
+ private:
+  const toml::node* find(const char* key, bool required) {
+    const std::string k = key;
+    known_.insert(k);
+    sections_.insert(k.substr(0, k.find('.')));
+    if (failed_) return nullptr;
+    const toml::node* n = root_.at_path(key).node();
+    if (n == nullptr && required) {
+      failed_ = true;
+      error_ = Error{name_ + ": missing key '" + k + "'"};
+    }
+    return n;
+  }
+
+  void fail(const toml::node& n, const char* key, const std::string& what) {
+    failed_ = true;
+    error_ = Error{where(n) + ": key '" + key + "' = " + show(n) + ": " + what};
+  }
+
+  std::string where(const toml::node& n) const {
+    const auto line = n.source().begin.line;
+    return line > 0 ? name_ + ":" + std::to_string(line) : name_;
+  }
+
+  // The value as written on its line, so the message quotes the user's own text.
+  std::string show(const toml::node& n) const {
+    const toml::source_region& src = n.source();
+    if (src.begin.line > 0 && src.begin.line == src.end.line && src.end.column > src.begin.column) {
+      std::size_t pos = 0;
+      for (toml::source_index l = 1; l < src.begin.line && pos != std::string::npos; ++l) {
+        pos = text_.find('\n', pos);
+        if (pos != std::string::npos) ++pos;
+      }
+      if (pos != std::string::npos && pos + src.end.column - 1 <= text_.size())
+        return text_.substr(pos + src.begin.column - 1, src.end.column - src.begin.column);
+    }
+    std::ostringstream s;
+    n.visit([&s](const auto& v) { s << v; });
+    return s.str();
+  }
+
+  static std::string fmt(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  }
+
+  const toml::table& root_;
+  const std::string& text_;
+  std::string name_;
+  std::filesystem::path dir_;
+  std::set<std::string> known_, sections_;
+  bool failed_ = false;
+  Error error_;
+};
+
+}  // namespace
+
+Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    return Error{path + ":" + std::to_string(e.source().begin.line) +
+                 ": TOML syntax error: " + std::string(e.description())};
+  }
+  DaemonConfig c;
+  c.path = path;
+  Reader r(root, text, path);
+
+  r.path("sensor.file", &c.sensorFile, true);
+  r.path("map.dir", &c.mapDir);
+  r.path("map.base", &c.baseFile);
+
+  int camera = 0;
+  r.choice("camera.source", {"replay", "v4l2", "libcamera"}, &camera, true);
+  c.camera = CameraKind(camera);
+  r.str("camera.device", &c.device);
+  r.str("camera.card", &c.card);
+  r.str("camera.id", &c.cameraId);
+  r.str("camera.format", &c.pixelFormat);
+  r.integer("camera.buffers", &c.buffers, 2, 32);
+  r.number("camera.rate_hz", &c.rateHz, 0, 1000);
+  r.path("camera.replay_dir", &c.replayDir);
+  r.boolean("camera.replay_loop", &c.replayLoop);
+
+  int trigger = 0;
+  r.choice("trigger.mode", {"free-running", "timer", "gpio"}, &trigger, true);
+  c.trigger = TriggerKind(trigger);
+  r.number("trigger.period_ms", &c.triggerPeriodMs, 1, 60000);
+  r.str("trigger.chip", &c.gpioChip);
+  r.integer("trigger.offset", &c.gpioOffset, 0, 4095);
+  r.str("trigger.line", &c.gpioLine);
+  int edge = 0;
+  r.choice("trigger.edge", {"rising", "falling", "both"}, &edge);
+  c.edge = TriggerEdge(edge);
+  r.integer("trigger.debounce_us", &c.debounceUs, 0, 1000000);
+  r.number("trigger.frame_timeout_ms", &c.triggerFrameTimeoutMs, 1, 10000);
+
+  int sink = 0;
+  r.choice("can.sink", {"socketcan", "candump"}, &sink, true);
+  c.sink = SinkKind(sink);
+  r.str("can.interface", &c.interface);
+  std::int64_t base = c.baseId;
+  r.integer("can.base_id", &base, 0, 0x7F9);
+  c.baseId = std::uint32_t(base);
+  r.path("can.log", &c.logFile);
+
+  r.number("loop.cycle_deadline_ms", &c.cycleDeadlineMs, 1, 60000);
+  r.number("loop.max_latency_ms", &c.maxLatencyMs, 1, 60000);
+  r.number("loop.startup_grace_ms", &c.startupGraceMs, 0, 600000);
+  r.number("loop.status_period_ms", &c.statusPeriodMs, 10, 600000);
+
+  r.boolean("tracking.enabled", &c.tracking);
+  r.number("tracking.max_age_ms", &c.trackingMaxAgeMs, 0, 600000);
+
+  r.boolean("realtime.lock_memory", &c.lockMemory);
+  r.integer("realtime.priority", &c.priority, 0, 99);
+  r.intList("realtime.cpus", &c.cpus, 0, 1023);
+
+  r.refuseUnknown();  // first: a misspelt key explains a "missing" one below
+  // Keys that only make sense together.
+  r.require(c.camera != CameraKind::kReplay || !c.replayDir.empty(), "camera.replay_dir",
+            "is required with camera.source = \"replay\"");
+  r.require(c.camera != CameraKind::kV4l2 || !c.device.empty() || !c.card.empty(), "camera.device",
+            "(or camera.card) is required with camera.source = \"v4l2\"");
+  r.require(c.trigger != TriggerKind::kGpio || !c.gpioLine.empty() ||
+                (!c.gpioChip.empty() && c.gpioOffset >= 0),
+            "trigger.line", "(or trigger.chip with trigger.offset) is required with mode \"gpio\"");
+  r.require(c.interface.size() >= 1 && c.interface.size() <= 15, "can.interface",
+            "must be 1 .. 15 characters");
+  if (r.failed()) return r.error();
+  return c;
+}
+
+Result<DaemonConfig> loadDaemonConfig(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot read configuration file"};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parseDaemonConfig(s.str(), path);
+}
+
+}  // namespace syclop

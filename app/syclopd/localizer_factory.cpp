@@ -1,0 +1,16 @@
+// Localization engine construction: the algo engine behind the FrameLocalizer interface.
+#include "localizer_factory.hpp"
+
+#include "syclop/hal/localizer_loader.hpp"
+
+namespace syclop {
+
+Result<std::unique_ptr<FrameLocalizer>> createLocalizer(const LocalizerSetup& setup, Log& log) {
+  auto engine = loadLocalizer(setup.sensor, setup.mapDir, setup.baseFile);
+  if (!engine) return engine.error();
+  log.printf(LogLevel::kInfo, "localizer: %zu landmarks, base %s", (*engine)->landmarks.size(),
+             setup.baseFile.empty() ? "built in memory" : setup.baseFile.c_str());
+  return std::unique_ptr<FrameLocalizer>(std::make_unique<AlgoFrameLocalizer>(std::move(*engine)));
+}
+
+}  // namespace syclop

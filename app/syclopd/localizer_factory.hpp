@@ -1,0 +1,25 @@
+// The one place the firmware builds its localization engine: the algo adapter plugs in here.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "syclop/algo/sensor.hpp"
+#include "syclop/hal/frame_localizer.hpp"
+#include "syclop/hal/log.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct LocalizerSetup {
+  SensorParams<double> sensor;  // from sensor.file
+  std::string mapDir;           // map.dir
+  std::string baseFile;         // map.base
+};
+
+// Builds the engine with all its memory (image base mapped, workspaces sized). Until the algo
+// engine's adapter lands, this returns a NullFrameLocalizer and says so in the log: the daemon
+// runs, and every group is invalid with InternalError rather than a pose nobody computed.
+Result<std::unique_ptr<FrameLocalizer>> createLocalizer(const LocalizerSetup& setup, Log& log);
+
+}  // namespace syclop

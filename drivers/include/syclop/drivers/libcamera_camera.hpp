@@ -1,0 +1,51 @@
+// libcamera capture (libcamera >= 0.3): one camera by id or the first one, a fixed stream
+// configuration, buffers allocated once, requests re-queued as the loop gives frames back.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "syclop/hal/clock.hpp"
+#include "syclop/hal/frame_source.hpp"
+#include "syclop/hal/log.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct LibcameraOptions {
+  std::string cameraId;         // libcamera's id ("/base/soc/.../imx219@10"); "" for the first
+  int width = 0, height = 0;    // stream size, pixels (the sensor's)
+  std::string format = "auto";  // R8, NV12, YUV420, or auto (the first of those offered)
+  int buffers = 4;
+  MonoNs stallTimeoutNs = msToNs(2000);  // no completed request this long: reset
+  MonoNs backoffMinNs = msToNs(200);
+  MonoNs backoffMaxNs = msToNs(5000);
+};
+
+// libcamera completes requests on its own thread; they cross to the loop through a fixed ring
+// and an eventfd, so acquire() is a poll() and a pop. Pimpl keeps libcamera's headers (and its
+// C++ ABI) out of the app.
+class LibcameraCamera final : public FrameSource {
+ public:
+  // No camera at all, an unknown id, or a configuration the camera refuses: an error naming the
+  // camera and listing the ones there are.
+  static Result<std::unique_ptr<LibcameraCamera>> create(const LibcameraOptions& options,
+                                                         Clock& clock, Log& log);
+  ~LibcameraCamera() override;
+
+  FrameStatus acquire(MonoNs deadline, Frame* frame) override;
+  void release(const Frame& frame) override;
+  bool pending() override;
+  int width() const override;
+  int height() const override;
+  FrameSourceCounters counters() const override;
+  const char* lastError() const override;
+
+  struct Impl;
+
+ private:
+  explicit LibcameraCamera(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace syclop

@@ -1,0 +1,61 @@
+// The pose sink on a real bus: SocketCAN raw socket, non-blocking, error frames watched.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "syclop/hal/clock.hpp"
+#include "syclop/hal/log.hpp"
+#include "syclop/hal/pose_sink.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct SocketCanOptions {
+  std::string interface = "can0";
+  MonoNs backoffMinNs = msToNs(100);  // reopen delay when the interface is down or gone
+  MonoNs backoffMaxNs = msToNs(2000);
+  MonoNs linkCheckNs = msToNs(100);  // while bus-off or down: how often to look at the link
+};
+
+// States: kDown (no socket, or the interface is not up) -> kActive <-> kPassive -> kBusOff ->
+// (controller restart seen, or the link running again) -> kActive with takeRecovered() once.
+// A full transmit queue (ENOBUFS / EAGAIN) drops the frame and counts it: never blocks.
+class SocketCanSink final : public PoseSink {
+ public:
+  // Only an unusable name is an error; an interface that is not there yet starts as kDown.
+  static Result<std::unique_ptr<SocketCanSink>> create(const SocketCanOptions& options, Log& log,
+                                                       Clock& clock);
+  ~SocketCanSink() override;
+  SocketCanSink(const SocketCanSink&) = delete;
+  SocketCanSink& operator=(const SocketCanSink&) = delete;
+
+  SendResult send(std::span<const CanFrame> frames) override;
+  void poll(MonoNs now) override;
+  BusState state() const override { return state_; }
+  bool takeRecovered() override;
+  PoseSinkCounters counters() const override { return counters_; }
+  const char* lastError() const override { return error_; }
+
+ private:
+  SocketCanSink(const SocketCanOptions& options, Log& log, Clock& clock);
+  bool open();
+  void close();
+  bool linkRunning() const;
+  void readErrors();
+  void enter(BusState state, const char* why);
+  void fail(const char* what, int err);
+
+  SocketCanOptions options_;
+  Log& log_;
+  Clock& clock_;
+  int fd_ = -1;
+  BusState state_ = BusState::kDown;
+  bool recovered_ = false;
+  bool everUp_ = false;
+  MonoNs backoffNs_ = 0, retryAt_ = 0, lastLinkCheck_ = 0;
+  PoseSinkCounters counters_;
+  char error_[160] = {};
+};
+
+}  // namespace syclop

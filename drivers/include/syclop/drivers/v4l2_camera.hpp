@@ -1,0 +1,92 @@
+// V4L2 capture (Linux): a camera opened by path or card name, mmap streaming with a fixed
+// buffer count, 8-bit luma out of GREY, YUYV or NV12, and a reset state machine for faults.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "syclop/hal/clock.hpp"
+#include "syclop/hal/frame_source.hpp"
+#include "syclop/hal/log.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct V4l2Options {
+  std::string device;           // "/dev/video0", a udev symlink ("/dev/syclop-camera"); or "" and:
+  std::string card;             // the card name VIDIOC_QUERYCAP reports, looked up in /dev/video*
+  int width = 0, height = 0;    // frame size, pixels (the sensor's)
+  std::string format = "auto";  // GREY, YUYV, NV12, or auto (the first of those offered)
+  int buffers = 4;              // mmap buffers, fixed
+  double rateHz = 0;            // frame rate to ask for; 0: the driver's default
+  MonoNs stallTimeoutNs = msToNs(2000);  // streaming without a frame this long: reset
+  MonoNs backoffMinNs = msToNs(100);     // first reopen delay; doubles per failure
+  MonoNs backoffMaxNs = msToNs(5000);
+};
+
+// Failure counters, one per kind (PX4 style), for the log and tests on a real device.
+struct V4l2Counters {
+  std::uint64_t openFailures = 0;    // device missing or not openable
+  std::uint64_t formatFailures = 0;  // S_FMT / REQBUFS / mmap refused
+  std::uint64_t streamFailures = 0;  // STREAMON, QBUF, DQBUF, poll errors
+  std::uint64_t unplugs = 0;         // ENODEV
+  std::uint64_t stalls = 0;          // no frame for stallTimeout while streaming
+};
+
+class V4l2Camera final : public FrameSource {
+ public:
+  // Checks the options and allocates the luma buffer. A missing device is not an error here:
+  // the camera starts in back-off and the loop reports CameraLost until it appears. A device
+  // that is there but cannot give the format or size is an error naming the device.
+  static Result<std::unique_ptr<V4l2Camera>> create(const V4l2Options& options, Clock& clock,
+                                                    Log& log);
+  ~V4l2Camera() override;
+  V4l2Camera(const V4l2Camera&) = delete;
+  V4l2Camera& operator=(const V4l2Camera&) = delete;
+
+  FrameStatus acquire(MonoNs deadline, Frame* frame) override;
+  void release(const Frame& frame) override;
+  bool pending() override;
+  int width() const override { return options_.width; }
+  int height() const override { return options_.height; }
+  FrameSourceCounters counters() const override { return counters_; }
+  const char* lastError() const override { return error_; }
+  const V4l2Counters& v4l2Counters() const { return v4l2_; }
+
+ private:
+  enum class State : std::uint8_t { kClosed, kStreaming, kBackoff };
+  struct Mapping {
+    void* addr = nullptr;
+    std::size_t length = 0;
+  };
+
+  V4l2Camera(const V4l2Options& options, Clock& clock, Log& log);
+  bool open(MonoNs now);  // kClosed -> kStreaming, or false with error_ set
+  void reset(MonoNs now, const char* why, int err);  // any -> kBackoff
+  void closeDevice();
+  std::string resolveDevice() const;
+  bool negotiate();
+  void fail(const char* what, int err);
+
+  V4l2Options options_;
+  Clock& clock_;
+  Log& log_;
+  State state_ = State::kClosed;
+  int fd_ = -1;
+  std::uint32_t fourcc_ = 0;
+  std::uint32_t bytesPerLine_ = 0;
+  std::uint32_t sizeImage_ = 0;
+  std::vector<Mapping> maps_;       // sized at create(): options.buffers
+  std::vector<std::uint8_t> luma_;  // YUYV -> Y conversion target, width * height
+  int out_ = -1;                    // buffer index lent to the loop
+  MonoNs backoffNs_ = 0, retryAt_ = 0, lastFrameNs_ = 0;
+  bool haveSeq_ = false;
+  std::uint32_t lastDriverSeq_ = 0, seq_ = 0;
+  FrameSourceCounters counters_;
+  V4l2Counters v4l2_;
+  char error_[160] = {};
+};
+
+}  // namespace syclop

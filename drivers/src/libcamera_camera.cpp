@@ -1,0 +1,353 @@
+// libcamera capture. States: kStreaming -(disconnect, stall)-> kBackoff -(camera back)->
+// kStreaming. Requests complete on libcamera's thread and reach the loop through a fixed
+// single-producer ring plus an eventfd; buffers are mapped once per configuration.
+#include "syclop/drivers/libcamera_camera.hpp"
+
+#include <libcamera/libcamera.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <vector>
+
+#include "fd_util.hpp"
+
+namespace syclop {
+
+namespace {
+
+constexpr int kRing = 64;  // > any buffer count: the producer can never overrun it
+
+std::string cameraList(libcamera::CameraManager& cm) {
+  std::string s;
+  for (const std::shared_ptr<libcamera::Camera>& c : cm.cameras())
+    s += (s.empty() ? "" : ", ") + c->id();
+  return s.empty() ? "none" : s;
+}
+
+struct Mapping {
+  void* addr = nullptr;
+  std::size_t length = 0;
+  const std::uint8_t* luma = nullptr;  // first plane
+};
+
+}  // namespace
+
+struct LibcameraCamera::Impl {
+  LibcameraOptions options;
+  Clock& clock;
+  Log& log;
+  std::unique_ptr<libcamera::CameraManager> manager;
+  std::shared_ptr<libcamera::Camera> camera;
+  std::string id;
+  std::unique_ptr<libcamera::CameraConfiguration> config;
+  std::unique_ptr<libcamera::FrameBufferAllocator> allocator;
+  libcamera::Stream* stream = nullptr;
+  std::vector<std::unique_ptr<libcamera::Request>> requests;
+  std::vector<Mapping> maps;
+  unsigned stride = 0;
+  UniqueFd wake;  // eventfd: libcamera thread -> loop
+  std::array<int, kRing> ring{};
+  std::atomic<unsigned> head{0}, tail{0};  // head: producer (libcamera), tail: consumer (loop)
+  std::atomic<bool> disconnected{false};
+  bool streaming = false;
+  int out = -1;
+  MonoNs lastFrameNs = 0, backoffNs = 0, retryAt = 0;
+  bool haveSeq = false;
+  unsigned lastSeq = 0;
+  std::uint32_t seq = 0;
+  FrameSourceCounters counters;
+  char error[200] = {};
+
+  Impl(const LibcameraOptions& o, Clock& c, Log& l) : options(o), clock(c), log(l) {}
+
+  void fail(const char* what, int err) {
+    char msg[140];
+    formatError(msg, sizeof msg, what, err);
+    std::snprintf(error, sizeof error, "camera %s: %s", id.c_str(), msg);
+    ++counters.errors;
+  }
+
+  // libcamera's thread: hand the request over, never touch the loop's state.
+  void onRequestCompleted(libcamera::Request* request) {
+    if (request->status() == libcamera::Request::RequestCancelled) return;
+    const unsigned h = head.load(std::memory_order_relaxed);
+    ring[h % kRing] = int(request->cookie());
+    head.store(h + 1, std::memory_order_release);
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t w = ::write(wake.get(), &one, sizeof one);
+  }
+  void onDisconnected() {
+    disconnected.store(true, std::memory_order_release);
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t w = ::write(wake.get(), &one, sizeof one);
+  }
+
+  libcamera::PixelFormat wantedFormat(const libcamera::StreamFormats& formats) const {
+    using namespace libcamera;
+    const std::vector<PixelFormat> offered = formats.pixelformats();
+    auto has = [&](const PixelFormat& f) {
+      return std::find(offered.begin(), offered.end(), f) != offered.end();
+    };
+    if (options.format == "R8") return formats::R8;
+    if (options.format == "NV12") return formats::NV12;
+    if (options.format == "YUV420") return formats::YUV420;
+    for (const PixelFormat& f : {formats::R8, formats::NV12, formats::YUV420})
+      if (has(f)) return f;
+    return formats::NV12;
+  }
+
+  // Acquire, configure, allocate, map, queue, start: all or nothing, error text set on failure.
+  bool setUp(std::string* why) {
+    using namespace libcamera;
+    camera = id.empty() ? nullptr : manager->get(id);
+    if (!camera) {
+      *why = "camera '" + id + "' not found (cameras: " + cameraList(*manager) + ")";
+      return false;
+    }
+    if (camera->acquire() < 0) {
+      *why = "camera '" + id + "' is in use by another process";
+      camera.reset();
+      return false;
+    }
+    camera->disconnected.connect(this, &Impl::onDisconnected);
+    config = camera->generateConfiguration({StreamRole::Raw});
+    if (!config) config = camera->generateConfiguration({StreamRole::Viewfinder});
+    if (!config || config->empty()) {
+      *why = "camera '" + id + "' offers no stream configuration";
+      return false;
+    }
+    StreamConfiguration& sc = config->at(0);
+    sc.pixelFormat = wantedFormat(sc.formats());
+    sc.size = Size(unsigned(options.width), unsigned(options.height));
+    sc.bufferCount = unsigned(options.buffers);
+    const PixelFormat asked = sc.pixelFormat;
+    if (config->validate() == CameraConfiguration::Invalid || sc.pixelFormat != asked ||
+        sc.size != Size(unsigned(options.width), unsigned(options.height))) {
+      *why = "camera '" + id + "' cannot give " + asked.toString() + " " +
+             std::to_string(options.width) + "x" + std::to_string(options.height) + " (offers " +
+             sc.toString() + ")";
+      return false;
+    }
+    if (camera->configure(config.get()) < 0) {
+      *why = "camera '" + id + "': configure failed";
+      return false;
+    }
+    stream = sc.stream();
+    stride = sc.stride;
+    allocator = std::make_unique<FrameBufferAllocator>(camera);
+    if (allocator->allocate(stream) < 0) {
+      *why = "camera '" + id + "': buffer allocation failed";
+      return false;
+    }
+    const std::vector<std::unique_ptr<FrameBuffer>>& buffers = allocator->buffers(stream);
+    maps.assign(buffers.size(), Mapping{});
+    requests.clear();
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+      const FrameBuffer::Plane& plane = buffers[i]->planes()[0];
+      // Map the whole dmabuf: later planes share it at offsets (NV12, YUV420).
+      std::size_t length = 0;
+      for (const FrameBuffer::Plane& p : buffers[i]->planes())
+        if (p.fd.get() == plane.fd.get())
+          length = std::max<std::size_t>(length, p.offset + p.length);
+      void* addr = ::mmap(nullptr, length, PROT_READ, MAP_SHARED, plane.fd.get(), 0);
+      if (addr == MAP_FAILED) {
+        *why = "camera '" + id + "': mmap of buffer " + std::to_string(i) + " failed";
+        return false;
+      }
+      maps[i] = {addr, length, static_cast<const std::uint8_t*>(addr) + plane.offset};
+      std::unique_ptr<Request> r = camera->createRequest(i);
+      if (!r || r->addBuffer(stream, buffers[i].get()) < 0) {
+        *why = "camera '" + id + "': cannot create request " + std::to_string(i);
+        return false;
+      }
+      requests.push_back(std::move(r));
+    }
+    camera->requestCompleted.connect(this, &Impl::onRequestCompleted);
+    if (camera->start() < 0) {
+      *why = "camera '" + id + "': start failed";
+      return false;
+    }
+    for (std::unique_ptr<Request>& r : requests)
+      if (camera->queueRequest(r.get()) < 0) {
+        *why = "camera '" + id + "': queueRequest failed";
+        return false;
+      }
+    streaming = true;
+    disconnected = false;
+    haveSeq = false;
+    lastFrameNs = clock.now();
+    backoffNs = options.backoffMinNs;
+    return true;
+  }
+
+  void tearDown() {
+    if (camera) {
+      if (streaming) camera->stop();  // cancels what is queued; the handler ignores those
+      camera->requestCompleted.disconnect(this);
+      camera->disconnected.disconnect(this);
+    }
+    streaming = false;
+    for (Mapping& m : maps)
+      if (m.addr != nullptr) ::munmap(m.addr, m.length);
+    maps.clear();
+    requests.clear();
+    allocator.reset();
+    config.reset();
+    if (camera) camera->release();
+    camera.reset();
+    head = 0;
+    tail = 0;
+    out = -1;
+  }
+
+  void reset(MonoNs now, const char* why) {
+    fail(why, 0);
+    log.printf(LogLevel::kWarning, "%s; reopening in %lld ms", error,
+               static_cast<long long>(backoffNs / kNsPerMs));
+    tearDown();
+    ++counters.resets;
+    retryAt = now + backoffNs;
+    backoffNs = std::min(backoffNs * 2, options.backoffMaxNs);
+  }
+
+  void requeue(int index) {
+    libcamera::Request* r = requests[std::size_t(index)].get();
+    r->reuse(libcamera::Request::ReuseBuffers);
+    if (camera->queueRequest(r) < 0) reset(clock.now(), "queueRequest failed");
+  }
+};
+
+Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const LibcameraOptions& options,
+                                                                 Clock& clock, Log& log) {
+  if (options.width < 16 || options.height < 16) return Error{"camera: frame size out of range"};
+  if (options.buffers < 2 || options.buffers > 32) return Error{"camera.buffers: must be 2 .. 32"};
+  auto impl = std::make_unique<Impl>(options, clock, log);
+  impl->backoffNs = options.backoffMinNs;
+  impl->wake = UniqueFd(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!impl->wake.valid()) return Error{"camera: eventfd failed"};
+  impl->manager = std::make_unique<libcamera::CameraManager>();
+  if (impl->manager->start() < 0) return Error{"camera: libcamera CameraManager failed to start"};
+  if (options.cameraId.empty()) {
+    const std::vector<std::shared_ptr<libcamera::Camera>> cams = impl->manager->cameras();
+    if (cams.empty()) return Error{"camera.id: libcamera finds no camera on this system"};
+    impl->id = cams.front()->id();
+  } else {
+    impl->id = options.cameraId;
+  }
+  std::string why;
+  if (!impl->setUp(&why)) {
+    impl->tearDown();
+    return Error{why};
+  }
+  log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers", impl->id.c_str(),
+             impl->config->at(0).toString().c_str(), impl->requests.size());
+  return std::unique_ptr<LibcameraCamera>(new LibcameraCamera(std::move(impl)));
+}
+
+LibcameraCamera::LibcameraCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+LibcameraCamera::~LibcameraCamera() {
+  impl_->tearDown();
+  impl_->manager->stop();
+}
+
+FrameStatus LibcameraCamera::acquire(MonoNs deadline, Frame* frame) {
+  Impl& s = *impl_;
+  for (;;) {
+    const MonoNs now = s.clock.now();
+    if (!s.streaming) {
+      if (now < s.retryAt) return FrameStatus::kLost;
+      std::string why;  // recovery path only: allocation here is accepted (see header)
+      if (!s.setUp(&why)) {
+        s.reset(now, why.c_str());
+        return FrameStatus::kLost;
+      }
+    }
+    if (s.disconnected.load(std::memory_order_acquire)) {
+      s.reset(now, "disconnected");
+      return FrameStatus::kLost;
+    }
+    if (s.out >= 0) release(Frame{{}, 0, 0, s.out});
+
+    const unsigned tail = s.tail.load(std::memory_order_relaxed);
+    if (tail == s.head.load(std::memory_order_acquire)) {
+      const MonoNs stallAt = s.lastFrameNs + s.options.stallTimeoutNs;
+      if (now >= stallAt) {
+        s.reset(now, "no frame within the stall timeout");
+        return FrameStatus::kLost;
+      }
+      if (now >= deadline) return FrameStatus::kTimeout;
+      pollfd p{s.wake.get(), POLLIN, 0};
+      const int r = ::poll(&p, 1, pollTimeoutMs(now, std::min(deadline, stallAt)));
+      if (r < 0 && errno == EINTR) continue;  // a signal is not a missing frame
+      std::uint64_t n = 0;
+      [[maybe_unused]] const ssize_t rd = ::read(s.wake.get(), &n, sizeof n);
+      continue;
+    }
+    const int index = s.ring[tail % kRing];
+    s.tail.store(tail + 1, std::memory_order_release);
+    libcamera::FrameBuffer* fb = s.requests[std::size_t(index)]->buffers().begin()->second;
+    const libcamera::FrameMetadata& md = fb->metadata();
+    s.lastFrameNs = now;
+    std::uint32_t step = 1;
+    if (s.haveSeq) {
+      step = md.sequence - s.lastSeq;
+      if (step == 0 || step > (1u << 20)) step = 1;
+      s.counters.gaps += step - 1;
+    }
+    if (s.haveSeq || s.counters.frames + s.counters.corrupt > 0) s.seq += step;
+    s.haveSeq = true;
+    s.lastSeq = md.sequence;
+    frame->seq = s.seq;
+    // libcamera stamps with the V4L2 buffer time: CLOCK_MONOTONIC (equal to BOOTTIME on a board
+    // that never suspends).
+    frame->captureNs = MonoNs(md.timestamp);
+    frame->slot = index;
+    if (md.status != libcamera::FrameMetadata::FrameSuccess) {
+      ++s.counters.corrupt;
+      s.fail("frame completed with an error", 0);
+      s.requeue(index);
+      return FrameStatus::kCorrupt;
+    }
+    frame->image = {s.maps[std::size_t(index)].luma, s.options.width, s.options.height,
+                    int(s.stride)};
+    s.out = index;
+    ++s.counters.frames;
+    return FrameStatus::kFrame;
+  }
+}
+
+void LibcameraCamera::release(const Frame& frame) {
+  Impl& s = *impl_;
+  if (s.out < 0 || frame.slot != s.out || !s.streaming) return;
+  s.out = -1;
+  s.requeue(frame.slot);
+}
+
+bool LibcameraCamera::pending() {
+  const Impl& s = *impl_;
+  return s.streaming &&
+         s.tail.load(std::memory_order_relaxed) != s.head.load(std::memory_order_acquire);
+}
+
+int LibcameraCamera::width() const {
+  return impl_->options.width;
+}
+int LibcameraCamera::height() const {
+  return impl_->options.height;
+}
+FrameSourceCounters LibcameraCamera::counters() const {
+  return impl_->counters;
+}
+const char* LibcameraCamera::lastError() const {
+  return impl_->error;
+}
+
+}  // namespace syclop

@@ -1,0 +1,41 @@
+// A pose sink writing the can-utils log format, "(sec.usec) can0 ID#DATA" per frame, to a file:
+// the host's bus. canplayer replays the log onto a real bus; cantools and the tests decode it.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "syclop/hal/pose_sink.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+class CandumpSink final : public PoseSink {
+ public:
+  // Creates (truncates) `path`; `interface` names the bus in every line ("can0").
+  static Result<std::unique_ptr<CandumpSink>> create(const std::string& path,
+                                                     const std::string& interface);
+  // Writes to an open descriptor, which the sink then owns and closes.
+  static Result<std::unique_ptr<CandumpSink>> fromFd(int fd, const std::string& interface);
+  ~CandumpSink() override;
+  CandumpSink(const CandumpSink&) = delete;
+  CandumpSink& operator=(const CandumpSink&) = delete;
+
+  // Stamps each frame with the wall clock (as candump does); a failed write drops the frame.
+  SendResult send(std::span<const CanFrame> frames) override;
+  void poll(MonoNs) override {}
+  BusState state() const override { return BusState::kActive; }
+  bool takeRecovered() override { return false; }
+  PoseSinkCounters counters() const override { return counters_; }
+  const char* lastError() const override { return lastError_; }
+
+ private:
+  CandumpSink(int fd, const std::string& interface) : fd_(fd), interface_(interface) {}
+
+  int fd_;
+  std::string interface_;
+  PoseSinkCounters counters_;
+  const char* lastError_ = "";
+};
+
+}  // namespace syclop

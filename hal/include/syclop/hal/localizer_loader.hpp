@@ -1,0 +1,59 @@
+// Loading a localization engine from files (sensor, the map's landmarks, the image base) with
+// one error line each, and its adapter to the firmware's FrameLocalizer interface.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "syclop/algo/localizer.hpp"
+#include "syclop/hal/base_file.hpp"
+#include "syclop/hal/frame_localizer.hpp"
+#include "syclop/hal/result.hpp"
+
+namespace syclop {
+
+struct LoadedLocalizer {
+  SensorParams<double> sensor;
+  std::vector<Landmark> landmarks;
+  std::optional<MappedBase> mapped;  // the base file, or
+  std::vector<BaseEntry16> built;    // a base built in memory
+  std::unique_ptr<Localizer> localizer;
+};
+
+// Builds every entry of a base on `threads` threads; with `progress`, shows a percentage on
+// stderr while it runs.
+std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
+                                           const std::vector<Landmark>& landmarks,
+                                           const BaseGrid& grid, int threads, bool progress);
+
+// Loads the map's landmarks and the base for `sensor`; an empty `basePath` builds the default
+// base in memory instead.
+Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double>& sensor,
+                                                       const std::string& mapDir,
+                                                       const std::string& basePath,
+                                                       const LocalizerConfig& config = {});
+Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const std::string& sensorPath,
+                                                       const std::string& mapDir,
+                                                       const std::string& basePath,
+                                                       const LocalizerConfig& config = {});
+
+// The firmware's view of the engine. localize() allocates nothing.
+class AlgoFrameLocalizer final : public FrameLocalizer {
+ public:
+  explicit AlgoFrameLocalizer(std::unique_ptr<LoadedLocalizer> engine)
+      : engine_(std::move(engine)) {}
+  FrameLocalization localize(const ImageView& frame, const PoseHint* prior) override;
+  bool fallsBackItself() const override { return true; }  // Localizer::locate does
+  int width() const override { return engine_->sensor.width; }
+  int height() const override { return engine_->sensor.height; }
+
+ private:
+  std::unique_ptr<LoadedLocalizer> engine_;
+};
+
+// The CAN reason for a localizer status.
+can::Reason canReason(LocalizeStatus s);
+
+}  // namespace syclop

@@ -1,0 +1,292 @@
+// Map folder loading: a line-numbered check of the OBJ and MTL text, tinyobjloader for the
+// geometry, and the landmarks CSV.
+#include "syclop/hal/map_file.hpp"
+
+#include <tiny_obj_loader.h>
+
+#include <charconv>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "syclop/hal/text_parse.hpp"
+
+namespace syclop {
+
+namespace {
+
+Result<std::string> readText(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open " + what};
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return Error{path + ": read error"};
+  return text.str();
+}
+
+std::string dirOf(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+}
+
+// The whitespace-separated tokens of a line, comments (#...) dropped.
+std::vector<std::string_view> tokens(std::string_view line) {
+  const size_t hash = line.find('#');
+  if (hash != std::string_view::npos) line = line.substr(0, hash);
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    size_t j = i;
+    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
+    if (j > i) out.push_back(line.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+std::string joined(const std::vector<std::string_view>& t) {
+  std::string s;
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (i > 0) s += ' ';
+    s += t[i];
+  }
+  return s;
+}
+
+// Calls f(lineNumber, tokens) for every non-empty line.
+template <typename F>
+std::optional<Error> forEachLine(const std::string& text, F&& f) {
+  std::istringstream in(text);
+  int n = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++n;
+    const std::vector<std::string_view> t = tokens(line);
+    if (t.empty()) continue;
+    if (std::optional<Error> e = f(n, t)) return e;
+  }
+  return std::nullopt;
+}
+
+std::optional<long> parseInt(std::string_view s) {
+  long v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+
+struct MtlInfo {
+  std::map<std::string, float> albedo;
+};
+
+Result<MtlInfo> scanMtl(const std::string& path) {
+  auto text = readText(path, "material file");
+  if (!text) return text.error();
+  MtlInfo info;
+  std::map<std::string, int> defined;  // name -> line
+  std::string current;
+  int currentLine = 0;
+  bool currentHasKd = true;
+  const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
+  std::optional<Error> e = forEachLine(*text, [&](int line, const auto& t) -> std::optional<Error> {
+    if (t[0] == "newmtl") {
+      if (!currentHasKd) return Error{where(currentLine) + "material '" + current + "' has no Kd"};
+      if (t.size() != 2) return Error{where(line) + "expected 'newmtl NAME'"};
+      current = std::string(t[1]);
+      if (defined.count(current))
+        return Error{where(line) + "material '" + current + "' defined twice (first on line " +
+                     std::to_string(defined[current]) + ")"};
+      defined[current] = line;
+      currentLine = line, currentHasKd = false;
+    } else if (t[0] == "Kd") {
+      if (current.empty()) return Error{where(line) + "Kd before any newmtl"};
+      double kd[3];
+      bool good = t.size() == 4;
+      for (size_t k = 0; good && k < 3; ++k) {
+        const std::optional<double> v = parseFinite(t[k + 1]);
+        good = v && *v >= 0 && *v <= 1;
+        if (good) kd[k] = *v;
+      }
+      if (!good)
+        return Error{where(line) + "Kd of material '" + current +
+                     "' must be three numbers in 0..1, got '" + joined(t) + "'"};
+      info.albedo[current] = float((kd[0] + kd[1] + kd[2]) / 3);
+      currentHasKd = true;
+    }
+    return std::nullopt;
+  });
+  if (e) return *e;
+  if (!currentHasKd) return Error{where(currentLine) + "material '" + current + "' has no Kd"};
+  if (info.albedo.empty()) return Error{path + ": no materials"};
+  return info;
+}
+
+struct ObjInfo {
+  std::string mtllib;
+  int mtllibLine = 0;
+  std::vector<std::pair<std::string, int>> usemtl;  // name, line
+  size_t faces = 0;
+};
+
+// Everything tinyobjloader would accept silently or report without a line number.
+Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
+  ObjInfo info;
+  long nv = 0, nvt = 0, nvn = 0;
+  bool haveMaterial = false;
+  const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
+  std::optional<Error> e = forEachLine(text, [&](int line, const auto& t) -> std::optional<Error> {
+    if (t[0] == "v") {
+      bool good = t.size() == 4 || t.size() == 5 || t.size() == 7;
+      for (size_t k = 1; good && k < t.size(); ++k) good = parseFinite(t[k]).has_value();
+      if (!good)
+        return Error{where(line) + "vertex must be three finite coordinates, got '" + joined(t) +
+                     "'"};
+      ++nv;
+    } else if (t[0] == "vt") {
+      ++nvt;
+    } else if (t[0] == "vn") {
+      ++nvn;
+    } else if (t[0] == "f") {
+      if (!haveMaterial) return Error{where(line) + "face before any 'usemtl'"};
+      if (t.size() < 4) return Error{where(line) + "face needs at least 3 vertices"};
+      for (size_t k = 1; k < t.size(); ++k) {
+        // v, v/vt, v//vn or v/vt/vn; each index 1..count so far, or negative from the end.
+        const long counts[3] = {nv, nvt, nvn};
+        std::string_view rest = t[k];
+        for (int part = 0; part < 3 && !rest.empty(); ++part) {
+          const size_t slash = rest.find('/');
+          const std::string_view field = rest.substr(0, slash);
+          rest = slash == std::string_view::npos ? std::string_view() : rest.substr(slash + 1);
+          if (field.empty() && part > 0) continue;
+          const std::optional<long> idx = parseInt(field);
+          if (!idx || *idx == 0 || *idx > counts[part] || *idx < -counts[part])
+            return Error{where(line) + "face index '" + std::string(t[k]) + "' out of range (" +
+                         std::to_string(nv) + " vertices so far)"};
+        }
+      }
+      ++info.faces;
+    } else if (t[0] == "usemtl") {
+      if (t.size() != 2) return Error{where(line) + "expected 'usemtl NAME'"};
+      info.usemtl.emplace_back(std::string(t[1]), line);
+      haveMaterial = true;
+    } else if (t[0] == "mtllib") {
+      if (t.size() != 2) return Error{where(line) + "expected 'mtllib FILE' (one file)"};
+      if (!info.mtllib.empty()) return Error{where(line) + "second 'mtllib'"};
+      info.mtllib = std::string(t[1]);
+      info.mtllibLine = line;
+    }
+    return std::nullopt;
+  });
+  if (e) return *e;
+  if (info.mtllib.empty()) return Error{path + ": no 'mtllib' line"};
+  if (info.faces == 0) return Error{path + ": no faces"};
+  return info;
+}
+
+}  // namespace
+
+Result<Scene> loadSceneObj(const std::string& objPath) {
+  auto text = readText(objPath, "scene file");
+  if (!text) return text.error();
+  auto obj = scanObj(*text, objPath);
+  if (!obj) return obj.error();
+  const std::string mtlPath = dirOf(objPath) + obj->mtllib;
+  auto mtl = scanMtl(mtlPath);
+  if (!mtl) return mtl.error();
+  for (const auto& [name, line] : obj->usemtl)
+    if (!mtl->albedo.count(name))
+      return Error{objPath + ":" + std::to_string(line) + ": unknown material '" + name +
+                   "' (not in " + obj->mtllib + ")"};
+
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> materials;
+  std::string warn, err;
+  std::istringstream objStream(*text);
+  tinyobj::MaterialFileReader mtlReader(dirOf(objPath));
+  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &objStream, &mtlReader, true))
+    return Error{objPath + ": " + err.substr(0, err.find('\n'))};
+
+  Scene scene;
+  std::vector<std::uint32_t> materialIndex(materials.size());
+  for (size_t m = 0; m < materials.size(); ++m) {
+    materialIndex[m] = std::uint32_t(scene.materials.size());
+    scene.materials.push_back({materials[m].name, mtl->albedo.at(materials[m].name)});
+  }
+  scene.vertices.reserve(attrib.vertices.size() / 3);
+  for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3)
+    scene.vertices.emplace_back(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]);
+  for (const tinyobj::shape_t& s : shapes) {
+    const tinyobj::mesh_t& mesh = s.mesh;
+    size_t base = 0;
+    for (size_t f = 0; f < mesh.num_face_vertices.size(); ++f) {
+      const size_t nfv = mesh.num_face_vertices[f];
+      const int mid = mesh.material_ids[f];
+      if (nfv == 3 && mid >= 0 && size_t(mid) < materials.size()) {
+        SceneTriangle tri;
+        for (int k = 0; k < 3; ++k) tri.v[k] = std::uint32_t(mesh.indices[base + k].vertex_index);
+        tri.material = materialIndex[size_t(mid)];
+        scene.triangles.push_back(tri);
+      }
+      base += nfv;
+    }
+  }
+  if (scene.triangles.empty()) return Error{objPath + ": no faces"};
+  return scene;
+}
+
+Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std::string& name) {
+  std::vector<Landmark> out;
+  std::map<int, int> seen;  // id -> line
+  std::istringstream in(text);
+  int n = 0;
+  bool header = false;
+  for (std::string line; std::getline(in, line);) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!header) {
+      if (line != "id,x,y,z")
+        return Error{name + ":" + std::to_string(n) + ": header must be 'id,x,y,z'"};
+      header = true;
+      continue;
+    }
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    const std::string where = name + ":" + std::to_string(n) + ": ";
+    const size_t comma = line.find(',');
+    std::string idText = line.substr(0, comma);
+    while (!idText.empty() && (idText.back() == ' ' || idText.back() == '\t')) idText.pop_back();
+    while (!idText.empty() && (idText.front() == ' ' || idText.front() == '\t')) idText.erase(0, 1);
+    const std::optional<long> id = parseInt(idText);
+    if (comma == std::string::npos || !id || *id < 0 || *id > 1000000)
+      return Error{where + "landmark id '" + idText + "' must be an integer 0..1000000"};
+    double xyz[3];
+    std::string reason;
+    if (!parseNumberList(std::string_view(line).substr(comma + 1), ',', xyz, &reason))
+      return Error{where + "landmark " + idText + ": " + reason + " (expected id,x,y,z in mm)"};
+    if (const auto it = seen.find(int(*id)); it != seen.end())
+      return Error{where + "duplicate landmark id " + idText + " (first on line " +
+                   std::to_string(it->second) + ")"};
+    seen[int(*id)] = n;
+    out.push_back({int(*id), Vec3<double>(xyz[0], xyz[1], xyz[2])});
+  }
+  if (!header) return Error{name + ": empty file (expected the header 'id,x,y,z')"};
+  if (out.empty()) return Error{name + ": no landmarks"};
+  return out;
+}
+
+Result<std::vector<Landmark>> loadLandmarks(const std::string& path) {
+  auto text = readText(path, "landmarks file");
+  if (!text) return text.error();
+  return parseLandmarks(*text, path);
+}
+
+Result<Map> loadMap(const std::string& dir) {
+  const std::string base = dir.empty() || dir.back() == '/' ? dir : dir + "/";
+  auto scene = loadSceneObj(base + "scene.obj");
+  if (!scene) return scene.error();
+  auto landmarks = loadLandmarks(base + "landmarks.csv");
+  if (!landmarks) return landmarks.error();
+  return Map{std::move(*scene), std::move(*landmarks)};
+}
+
+}  // namespace syclop

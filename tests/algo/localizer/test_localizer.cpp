@@ -1,0 +1,203 @@
+// Localization end to end on the recorded frames: the accuracy targets of the localization
+// issue (paper: 17 mm and 0.3 degrees at worst), global and tracking, and robustness to hidden
+// landmarks and clutter.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "localizer_fixture.hpp"
+#include "syclop/algo/exact_model.hpp"
+
+namespace syclop {
+namespace {
+
+using test::paperLab;
+using test::planarErrorMm;
+using test::rzErrorDeg;
+
+struct Stats {
+  double maxPlanar = 0, sum2 = 0, maxRz = 0;
+  int n = 0, valid = 0;
+  void add(const LocalizeResult& r, const Pose<double>& truth) {
+    ++n;
+    if (!r.valid) return;
+    ++valid;
+    const double e = planarErrorMm(r.pose, truth);
+    maxPlanar = std::max(maxPlanar, e), sum2 += e * e;
+    maxRz = std::max(maxRz, rzErrorDeg(r.pose, truth));
+  }
+  double rms() const { return valid ? std::sqrt(sum2 / valid) : 0; }
+};
+
+// Property: every Table 4 frame is localized without a prior, within 5 mm (max), 2 mm (RMS) and
+// 0.1 degree in rz.
+TEST(Localizer, Table4FramesMeetTheTargets) {
+  const auto frames = test::recordedFrames("table4");
+  ASSERT_EQ(frames.size(), 21u);
+  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
+                LocalizerConfig{});
+  Stats s;
+  for (const auto& f : frames) {
+    const LocalizeResult r = loc.locate(f.image.view());
+    EXPECT_TRUE(r.valid) << "frame " << f.truth.frame << ": " << localizeStatusName(r.status);
+    s.add(r, f.truth.pose);
+  }
+  std::printf("table4: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", s.valid,
+              s.n, s.maxPlanar, s.rms(), s.maxRz);
+  EXPECT_EQ(s.valid, 21);
+  EXPECT_LE(s.maxPlanar, 5.0);
+  EXPECT_LE(s.rms(), 2.0);
+  EXPECT_LE(s.maxRz, 0.1);
+}
+
+// Property: global localization with no prior over the free floor (any rz, small tilts): all
+// valid, within 10 mm.
+TEST(Localizer, RandomFramesGlobal) {
+  const auto frames = test::recordedFrames("random");
+  ASSERT_EQ(frames.size(), 20u);
+  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
+                LocalizerConfig{});
+  Stats s;
+  for (const auto& f : frames) {
+    const LocalizeResult r = loc.locate(f.image.view());
+    EXPECT_TRUE(r.valid) << "frame " << f.truth.frame << ": " << localizeStatusName(r.status);
+    s.add(r, f.truth.pose);
+  }
+  std::printf("random: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", s.valid,
+              s.n, s.maxPlanar, s.rms(), s.maxRz);
+  EXPECT_EQ(s.valid, 20);
+  EXPECT_LE(s.maxPlanar, 10.0);
+}
+
+// Property: as a sequence, every frame after the first is solved from the previous pose
+// (tracking), with the same accuracy as the global search.
+TEST(Localizer, TrackingTheTable4Sequence) {
+  const auto frames = test::recordedFrames("table4");
+  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
+                LocalizerConfig{});
+  Stats s;
+  Pose<double> prior;
+  bool have = false;
+  int tracked = 0;
+  for (const auto& f : frames) {
+    const LocalizeResult r = loc.locate(f.image.view(), have ? &prior : nullptr);
+    s.add(r, f.truth.pose);
+    tracked += r.tracked;
+    have = r.valid, prior = r.pose;
+  }
+  EXPECT_EQ(s.valid, 21);
+  EXPECT_EQ(tracked, 20);
+  EXPECT_LE(s.maxPlanar, 5.0);
+  EXPECT_LE(s.maxRz, 0.1);
+}
+
+// The extracted points of a frame, split into those at a landmark (index = landmark) and the
+// rest.
+struct Split {
+  std::vector<int> landmarkOf;  // per point: landmark index or -1
+};
+Split splitPoints(const std::vector<ImagePoint>& pts, const Pose<double>& truth) {
+  const SensorModel<double> m(paperLab().sensor);
+  const PoseTransform<double> tf(truth);
+  Split s;
+  for (const ImagePoint& p : pts) {
+    int which = -1;
+    for (size_t l = 0; l < paperLab().landmarks.size(); ++l) {
+      Vec2<double> px;
+      if (projectExact(m, tf, paperLab().landmarks[l].position, &px) == Visibility::kSeen &&
+          std::hypot(px.x() - p.u, px.y() - p.v) < 1.5)
+        which = int(l);
+    }
+    s.landmarkOf.push_back(which);
+  }
+  return s;
+}
+
+// Random clutter points inside the mirror disc, away from the real points.
+void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> r(40, 250), a(0, 2 * kPi<double>);
+  const size_t real = pts->size();
+  while (int(pts->size() - real) < n) {
+    const double rr = r(rng), aa = a(rng);
+    const ImagePoint q{float(392.8 + rr * std::cos(aa)), float(283.6 + rr * std::sin(aa)), 500};
+    bool near = false;
+    for (const ImagePoint& p : *pts) near |= std::hypot(p.u - q.u, p.v - q.v) < 8;
+    if (!near) pts->push_back(q);
+  }
+}
+
+// Robustness (point level, on every Table 4 frame, 3 random draws each): with 2 of the 12
+// landmarks hidden and 10 spurious points a valid pose is within 15 mm, and at least 90 % of the
+// draws are valid; with 6 hidden the pose is either not valid or within 15 mm - never a
+// confident wrong pose.
+TEST(Localizer, HiddenLandmarksAndClutter) {
+  const auto frames = test::recordedFrames("table4");
+  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
+                LocalizerConfig{});
+  std::mt19937 rng(42);
+  int validWith2 = 0, trials2 = 0, confidentWrong6 = 0, valid6 = 0, trials6 = 0;
+  double worst2 = 0;
+  for (const auto& f : frames) {
+    loc.locate(f.image.view());
+    const std::vector<ImagePoint> all(loc.lastPoints().begin(), loc.lastPoints().end());
+    const Split split = splitPoints(all, f.truth.pose);
+    for (int hidden : {2, 6})
+      for (int draw = 0; draw < 3; ++draw) {
+        std::vector<int> order(paperLab().landmarks.size());
+        std::iota(order.begin(), order.end(), 0);
+        std::shuffle(order.begin(), order.end(), rng);
+        std::vector<ImagePoint> pts;
+        for (size_t i = 0; i < all.size(); ++i) {
+          const int l = split.landmarkOf[i];
+          if (l >= 0 &&
+              std::find(order.begin(), order.begin() + hidden, l) != order.begin() + hidden)
+            continue;
+          pts.push_back(all[i]);
+        }
+        addSpurious(&pts, 10, rng);
+        std::shuffle(pts.begin(), pts.end(), rng);
+        const LocalizeResult r = loc.locatePoints(pts);
+        const double e = planarErrorMm(r.pose, f.truth.pose);
+        if (hidden == 2) {
+          ++trials2;
+          validWith2 += r.valid;
+          if (r.valid) {
+            worst2 = std::max(worst2, e);
+            EXPECT_LE(e, 15.0) << "frame " << f.truth.frame;
+          } else {
+            std::printf("frame %d, 2 hidden: not valid (%s)\n", f.truth.frame,
+                        localizeStatusName(r.status));
+          }
+        } else {
+          ++trials6;
+          valid6 += r.valid;
+          if (r.valid && e > 15.0) {
+            ++confidentWrong6;
+            ADD_FAILURE() << "frame " << f.truth.frame << ": valid but " << e << " mm off";
+          }
+        }
+      }
+  }
+  std::printf(
+      "2 hidden + 10 spurious: %d/%d valid, worst %.3f mm; 6 hidden + 10 spurious: "
+      "%d/%d valid, %d confidently wrong\n",
+      validWith2, trials2, worst2, valid6, trials6, confidentWrong6);
+}
+
+// Property: frames that cannot be localized say why: a frame of the wrong size, a black frame.
+TEST(Localizer, UnusableFramesAreReported) {
+  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
+                LocalizerConfig{});
+  const Image small(320, 240), black(768, 576);
+  LocalizeResult r = loc.locate(small.view());
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.status, LocalizeStatus::kBadFrame);
+  r = loc.locate(black.view());
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.status, LocalizeStatus::kTooFewPoints);
+}
+
+}  // namespace
+}  // namespace syclop

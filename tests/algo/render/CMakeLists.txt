@@ -1,0 +1,4 @@
+# The simulator's algo parts: BVH, renderer physics and determinism, X-corner refinement.
+syclop_add_test(test_algo_render
+  SOURCES test_bvh.cpp test_renderer.cpp test_xcorner.cpp
+  LIBS syclop::algo)

@@ -1,0 +1,31 @@
+# syclopd: the loop under faults, its allocations, and the Table 4 replay. Each binary is one
+# ctest test named as the issue names them.
+add_library(syclopd_test_fakes STATIC loop_fakes.cpp)
+target_link_libraries(syclopd_test_fakes PUBLIC syclop::syclopd_core GTest::gtest)
+
+function(syclopd_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE SYCLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "unit;syclopd" TIMEOUT 120)
+endfunction()
+
+syclopd_test(syclopd_faults SOURCES test_faults.cpp LIBS syclopd_test_fakes)
+# Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test
+# is listed but not built or run (the release build runs it).
+if(NOT SYCLOP_SANITIZE)
+  syclopd_test(syclopd_no_alloc SOURCES test_no_alloc.cpp LIBS syclopd_test_fakes)
+else()
+  add_test(NAME syclopd_no_alloc COMMAND ${CMAKE_COMMAND} -E false)
+  set_tests_properties(syclopd_no_alloc PROPERTIES DISABLED TRUE LABELS "unit;syclopd")
+endif()
+
+syclopd_test(syclopd_replay SOURCES test_replay.cpp ../../hal/can/dbc_reader.cpp LIBS syclop::hal)
+target_compile_definitions(syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>")
+add_dependencies(syclopd_replay syclopd)
+set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")
+
+# The histogram and the shipped configuration files (a GoogleTest binary like the others).
+syclop_add_test(test_syclopd_parts SOURCES test_syclopd_parts.cpp LIBS syclop::syclopd_core)

@@ -1,0 +1,217 @@
+// syclopd_no_alloc: after start-up the loop allocates nothing. This binary replaces the global
+// allocation functions (operator new/delete and malloc/calloc/realloc, which glibc's own code
+// uses) with counting ones, builds the loop from host parts (replay source over frames in
+// memory, fake localizer, candump sink on a pre-opened descriptor), and counts allocations
+// over 1,000 iterations in each mode, faults and latency reports included.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "loop_fakes.hpp"
+#include "pose_loop.hpp"
+#include "syclop/hal/candump_sink.hpp"
+#include "syclop/hal/replay_frame_source.hpp"
+#include "syclop/hal/timer_trigger.hpp"
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+
+std::atomic<bool> gCounting{false};
+std::atomic<long> gAllocations{0};
+
+void count() {
+  if (gCounting.load(std::memory_order_relaxed))
+    gAllocations.fetch_add(1, std::memory_order_relaxed);
+}
+
+void* allocate(std::size_t size) {
+  count();
+  if (void* p = __libc_malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* allocateAligned(std::size_t size, std::align_val_t align) {
+  count();
+  if (void* p = __libc_memalign(static_cast<std::size_t>(align), size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) {
+  count();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  count();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  count();
+  return __libc_realloc(p, size);
+}
+void free(void* p) {
+  __libc_free(p);
+}
+}
+
+void* operator new(std::size_t size) {
+  return allocate(size);
+}
+void* operator new[](std::size_t size) {
+  return allocate(size);
+}
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  count();
+  return __libc_malloc(size == 0 ? 1 : size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  count();
+  return __libc_malloc(size == 0 ? 1 : size);
+}
+void* operator new(std::size_t size, std::align_val_t align) {
+  return allocateAligned(size, align);
+}
+void* operator new[](std::size_t size, std::align_val_t align) {
+  return allocateAligned(size, align);
+}
+void operator delete(void* p) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p) noexcept {
+  __libc_free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  __libc_free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  __libc_free(p);
+}
+
+namespace syclop::test {
+namespace {
+
+constexpr int kW = 160, kH = 120;
+constexpr int kIterations = 1000;
+
+// A ring of 16 frames played in a loop: good ones, a corrupt one, ids the fake localizer
+// refuses, one where tracking fails and the global search succeeds.
+std::vector<ReplayEntry> ring() {
+  std::vector<ReplayEntry> entries(16);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    entries[i].number = std::uint32_t(i);
+    entries[i].image = makeFrame(kW, kH, std::uint32_t(i));
+  }
+  entries[5].image = Image();
+  entries[5].error = "frame_0005.pgm: truncated (test)";
+  return entries;
+}
+
+struct Counted {
+  long allocations;
+  std::uint64_t groups;
+  LoopCounters counters;
+};
+
+Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
+  FakeFrameLocalizer localizer(kW, kH);
+  localizer.failures[7] = can::Reason::kNoMatch;
+  localizer.trackingFailures[9] = can::Reason::kNoMatch;
+  const int fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0");
+  EXPECT_TRUE(sink.ok());
+  NullWatchdog watchdog;
+  NullLog log;
+  LoopOptions options;
+  options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
+  PoseLoop loop({clock, source, trigger, localizer, **sink, watchdog, log}, options);
+
+  // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
+  // locale data), which are start-up too.
+  for (int i = 0; i < 20; ++i) loop.step();
+  gAllocations = 0;
+  gCounting = true;
+  for (int i = 0; i < kIterations; ++i) {
+    loop.step();
+    if (i % 100 == 0) loop.report();  // SIGUSR1
+  }
+  gCounting = false;
+  EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
+  return {gAllocations.load(), loop.counters().groups, loop.counters()};
+}
+
+// The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
+void expectAllPaths(const LoopCounters& c) {
+  EXPECT_GT(c.validGroups, 500u);
+  EXPECT_GT(c.reasons[std::size_t(can::Reason::kCorruptFrame)], 50u);
+  EXPECT_GT(c.reasons[std::size_t(can::Reason::kNoMatch)], 50u);
+  EXPECT_GT(c.fallbacks, 50u);
+}
+
+TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
+  MonotonicClock clock;
+  ReplayOptions ro;
+  ro.rateHz = 0;  // frames as fast as the loop takes them
+  ro.loop = true;
+  Result<std::unique_ptr<ReplayFrameSource>> source =
+      ReplayFrameSource::fromEntries(ring(), ro, clock);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  const Counted c = runLoop(clock, **source, nullptr);
+  EXPECT_EQ(c.allocations, 0);
+  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  expectAllPaths(c.counters);
+}
+
+TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
+  ManualClock clock(5 * kNsPerSecond);  // the same code paths, without waiting 40 s
+  ReplayOptions ro;
+  ro.rateHz = 50;
+  ro.loop = true;
+  Result<std::unique_ptr<ReplayFrameSource>> source =
+      ReplayFrameSource::fromEntries(ring(), ro, clock);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  TimerTrigger trigger(clock, 40 * kNsPerMs);
+  const Counted c = runLoop(clock, **source, &trigger);
+  EXPECT_EQ(c.allocations, 0);
+  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  expectAllPaths(c.counters);
+  EXPECT_GT(c.counters.staleFrames, 0u);
+}
+
+// The counter itself works: an allocation inside the window is seen.
+TEST(SyclopdNoAlloc, CounterSeesAllocations) {
+  gAllocations = 0;
+  gCounting = true;
+  void* volatile p = std::malloc(64);
+  std::free(p);
+  auto* q = new std::vector<int>(10);
+  delete q;
+  gCounting = false;
+  EXPECT_EQ(gAllocations.load(), 3);
+}
+
+}  // namespace
+}  // namespace syclop::test

@@ -1,0 +1,21 @@
+# Shell helpers of the board's stage scripts (sourced): result lines and files sent to the host.
+
+# step NAME COMMAND...: runs COMMAND and reports "@@RESULT NAME pass" or "... fail (exit N)".
+step() {
+  name=$1
+  shift
+  echo "@@STEP $name"
+  if "$@"; then
+    echo "@@RESULT $name pass"
+  else
+    echo "@@RESULT $name fail (exit $?)"
+    return 1
+  fi
+}
+
+# sendFile PATH NAME: copies a text file to the host over the console, one "@@FILE NAME " line
+# per line, then "@@FILE-END NAME BYTES" so the host can tell it arrived whole.
+sendFile() {
+  sed "s/^/@@FILE $2 /" "$1"
+  echo "@@FILE-END $2 $(wc -c <"$1")"
+}

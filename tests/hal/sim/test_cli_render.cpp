@@ -1,0 +1,106 @@
+// `syclop render` end to end: it writes a PNG and a PGM a person and the project's image I/O can
+// open, with the same pixels, and refuses bad input with one line on stderr and exit code 1.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "syclop/hal/image_io.hpp"
+
+namespace syclop {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliResult {
+  int exit = -1;
+  std::string err;
+};
+
+// Runs the CLI with arguments (already shell-quoted where needed), capturing stderr.
+CliResult run(const std::string& args) {
+  const std::string errFile =
+      (fs::temp_directory_path() / ("syclop_cli_" + std::to_string(::getpid()) + ".err")).string();
+  const std::string cmd = std::string(SYCLOP_CLI) + " " + args + " 2>" + errFile;
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.exit = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(errFile);
+  std::ostringstream s;
+  s << in.rdbuf();
+  r.err = s.str();
+  fs::remove(errFile);
+  return r;
+}
+
+const std::string kSensor = SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml";
+const std::string kMap = SYCLOP_SOURCE_DIR "/board/maps/paper-lab";
+const std::string kPose = "953.51,901.37,513.9,0,0,106";  // Table 4, position 1
+
+std::string tempPath(const std::string& name) {
+  return (fs::temp_directory_path() / ("syclop_cli_" + std::to_string(::getpid()) + "_" + name))
+      .string();
+}
+
+// Property: a frame of paper-lab is written as PNG and as PGM with identical pixels; the mirror
+// disc holds both black motifs and white, the housing around it is black.
+TEST(CliRender, WritesPngAndPgmOfTheSameFrame) {
+  const std::string png = tempPath("f.png"), pgm = tempPath("f.pgm");
+  const std::string common = "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose +
+                             " --supersample 2 --blur 0.7 --noise 2 --seed 1";
+  CliResult r = run(common + " -o " + png + " --threads 2");
+  ASSERT_EQ(r.exit, 0) << r.err;
+  r = run(common + " -o " + pgm + " --threads 1");
+  ASSERT_EQ(r.exit, 0) << r.err;
+  const auto a = readImage(png), b = readImage(pgm);
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_TRUE(b) << b.error().message;
+  ASSERT_EQ(a->width(), 768);
+  ASSERT_EQ(a->height(), 576);
+  EXPECT_TRUE(std::equal(a->data(), a->data() + 768 * 576, b->data()));
+  int dark = 0, light = 0;
+  for (int j = 150; j < 430; ++j)
+    for (int i = 250; i < 520; ++i) dark += a->at(i, j)<40, light += a->at(i, j)> 180;
+  EXPECT_GT(dark, 5000);
+  EXPECT_GT(light, 20000);
+  EXPECT_LT(a->at(5, 5), 10);
+  fs::remove(png), fs::remove(pgm);
+}
+
+// Property: bad input is refused before anything is written: one line naming the file or the
+// option, exit code 1 (CLI11's own usage errors exit non-zero too).
+TEST(CliRender, RefusesBadInputWithOneLine) {
+  const std::string out = tempPath("never.png");
+  const std::string base = "render --sensor " + kSensor + " --pose " + kPose + " -o " + out;
+  CliResult r = run(base + " --map /nonexistent");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: /nonexistent/scene.obj: cannot open scene file\n");
+  r = run(base + " --map " + kMap + " --supersample 0");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: --supersample: must be 1..16\n");
+  r = run(base + " --map " + kMap + " --noise -1");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: --noise: must be 0..100 grey levels\n");
+  r = run("render --sensor " + kSensor + " --map " + kMap + " --pose 1,2,3 -o " + out);
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err,
+            "syclop: --pose '1,2,3': expected 6 numbers, got 3 (expected X,Y,Z,RX,RY,RZ in mm and "
+            "degrees)\n");
+  const std::string jpg = tempPath("f.jpg");
+  r = run("render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose +
+          " --supersample 1 -o " + jpg);
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err,
+            "syclop: " + jpg + ": unknown image format (the name must end in .pgm or .png)\n");
+  EXPECT_NE(run(base + " --map " + kMap + " --exact --virtual").exit, 0);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(jpg));
+}
+
+}  // namespace
+}  // namespace syclop
