@@ -12,7 +12,8 @@ set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
 set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig")
 
-# ctest (and gtest_discover_tests, at build time) run arm64 test programs through this. The
-# cross compiler's own C and C++ runtimes (/usr/aarch64-linux-gnu/lib) are taken first; everything
-# else falls back to the multiarch folders.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static -L /usr/aarch64-linux-gnu)
+# ctest (and gtest_discover_tests, at build time) run arm64 programs through this, with the
+# arm64 loader and libraries of Debian multiarch (/lib/aarch64-linux-gnu), as on the board. Not
+# with `-L /usr/aarch64-linux-gnu` (the cross compiler's own glibc, 2.36-8cross1): under this qemu
+# its threads never start - a two-thread std::thread program spins for ever.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static)
