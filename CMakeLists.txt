@@ -24,6 +24,7 @@ add_subdirectory(algo)
 add_subdirectory(hal)
 add_subdirectory(drivers)
 add_subdirectory(app)
+add_subdirectory(board)
 
 if(SYCLOP_BUILD_TESTS)
   enable_testing()

@@ -5,6 +5,8 @@ find_package(tomlplusplus REQUIRED)
 file(GLOB SYCLOP_CLI_SOURCES CONFIGURE_DEPENDS syclop/*.cpp)
 add_executable(syclop ${SYCLOP_CLI_SOURCES})
 target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11)
+# CLI11 is header-only and compiles its whole parser in every file that includes it: once here.
+target_precompile_headers(syclop PRIVATE <CLI/CLI.hpp>)
 
 # The firmware's loop, configuration and assembly as a library, so the tests run the very code
 # the daemon runs (tests/app/syclopd); main.cpp alone makes the executable.
