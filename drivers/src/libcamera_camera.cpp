@@ -104,18 +104,32 @@ struct LibcameraCamera::Impl {
   }
 
   // Acquire, configure, allocate, map, queue, start: all or nothing, error text set on failure.
-  bool setUp(std::string* why) {
+  // `absent` tells a camera that is missing or busy (it may come: retried) from one that cannot
+  // do what the configuration asks (it will not: refused at start-up).
+  bool setUp(std::string* why, bool* absent = nullptr) {
     using namespace libcamera;
-    camera = id.empty() ? nullptr : manager->get(id);
-    if (!camera) {
-      *why = "camera '" + id + "' not found (cameras: " + cameraList(*manager) + ")";
-      return false;
+    if (absent) *absent = true;
+    if (options.cameraId.empty()) {
+      const std::vector<std::shared_ptr<Camera>> cams = manager->cameras();
+      camera = cams.empty() ? nullptr : cams.front();
+      if (!camera) {
+        *why = "camera: libcamera finds no camera on this system";
+        return false;
+      }
+      id = camera->id();
+    } else {
+      camera = manager->get(id);
+      if (!camera) {
+        *why = "camera '" + id + "' not found (cameras: " + cameraList(*manager) + ")";
+        return false;
+      }
     }
     if (camera->acquire() < 0) {
       *why = "camera '" + id + "' is in use by another process";
       camera.reset();
       return false;
     }
+    if (absent) *absent = false;
     camera->disconnected.connect(this, &Impl::onDisconnected);
     config = camera->generateConfiguration({StreamRole::Raw});
     if (!config) config = camera->generateConfiguration({StreamRole::Viewfinder});
@@ -234,20 +248,19 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const Libcamera
   if (!impl->wake.valid()) return Error{"camera: eventfd failed"};
   impl->manager = std::make_unique<libcamera::CameraManager>();
   if (impl->manager->start() < 0) return Error{"camera: libcamera CameraManager failed to start"};
-  if (options.cameraId.empty()) {
-    const std::vector<std::shared_ptr<libcamera::Camera>> cams = impl->manager->cameras();
-    if (cams.empty()) return Error{"camera.id: libcamera finds no camera on this system"};
-    impl->id = cams.front()->id();
-  } else {
-    impl->id = options.cameraId;
-  }
+  impl->id = options.cameraId;
   std::string why;
-  if (!impl->setUp(&why)) {
+  bool absent = false;
+  if (!impl->setUp(&why, &absent)) {
     impl->tearDown();
-    return Error{why};
+    if (!absent) return Error{why};
+    // Not plugged in (yet), or busy: the loop reports CameraLost and this retries with back-off,
+    // as the V4L2 driver does for a missing device.
+    impl->reset(clock.now(), why.c_str());
+  } else {
+    log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers", impl->id.c_str(),
+               impl->config->at(0).toString().c_str(), impl->requests.size());
   }
-  log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers", impl->id.c_str(),
-             impl->config->at(0).toString().c_str(), impl->requests.size());
   return std::unique_ptr<LibcameraCamera>(new LibcameraCamera(std::move(impl)));
 }
 

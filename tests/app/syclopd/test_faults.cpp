@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "daemon.hpp"
@@ -245,6 +247,20 @@ TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
 // The same file faults through the real daemon and engine: configuration file, assembly, replay
 // source, localizer, candump sink, real clock. The good frames are recorded Table 4 frames, so
 // they give poses before and after the faults: the loop recovers by itself.
+// A daemon configuration in `dir`: the paper sensor and lab, free-running, a candump sink, the
+// given [camera] keys and cycle deadline.
+Result<DaemonConfig> daemonConfig(const TempDir& dir, const std::string& camera, int deadlineMs) {
+  const std::string path = (dir.path / "syclopd.toml").string();
+  std::ofstream(path) << "[sensor]\nfile = \"" SYCLOP_SOURCE_DIR
+                         "/board/sensors/syclop-paper.toml\"\n"
+                         "[map]\ndir = \"" SYCLOP_SOURCE_DIR "/board/maps/paper-lab\"\n"
+                      << "[camera]\n"
+                      << camera << "[trigger]\nmode = \"free-running\"\n[can]\nsink = \"candump\"\n"
+                      << "[loop]\ncycle_deadline_ms = " << deadlineMs
+                      << "\nstartup_grace_ms = 0\n[realtime]\nlock_memory = false\n";
+  return loadDaemonConfig(path);
+}
+
 TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
   TempDir dir("daemon");
   writeFrames(dir.path, 8, {3, 4, 5}, {6}, {7}, 768, 576);  // the paper sensor's size
@@ -254,20 +270,9 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
                   n);
     fs::copy_file(name, frameName(dir.path, n), fs::copy_options::overwrite_existing);
   }
-  const std::string config = (dir.path / "replay.toml").string();
   const std::string log = (dir.path / "out.log").string();
-  std::ofstream(config) << "[sensor]\nfile = \"" SYCLOP_SOURCE_DIR
-                           "/board/sensors/syclop-paper.toml\"\n"
-                           "[map]\ndir = \"" SYCLOP_SOURCE_DIR
-                           "/board/maps/paper-lab\"\n"
-                           "[camera]\nsource = \"replay\"\nreplay_dir = \"" +
-                               dir.path.string() +
-                               "\"\nrate_hz = 25\n"
-                               "[trigger]\nmode = \"free-running\"\n"
-                               "[can]\nsink = \"candump\"\n"
-                               "[loop]\ncycle_deadline_ms = 60\nstartup_grace_ms = 0\n"
-                               "[realtime]\nlock_memory = false\n";
-  Result<DaemonConfig> c = loadDaemonConfig(config);
+  Result<DaemonConfig> c = daemonConfig(
+      dir, "source = \"replay\"\nreplay_dir = \"" + dir.path.string() + "\"\nrate_hz = 25\n", 60);
   ASSERT_TRUE(c.ok()) << c.error().message;
   NullLog quiet;
   Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, quiet);
@@ -283,6 +288,54 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
   EXPECT_EQ(names[names.size() - 2], "Ok");  // frame 8: the loop recovered
   expectWellFormed(g);
 }
+
+#ifdef SYCLOP_HAVE_LIBCAMERA
+// The log lines, kept for the test to read.
+class RecordingLog final : public Log {
+ public:
+  void write(LogLevel, const char* line) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    text_ += line;
+    text_ += '\n';
+  }
+  std::string text() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return text_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::string text_;
+};
+
+// The libcamera source on a machine without a camera (this one, and the emulated board, which
+// has no libcamera pipeline for vivid): syclopd starts, says why there is no image, sends
+// CameraLost at the cycle deadline and keeps looking, as for an unplugged V4L2 camera.
+TEST(SyclopdFaults, LibcameraWithoutACameraReportsCameraLost) {
+  TempDir dir("libcamera");
+  const std::string log = (dir.path / "out.log").string();
+  Result<DaemonConfig> c = daemonConfig(dir, "source = \"libcamera\"\n", 50);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  RecordingLog messages;
+  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, messages);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  volatile std::sig_atomic_t stop = 0;
+  std::thread loop([&] { (*d)->loop().run(&stop, nullptr); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  stop = 1;
+  loop.join();
+  d->reset();
+
+  const std::vector<ReceivedGroup> g = receiveLog(log);
+  const Names names = reasonNames(g);
+  ASSERT_GE(names.size(), 4u) << "a group at least every 50 ms";
+  EXPECT_EQ(names.back(), "Stopping");
+  for (std::size_t i = 0; i + 1 < names.size(); ++i) EXPECT_EQ(names[i], "CameraLost") << i;
+  expectWellFormed(g);
+  EXPECT_NE(messages.text().find("libcamera finds no camera on this system"), std::string::npos)
+      << messages.text();
+}
+#endif
 
 // Configuration errors name the key.
 TEST(SyclopdFaults, ConfigurationErrorsNameTheKey) {
