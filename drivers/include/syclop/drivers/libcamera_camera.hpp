@@ -27,8 +27,9 @@ struct LibcameraOptions {
 // C++ ABI) out of the app.
 class LibcameraCamera final : public FrameSource {
  public:
-  // No camera at all, an unknown id, or a configuration the camera refuses: an error naming the
-  // camera and listing the ones there are.
+  // A configuration the camera refuses: an error naming the camera. No camera at all, or the
+  // named one absent or busy: the source is made anyway, logs why, and acquire() answers kLost
+  // (CameraLost on the bus) while it retries with back-off, listing the cameras there are.
   static Result<std::unique_ptr<LibcameraCamera>> create(const LibcameraOptions& options,
                                                          Clock& clock, Log& log);
   ~LibcameraCamera() override;
