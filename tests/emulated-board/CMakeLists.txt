@@ -1,23 +1,39 @@
 # The emulated arm64 board: probe programs for the kernel interfaces syclopd uses (V4L2, the GPIO
-# character device, SocketCAN), and the ctest tests that boot the board under qemu-system-aarch64
-# and run them (label "board"; tests/emulated-board/run.sh runs the same on its own). Paths are
+# character device, SocketCAN), vivid_feed (plays recorded frames into vivid for syclopd), and
+# the ctest tests (label "board"): the .deb, and the boots of the board under
+# qemu-system-aarch64 (tests/emulated-board/run.sh runs the same on its own). Paths are
 # spelled out so the file reads the same whether added as a subdirectory or included.
 if(NOT SYCLOP_BUILD_TESTS)
   return()
 endif()
 
 set(syclop_board_bin ${PROJECT_BINARY_DIR}/tests/emulated-board)
-foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe)
+foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe vivid_feed)
   add_executable(${probe} ${CMAKE_CURRENT_LIST_DIR}/probes/${probe}.cpp)
   set_target_properties(${probe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${syclop_board_bin})
 endforeach()
 target_link_libraries(can_probe PRIVATE syclop::hal)
+target_link_libraries(vivid_feed PRIVATE syclop::hal)
 
 if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  # The Debian package (board/CMakeLists.txt), made by cpack as a test fixture so that the board
+  # test installs the very package a robot gets; the test checks what the package holds and says.
+  add_test(NAME package_deb
+           COMMAND ${CMAKE_CURRENT_LIST_DIR}/check-package.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_VERSION})
+  set_tests_properties(package_deb PROPERTIES LABELS board TIMEOUT 300 FIXTURES_SETUP syclop_deb)
   add_test(NAME emulated_board_probes
            COMMAND ${CMAKE_CURRENT_LIST_DIR}/run.sh probes
                    --programs ${syclop_board_bin}
                    --work ${syclop_board_bin}/probes-run)
   # The script bounds each of its steps; this is the backstop if it hangs itself.
   set_tests_properties(emulated_board_probes PROPERTIES LABELS board TIMEOUT 420 RUN_SERIAL ON)
+  # syclopd from the package on vivid, PL061 and vcan0, one trigger per Table 4 frame.
+  add_test(NAME emulated_board
+           COMMAND ${CMAKE_CURRENT_LIST_DIR}/run.sh firmware
+                   --programs ${syclop_board_bin}
+                   --package ${PROJECT_BINARY_DIR}/syclop_${PROJECT_VERSION}_arm64.deb
+                   --work ${syclop_board_bin}/firmware-run)
+  set_tests_properties(emulated_board PROPERTIES LABELS board TIMEOUT 600 RUN_SERIAL ON
+                       FIXTURES_REQUIRED syclop_deb)
 endif()

@@ -10,6 +10,7 @@ Console protocol (guest lines, see guest/init and guest/lib.sh):
   @@RESULT <name> pass|fail ...  a step ended
   @@METRIC <key>=<value>         a measurement (numbers are collected into lists)
   @@TRIGGER-WAIT <n>             the guest waits for trigger n
+  @@EVENT <name>                 a moment of the run: its time from qemu's start is reported
   @@FILE <name> <line>           one line of a file sent to the host
   @@FILE-END <name> <bytes>      the file is complete (the host checks the size)
   @@DONE <rc>                    the stage ended; the guest powers off
@@ -102,7 +103,8 @@ def main():
                    f"syclop.stage={args.stage}",
         "-qmp", f"unix:{qmp_path},server=on,wait=off",
     ]
-    report = {"stage": args.stage, "results": {}, "metrics": {}, "files": {}, "triggers": 0}
+    report = {"stage": args.stage, "results": {}, "metrics": {}, "files": {}, "triggers": 0,
+              "events_s": {}}
     start = time.monotonic()
     deadline = start + args.timeout
     # qemu stays in this process group, so that a timeout(1) or ctest killing the group ends it
@@ -167,6 +169,8 @@ def main():
                         except ValueError:
                             pass
                         report["metrics"].setdefault(key, []).append(value)
+                    elif word == "EVENT":
+                        report["events_s"].setdefault(rest, round(time.monotonic() - start, 2))
                     elif word == "TRIGGER-WAIT":
                         if qmp is None:
                             raise BoardError("@@TRIGGER-WAIT before @@BOOTED")

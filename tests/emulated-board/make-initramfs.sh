@@ -7,6 +7,8 @@
 #   --out DIR       gets vmlinuz, initrd.cpio and kernel-version
 #   --module NAME   a kernel module to include, with everything modules.dep says it needs
 #   --program FILE  an arm64 program for /usr/bin, with its shared libraries and their loader
+#   --libs-for FILE only the shared libraries and loader of an arm64 program that arrives another
+#                   way (syclopd, from the package the guest installs)
 #   --file SRC:DEST any other file (DEST is a path inside the initramfs, e.g. /init)
 # The packages are apt's candidates for linux-image-arm64:arm64 and busybox-static:arm64, fetched
 # with apt-get download (so verified against the archive's signed lists); nothing is prebuilt.
@@ -17,13 +19,14 @@ die() {
   exit 1
 }
 
-cache="" out="" modules=() programs=() files=()
+cache="" out="" modules=() programs=() libsFor=() files=()
 while [ $# -gt 0 ]; do
   case $1 in
     --cache) cache=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --module) modules+=("$2"); shift 2 ;;
     --program) programs+=("$2"); shift 2 ;;
+    --libs-for) libsFor+=("$2"); shift 2 ;;
     --file) files+=("$2"); shift 2 ;;
     *) die "unknown argument '$1' (see the header of $0)" ;;
   esac
@@ -135,10 +138,10 @@ copyLibs() {
     copyLibs "$found"
   done
 }
-for prog in "${programs[@]}"; do
-  [ -f "$prog" ] || die "program $prog does not exist (is the cross-arm64 preset built?)"
+# copyProgramLibs ELF: its shared libraries and its loader.
+copyProgramLibs() {
+  local prog=$1 interp found dir
   readelf -h "$prog" | grep -q 'AArch64' || die "$prog is not an arm64 program"
-  install -m 0755 "$prog" "$stage/usr/bin/$(basename "$prog")"
   copyLibs "$prog"
   interp=$(readelf -l "$prog" | sed -n 's/.*Requesting program interpreter: \(.*\)\]/\1/p')
   if [ -n "$interp" ] && [ ! -e "$stage$interp" ]; then
@@ -150,6 +153,15 @@ for prog in "${programs[@]}"; do
     mkdir -p "$stage$(dirname "$interp")"
     cp -L "$found" "$stage$interp"
   fi
+}
+for prog in "${programs[@]}"; do
+  [ -f "$prog" ] || die "program $prog does not exist (is the cross-arm64 preset built?)"
+  install -m 0755 "$prog" "$stage/usr/bin/$(basename "$prog")"
+  copyProgramLibs "$prog"
+done
+for prog in "${libsFor[@]}"; do
+  [ -f "$prog" ] || die "program $prog does not exist"
+  copyProgramLibs "$prog"
 done
 
 for spec in "${files[@]}"; do

@@ -3,10 +3,12 @@
 # boots them under qemu-system-aarch64 and runs one stage inside; exit 0 on pass, and the last
 # line printed is a JSON summary.
 #
-# Usage: tests/emulated-board/run.sh [STAGE] [--programs DIR] [--work DIR]
-#   STAGE           probes (default): the kernel interfaces, proved with the probe programs
-#                   firmware: syclopd end to end (written once app/syclopd exists)
+# Usage: tests/emulated-board/run.sh [STAGE] [--programs DIR] [--package DEB] [--work DIR]
+#   STAGE           firmware (default): syclopd from the package, end to end on the Table 4
+#                   frames; probes: the kernel interfaces, proved with the probe programs
 #   --programs DIR  the cross-arm64 build's tests/emulated-board folder (default: the preset's)
+#   --package DEB   the arm64 package (default: the cross build's syclop_*_arm64.deb; make it
+#                   with `cpack -G DEB` in build/cross-arm64, or ctest's package_deb)
 #   --work DIR      initramfs, console log and report (default: build/board/run-STAGE)
 # Downloads are cached in build/board/cache (or $SYCLOP_BOARD_CACHE). Each step has a time
 # limit; the whole run stops itself with a clear message when one runs out.
@@ -14,13 +16,15 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 
-stage=probes
+stage=firmware
 programs="$root/build/cross-arm64/tests/emulated-board"
+package=""
 work=""
 while [ $# -gt 0 ]; do
   case $1 in
     probes | firmware) stage=$1; shift ;;
     --programs) programs=$2; shift 2 ;;
+    --package) package=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
     *) echo "run.sh: unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
   esac
@@ -41,6 +45,7 @@ python=/usr/bin/python3
 # Time limits, seconds: the initramfs (the first run downloads about 60 MB) and one boot.
 initramfsLimit=600
 boardLimit=240
+[ "$stage" = firmware ] && boardLimit=420  # 21 frames localized on an emulated CPU
 
 # Each stage names its programs, its guest script, the steps that must pass and the triggers it
 # takes. A new stage adds a block here and guest/STAGE.sh.
@@ -54,10 +59,21 @@ case $stage in
     expectCanLines=16
     ;;
   firmware)
-    # To come with app/syclopd: syclopd and its board config (board/config/emulated-board.toml),
-    # the recorded Table 4 frames fed to vivid's output, one trigger per frame, the CAN log decoded
-    # on the host with board/can/syclop.dbc against truth.csv.
-    die "stage 'firmware' is not written yet: it needs app/syclopd"
+    if [ -z "$package" ]; then
+      package=$(ls -t "$root"/build/cross-arm64/syclop_*_arm64.deb 2>/dev/null | head -n 1 || true)
+    fi
+    [ -n "$package" ] && [ -f "$package" ] ||
+      die "no arm64 package${package:+ $package}: run ctest --preset cross-arm64 -R package_deb"
+    frames="$root/tests/data/frames/table4"
+    stagePrograms=(vivid_feed can_probe)
+    files+=(--file "$package:/board/syclop.deb"
+      --file "$root/board/config/emulated-board.toml:/board/emulated-board.toml")
+    for f in "$frames"/truth.csv "$frames"/frame_*.pgm; do
+      files+=(--file "$f:/board/frames/$(basename "$f")")
+    done
+    expectSteps=board,install,check,feed,stop,record
+    expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1))
+    expectCanLines=0
     ;;
 esac
 files+=(--file "$here/guest/$stage.sh:/board/$stage.sh")
@@ -69,9 +85,17 @@ for p in "${stagePrograms[@]}"; do
 done
 
 mkdir -p "$work"
+libArgs=()
+if [ "$stage" = firmware ]; then
+  # The libraries of the package's own syclopd go into the initramfs (Debian's arm64 builds, as
+  # apt would install them from the package's Depends).
+  rm -rf "$work/package"
+  dpkg-deb -x "$package" "$work/package" || die "cannot unpack $package"
+  libArgs=(--libs-for "$work/package/usr/bin/syclopd")
+fi
 t0=$(date +%s.%N)
 timeout --foreground --kill-after=10 "$initramfsLimit" "$here/make-initramfs.sh" --cache "$cache" \
-  --out "$work" "${modules[@]}" "${progArgs[@]}" "${files[@]}" ||
+  --out "$work" "${modules[@]}" "${progArgs[@]}" "${libArgs[@]}" "${files[@]}" ||
   die "making the initramfs failed or took over $initramfsLimit s (exit $?)"
 t1=$(date +%s.%N)
 
@@ -82,38 +106,78 @@ timeout --foreground --kill-after=10 $((boardLimit + 30)) "$python" "$here/board
   rc=$?
 [ -f "$work/report.json" ] || die "the board driver wrote no report (exit $rc)"
 
+# The firmware stage's poses: the CAN log judged on the host from the DBC, against truth.csv.
+poses="{}"
+if [ "$stage" = firmware ] && [ -f "$work/can.log" ]; then
+  "$python" "$here/check_poses.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
+    --truth "$frames/truth.csv" --triggers "$expectTriggers" --json "$work/poses.json" \
+    >"$work/poses.txt" || rc=1
+  cat "$work/poses.txt"
+  poses=$(cat "$work/poses.json")
+fi
+
 # The summary: the report's key figures, one JSON line, last.
 "$python" - "$work/report.json" "$(cat "$work/kernel-version")" "$t0" "$t1" "$rc" \
-  "$expectCanLines" <<'EOF'
+  "$expectCanLines" "$poses" <<'EOF'
 import json, re, sys
 report = json.load(open(sys.argv[1]))
 kernel, t0, t1, rc = sys.argv[2], float(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5])
-expect_can_lines = int(sys.argv[6])
-# candump -l lines: "(seconds.micros) iface ID#DATA" (or ID#R for a remote frame).
-candump = re.compile(r"^\(\d+\.\d{6}\) \S+ ([0-9A-F]{3}|[0-9A-F]{8})#([0-9A-F]{2})*(R\d?)?$")
-can_lines = 0
-if "can.log" in report["files"]:
-    for n, line in enumerate(open(report["files"]["can.log"]), 1):
-        if not candump.match(line.rstrip("\n")):
-            report["failures"].append(f"can.log:{n}: not a candump -l line: {line.strip()}")
-        can_lines += 1
-if can_lines != expect_can_lines:
-    report["failures"].append(f"can.log holds {can_lines} frames, {expect_can_lines} expected")
+expect_can_lines, poses = int(sys.argv[6]), json.loads(sys.argv[7])
+
+def stage_latency(stage):
+    """p50 and p99 (ms) of one stage from syclopd's latency lines at its stop."""
+    path = report["files"].get("syclopd.log")
+    for line in open(path) if path else []:
+        m = re.search(rf"latency {stage} +n \d+ .* p50 ([\d.]+) .* p99 ([\d.]+)", line)
+        if m:
+            return [float(m.group(1)), float(m.group(2))]
+    return None
+
 m = report["metrics"]
-summary = {
-    "stage": report["stage"],
+summary = {"stage": report["stage"], "triggers": report["triggers"]}
+if report["stage"] == "firmware":
+    events = report.get("events_s", {})
+    report["failures"] += poses.get("failures", ["the CAN log was not judged"])
+    summary.update({
+        "poses": poses.get("poses"),
+        "valid": poses.get("valid"),
+        "max_planar_mm": poses.get("max_planar_mm"),
+        "rms_planar_mm": poses.get("rms_planar_mm"),
+        "max_rz_deg": poses.get("max_rz_deg"),
+        "latency_ms_p50": poses.get("latency_ms_p50"),
+        "latency_ms_max": poses.get("latency_ms_max"),
+        "localize_ms_p50_p99": stage_latency("localize"),
+        "total_ms_p50_p99": stage_latency("total"),
+        "boot_s": report.get("boot_s"),
+        "first_pose_s": events.get("first-valid-pose"),
+        "start_to_first_pose_s": round(events["first-valid-pose"] - events["syclopd-started"], 2)
+        if "first-valid-pose" in events and "syclopd-started" in events else None,
+    })
+else:
+    # candump -l lines: "(seconds.micros) iface ID#DATA" (or ID#R for a remote frame).
+    candump = re.compile(r"^\(\d+\.\d{6}\) \S+ ([0-9A-F]{3}|[0-9A-F]{8})#([0-9A-F]{2})*(R\d?)?$")
+    can_lines = 0
+    if "can.log" in report["files"]:
+        for n, line in enumerate(open(report["files"]["can.log"]), 1):
+            if not candump.match(line.rstrip("\n")):
+                report["failures"].append(f"can.log:{n}: not a candump -l line: {line.strip()}")
+            can_lines += 1
+    if can_lines != expect_can_lines:
+        report["failures"].append(f"can.log holds {can_lines} frames, {expect_can_lines} expected")
+    summary.update({
+        "boot_s": report.get("boot_s"),
+        "gpio_pulse_ms": m.get("gpio_pulse_ms", []),
+        "v4l2_frames": (m.get("v4l2_frames") or [None])[0],
+        "can_frames": (m.get("can_frames") or [None])[0],
+        "can_log_lines": can_lines,
+    })
+summary.update({
     "pass": rc == 0 and not report["failures"],
     "kernel": kernel,
-    "boot_s": report.get("boot_s"),
-    "triggers": report["triggers"],
-    "gpio_pulse_ms": m.get("gpio_pulse_ms", []),
-    "v4l2_frames": (m.get("v4l2_frames") or [None])[0],
-    "can_frames": (m.get("can_frames") or [None])[0],
-    "can_log_lines": can_lines,
     "initramfs_s": round(t1 - t0, 1),
     "board_s": report.get("elapsed_s"),
     "failures": report["failures"],
-}
+})
 print(json.dumps(summary))
 sys.exit(0 if summary["pass"] else 1)
 EOF

@@ -7,70 +7,20 @@
 //        can_probe record --out FILE [--iface vcan0] [--count N] [--timeout-s 30]
 //          writes every frame seen on the bus to FILE in candump -l format until N frames
 //          (0: no limit) or the timeout; exit 0 when N frames were recorded (or, with no limit,
-//          on the timeout), 1 otherwise.
-#include <linux/can.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
-#include <poll.h>
-#include <sys/socket.h>
+//          on the timeout or SIGTERM), 1 otherwise.
 #include <sys/time.h>
 
 #include <cstdint>
 #include <cstring>
 #include <string>
 
+#include "can_raw.hpp"
 #include "probe_util.hpp"
 #include "syclop/hal/can_frame.hpp"
 #include "syclop/hal/candump_log.hpp"
 
 namespace syclop::board {
 namespace {
-
-// A raw CAN socket bound to `iface`, or an invalid one after printing why.
-UniqueFd openRaw(const std::string& iface) {
-  unsigned index = ::if_nametoindex(iface.c_str());
-  if (index == 0) {
-    fail("no network interface %s (is vcan loaded and %s created?)", iface.c_str(), iface.c_str());
-    return {};
-  }
-  UniqueFd s(::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW));
-  if (!s.valid()) {
-    fail("socket(PF_CAN, SOCK_RAW, CAN_RAW): %s (is can-raw loaded?)", std::strerror(errno));
-    return {};
-  }
-  ifreq ifr{};
-  std::strncpy(ifr.ifr_name, iface.c_str(), IFNAMSIZ - 1);
-  if (xioctl(s.get(), SIOCGIFFLAGS, &ifr) != 0 || !(ifr.ifr_flags & IFF_UP)) {
-    fail("%s is not up", iface.c_str());
-    return {};
-  }
-  sockaddr_can addr{};
-  addr.can_family = AF_CAN;
-  addr.can_ifindex = static_cast<int>(index);
-  if (::bind(s.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    fail("bind to %s: %s", iface.c_str(), std::strerror(errno));
-    return {};
-  }
-  return s;
-}
-
-enum class Received { kFrame, kTimeout, kError };
-
-// Waits up to timeoutMs for one frame; kError comes with the reason on stderr.
-Received receive(int s, long timeoutMs, can_frame& frame) {
-  pollfd p{s, POLLIN, 0};
-  int r;
-  do {
-    r = ::poll(&p, 1, static_cast<int>(timeoutMs));
-  } while (r < 0 && errno == EINTR);
-  if (r == 0) return Received::kTimeout;
-  if (r < 0) return fail("poll: %s", std::strerror(errno)), Received::kError;
-  ssize_t n = ::read(s, &frame, sizeof frame);
-  if (n != static_cast<ssize_t>(sizeof frame))
-    return fail("reading a frame: %s", n < 0 ? std::strerror(errno) : "short read"),
-           Received::kError;
-  return Received::kFrame;
-}
 
 // Frame k of the self-test: IDs, lengths and payloads all vary with k.
 can_frame testFrame(int k) {
@@ -129,7 +79,8 @@ bool record(const std::string& iface, const std::string& out, long count, long t
       break;
     }
     if (r == Received::kTimeout) {
-      if (monotonicNs() < deadline) continue;  // poll's rounding woke it early
+      // poll's rounding can wake it early; a stop request ends the recording like the timeout.
+      if (!stopRequested() && monotonicNs() < deadline) continue;
       ok = count == 0 || fail("%ld of %ld frames recorded in %ld s", recorded, count, timeoutS);
       break;
     }
@@ -169,6 +120,7 @@ int main(int argc, char** argv) {
     return syclop::board::selftest(iface, frames) ? 0 : 1;
   }
   if (command == "record") {
+    syclop::board::stopOnSignals();
     std::string out = opt.text("--out", "");
     long count = opt.number("--count", 0), timeoutS = opt.number("--timeout-s", 30);
     if (!opt.ok({"--iface", "--out", "--count", "--timeout-s"})) return 2;

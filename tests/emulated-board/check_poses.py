@@ -1,0 +1,206 @@
+#!/usr/bin/python3
+"""Judges the CAN log of the emulated board's firmware stage on the host, from the DBC alone
+(an implementation independent of hal's C++ codec): every frame's E2E header (CRC-8 SAE J1850
+over the message's E2EDataId and bytes 1..7, alive counter +1 mod 16 per message), the groups
+(Status .. Quality with one FrameTag), exactly one triggered group per trigger, and each pose
+against truth.csv within the localization targets.
+
+Usage: check_poses.py --dbc board/can/syclop.dbc --log can.log --truth DIR/truth.csv
+                      --triggers N [--json OUT]
+Prints one line per triggered group, then a JSON summary as the last line; exit 0 on pass.
+Only the Python standard library is used.
+"""
+
+import argparse
+import json
+import math
+import re
+import sys
+
+# The localization issue's targets (the same as tests/app/syclopd/test_replay.cpp).
+MAX_PLANAR_MM = 5.0
+MAX_PLANAR_RMS_MM = 2.0
+MAX_Z_MM = 5.0
+MAX_ANGLE_DEG = 0.1
+# Status.Reason codes of groups sent by the cycle deadline rather than for a trigger.
+UNTRIGGERED = {"Starting", "NoFrame"}
+
+
+class Signal:
+    def __init__(self, name, start, size, signed, factor):
+        self.name, self.start, self.size, self.signed, self.factor = (
+            name, start, size, signed, factor)
+        self.invalid = None  # the raw value the DBC names "Invalid", if any
+
+    def raw(self, data):
+        word = int.from_bytes(data, "little")  # every signal is Intel (@1)
+        value = (word >> self.start) & ((1 << self.size) - 1)
+        if self.signed and value >= 1 << (self.size - 1):
+            value -= 1 << self.size
+        return value
+
+
+def load_dbc(path):
+    """Messages by CAN ID: {id: {"name", "signals": {name: Signal}, "data_id", "values"}}."""
+    messages, current = {}, None
+    bo = re.compile(r"^BO_ (\d+) (\w+): (\d+) \w+")
+    sg = re.compile(r"^\s+SG_ (\w+) : (\d+)\|(\d+)@([01])([+-]) \(([^,]+),([^)]+)\)")
+    for n, line in enumerate(open(path, encoding="utf-8"), 1):
+        if m := bo.match(line):
+            current = {"name": m.group(2), "signals": {}, "data_id": None, "values": {}}
+            messages[int(m.group(1))] = current
+        elif m := sg.match(line):
+            if m.group(4) != "1" or float(m.group(7)) != 0:
+                sys.exit(f"{path}:{n}: only Intel signals without offset are expected")
+            s = Signal(m.group(1), int(m.group(2)), int(m.group(3)), m.group(5) == "-",
+                       float(m.group(6)))
+            current["signals"][s.name] = s
+        elif m := re.match(r'^BA_ "E2EDataId" BO_ (\d+) (\d+);', line):
+            messages[int(m.group(1))]["data_id"] = int(m.group(2))
+        elif m := re.match(r"^VAL_ (\d+) (\w+) (.*);", line):
+            pairs = re.findall(r'(-?\d+) "([^"]*)"', m.group(3))
+            table = {int(k): v for k, v in pairs}
+            signal = messages[int(m.group(1))]["signals"][m.group(2)]
+            signal.invalid = next((k for k, v in table.items() if v == "Invalid"), None)
+            messages[int(m.group(1))]["values"][m.group(2)] = table
+    for mid, msg in messages.items():
+        if msg["data_id"] is None:
+            sys.exit(f"{path}: message {msg['name']} ({mid:#x}) has no E2EDataId")
+    return messages
+
+
+def crc8_j1850(data):
+    crc = 0xFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+    return crc ^ 0xFF
+
+
+def read_truth(path):
+    rows = []
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+        for line in f:
+            if line.strip():
+                rows.append(dict(zip(header, map(float, line.strip().split(",")))))
+    return rows
+
+
+def wrap_deg(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dbc", required=True)
+    ap.add_argument("--log", required=True)
+    ap.add_argument("--truth", required=True)
+    ap.add_argument("--triggers", type=int, required=True)
+    ap.add_argument("--json", help="also write the summary here")
+    args = ap.parse_args()
+
+    dbc = load_dbc(args.dbc)
+    status = [m for m in dbc.values() if m["name"] == "SYCLOP_Status"]
+    if len(status) != 1 or "Reason" not in status[0]["values"]:
+        sys.exit(f"{args.dbc}: no SYCLOP_Status message with a value table for Reason")
+    reasons = status[0]["values"]["Reason"]
+    truth = read_truth(args.truth)
+    failures = []
+    counters = {}
+    groups, group = [], None
+    frame_re = re.compile(r"^\((\d+\.\d{6})\) (\S+) ([0-9A-F]{3})#([0-9A-F]{16})$")
+    frames = 0
+    for n, line in enumerate(open(args.log, encoding="utf-8"), 1):
+        m = frame_re.match(line.rstrip("\n"))
+        if not m:
+            failures.append(f"can.log:{n}: not an 8-byte standard candump -l frame: {line.strip()}")
+            continue
+        mid, data = int(m.group(3), 16), bytes.fromhex(m.group(4))
+        msg = dbc.get(mid)
+        if msg is None:
+            failures.append(f"can.log:{n}: ID {mid:#x} is not in the DBC")
+            continue
+        frames += 1
+        did = msg["data_id"]
+        if crc8_j1850(bytes([did & 0xFF, did >> 8]) + data[1:]) != data[0]:
+            failures.append(f"can.log:{n}: {msg['name']}: CRC {data[0]:#04x} is wrong")
+            continue
+        sig = {name: s.raw(data) for name, s in msg["signals"].items()}
+        last = counters.get(mid)
+        if last is not None and sig["Counter"] != (last + 1) % 16:
+            failures.append(f"can.log:{n}: {msg['name']}: alive counter {sig['Counter']} "
+                            f"after {last}")
+        counters[mid] = sig["Counter"]
+        phys = {}
+        for name, s in msg["signals"].items():
+            phys[name] = None if sig[name] == s.invalid else round(sig[name] * s.factor, 6)
+        if msg["name"] == "SYCLOP_Status":
+            group = {"line": n, "tag": sig["FrameTag"], "t": float(m.group(1))}
+        if group is None:
+            continue  # the log began inside a group
+        if sig["FrameTag"] != group["tag"]:
+            failures.append(f"can.log:{n}: {msg['name']} has frame tag {sig['FrameTag']}, its "
+                            f"group (line {group['line']}) {group['tag']}")
+        group.update(phys)
+        if msg["name"] == "SYCLOP_Quality":
+            group["Reason"] = reasons.get(int(group["Reason"]), "?")
+            groups.append(group)
+            group = None
+
+    triggered = [g for g in groups if g["Reason"] not in UNTRIGGERED and g["Reason"] != "Stopping"]
+    if len(triggered) != args.triggers:
+        failures.append(f"{len(triggered)} triggered groups for {args.triggers} triggers")
+    if args.triggers != len(truth):
+        failures.append(f"{args.triggers} triggers for the {len(truth)} frames of truth.csv")
+    planar, latency, valid = [], [], 0
+    worst_rz = 0.0
+    for k, (g, t) in enumerate(zip(triggered, truth)):
+        frame = int(t["frame"])
+        if g["Reason"] != "Ok" or g["Valid"] != 1:
+            failures.append(f"frame {frame}: group not valid ({g['Reason']})")
+            print(f"frame {frame:3d}: {g['Reason']}")
+            continue
+        valid += 1
+        d = math.hypot(g["X"] - t["x"], g["Y"] - t["y"])
+        dz = abs(g["Z"] - t["z"])
+        dr = [abs(wrap_deg(g[a] - t[b])) for a, b in (("Rx", "rx"), ("Ry", "ry"), ("Rz", "rz"))]
+        planar.append(d)
+        worst_rz = max(worst_rz, dr[2])
+        if g["Latency"] is not None:
+            latency.append(g["Latency"])
+        print(f"frame {frame:3d}: x {g['X']:8.1f} y {g['Y']:8.1f} rz {g['Rz']:7.2f} | "
+              f"planar {d:4.1f} mm, z {dz:4.1f} mm, rz {dr[2]:5.2f} deg, "
+              f"latency {g['Latency']} ms, {int(g['Inliers'])} inliers")
+        if d > MAX_PLANAR_MM or dz > MAX_Z_MM or max(dr) > MAX_ANGLE_DEG:
+            failures.append(f"frame {frame}: planar {d:.1f} mm, z {dz:.1f} mm, angles "
+                            f"{dr[0]:.2f}/{dr[1]:.2f}/{dr[2]:.2f} deg: beyond the targets")
+    rms = math.sqrt(sum(d * d for d in planar) / len(planar)) if planar else None
+    if rms is not None and rms > MAX_PLANAR_RMS_MM:
+        failures.append(f"planar RMS {rms:.2f} mm is above {MAX_PLANAR_RMS_MM} mm")
+    latency.sort()
+    summary = {
+        "can_frames": frames,
+        "groups": len(groups),
+        "poses": len(triggered),
+        "valid": valid,
+        "max_planar_mm": round(max(planar), 2) if planar else None,
+        "rms_planar_mm": round(rms, 2) if rms is not None else None,
+        "max_rz_deg": round(worst_rz, 3),
+        "latency_ms_p50": latency[len(latency) // 2] if latency else None,
+        "latency_ms_max": latency[-1] if latency else None,
+        "failures": failures,
+    }
+    line = json.dumps(summary)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            f.write(line + "\n")
+    for f in failures:
+        print("check_poses: " + f, file=sys.stderr)
+    print(line)
+    return 0 if not failures else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
