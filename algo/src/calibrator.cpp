@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 
+#include "syclop/algo/camera.hpp"
 #include "syclop/algo/exact_model.hpp"
 #include "syclop/algo/virtual_model.hpp"
 
@@ -24,12 +25,6 @@ using Mat2S = Mat<double, 2, kSensorParams>;
 
 constexpr double kMaxDamping = 1e32;
 constexpr int kPerImage = kPoseParams;
-
-// Central-difference steps of the sensor parameters (order of SensorParam): small enough that
-// the second-order error is far below the pixel, large enough that the exact projection's
-// ~1e-12 px round-off does not matter.
-constexpr std::array<double, kSensorParams> kStep = {0.05, 0.05, 0.05, 0.05, 1e-10,
-                                                     1e-5, 1e-5, 1e-3, 1e-3, 1e-3};
 
 struct Problem {
   SensorParams<double> nominal;  // with the rim moved out (see solve())
@@ -62,32 +57,15 @@ struct Evaluation {
   VecX gradient;  // g = J^T W r
 };
 
-// Projection with the Jacobians the model gives analytically: d/dP_C, and for the virtual
-// model d/dsensor.
-Visibility project(const Problem& pb, const SensorModel<double>& m, const Vec3<double>& pc,
-                   Vec2<double>* px, Mat23* jCone, Mat2S* jSensor) {
-  if (pb.opt.model == ProjectionModel::kExact)
-    return projectExactCone<double>(m, pc, px, nullptr, jCone);
-  return projectVirtualCone<double>(m, pc, px, jCone, jSensor);
+// Projection with the Jacobians d/dP_C and d/dsensor of the solve's model.
+Visibility project(const Problem& pb, const ExactCalibrationProjector& exact,
+                   const Vec3<double>& pc, Vec2<double>* px, Mat23* jCone, Mat2S* jSensor) {
+  if (pb.opt.model == ProjectionModel::kExact) return exact.project(pc, px, jCone, jSensor);
+  return projectVirtualCone<double>(exact.model(), pc, px, jCone, jSensor);
 }
 
 void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* ev) {
-  const SensorParams<double> sensor = sensorOf(pb, x);
-  const SensorModel<double> model(sensor);
-  // Perturbed sensors for the exact model's sensor columns.
-  std::vector<SensorModel<double>> plus, minus;
-  const bool numeric = withJacobian && pb.opt.model == ProjectionModel::kExact;
-  if (numeric)
-    for (int k = 0; k < kSensorParams; ++k) {
-      Mat<double, kSensorParams, 1> v = sensor.calibVector();
-      SensorParams<double> sp = sensor, sm = sensor;
-      v[k] += kStep[size_t(k)];
-      sp.setCalibVector(v);
-      v[k] -= 2 * kStep[size_t(k)];
-      sm.setCalibVector(v);
-      plus.emplace_back(sp);
-      minus.emplace_back(sm);
-    }
+  const ExactCalibrationProjector exact(sensorOf(pb, x));
   ev->cost = 0;
   ev->seen = 0;
   ev->residual.resize(pb.images.size());
@@ -113,7 +91,7 @@ void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* e
       Vec2<double> px;
       Mat23 jCone;
       Mat2S jSensor = Mat2S::Zero();
-      if (project(pb, model, pc, &px, withJacobian ? &jCone : nullptr,
+      if (project(pb, exact, pc, &px, withJacobian ? &jCone : nullptr,
                   withJacobian ? &jSensor : nullptr) != Visibility::kSeen ||
           !px.allFinite()) {
         ev->cost += pb.unseenCost;
@@ -131,14 +109,6 @@ void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* e
       }
       ev->cost += 0.5 * rho;
       if (!withJacobian) continue;
-      if (numeric)
-        for (int k = 0; k < kSensorParams; ++k) {
-          if (idx[size_t(k)] < 0) continue;
-          Vec2<double> pp, pm;
-          if (projectExactCone<double>(plus[size_t(k)], pc, &pp) == Visibility::kSeen &&
-              projectExactCone<double>(minus[size_t(k)], pc, &pm) == Visibility::kSeen)
-            jSensor.col(k) = (pp - pm) / (2 * kStep[size_t(k)]);
-        }
       Mat<double, 2, kSensorParams + kPerImage> j;
       j.leftCols<kSensorParams>() = jSensor;
       j.rightCols<kPerImage>() = jCone * tf.coneJacobianPose(cp.box);
@@ -229,6 +199,41 @@ void setFree(Problem* pb, bool posesOnly) {
 }
 
 }  // namespace
+
+ExactCalibrationProjector::ExactCalibrationProjector(const SensorParams<double>& sensor)
+    : model_(sensor) {
+  for (int k = kCrx; k < kSensorParams; ++k) {
+    const double h = kSteps[size_t(k - kCrx)];
+    Mat<double, kSensorParams, 1> v = sensor.calibVector();
+    SensorParams<double> sp = sensor, sm = sensor;
+    v[k] += h;
+    sp.setCalibVector(v);
+    v[k] -= 2 * h;
+    sm.setCalibVector(v);
+    plus_.emplace_back(sp);
+    minus_.emplace_back(sm);
+  }
+}
+
+Visibility ExactCalibrationProjector::project(const Vec3<double>& pc, Vec2<double>* px,
+                                              Mat23* jCone, Mat2S* jSensor) const {
+  Vec3<double> mirror;
+  const Visibility vis = projectExactCone<double>(model_, pc, px, &mirror, jCone);
+  if (vis != Visibility::kSeen || jSensor == nullptr) return vis;
+  jSensor->setZero();
+  Vec2<double> at;
+  Mat<double, 2, 5> jIntrinsics;
+  if (projectPinhole<double>(model_.params(), model_.coneToCamera(mirror), &at, nullptr,
+                             &jIntrinsics))
+    jSensor->leftCols<kCrx>() = jIntrinsics;
+  for (int k = kCrx; k < kSensorParams; ++k) {
+    Vec2<double> pp, pm;
+    if (projectExactCone<double>(plus_[size_t(k - kCrx)], pc, &pp) == Visibility::kSeen &&
+        projectExactCone<double>(minus_[size_t(k - kCrx)], pc, &pm) == Visibility::kSeen)
+      jSensor->col(k) = (pp - pm) / (2 * kSteps[size_t(k - kCrx)]);
+  }
+  return vis;
+}
 
 CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) const {
   const CalibratorOptions& opt = options_;

@@ -494,11 +494,17 @@ struct PatternDetector::Work {
         arc.generalKept = choice == ConicChoice::kGeneral ||
                           (choice == ConicChoice::kBetterFit && arc.generalRms < arc.ellipseRms);
         arc.points = int(pts.size());
-        const double ref = angleOf(pts[0]);
+        // Extent and mean radius of the points the kept fit keeps.
+        std::vector<Vec2<double>> kept;
+        for (const Vec2<double>& p : pts)
+          if (arc.kept().distance(p) < 1.0) kept.push_back(p);
+        if (kept.empty()) continue;
+        const double ref = angleOf(kept[0]);
         double lo = 0, hi = 0;
-        for (const Vec2<double>& p : pts) {
+        for (const Vec2<double>& p : kept) {
           const double a = wrapAngle(angleOf(p) - ref);
           lo = std::min(lo, a), hi = std::max(hi, a);
+          arc.radius += (p - out.centre).norm() / double(kept.size());
         }
         arc.angleFrom = ref + lo, arc.span = hi - lo;
         arcOf[size_t(f)][size_t(r)] = int(out.arcs.size());

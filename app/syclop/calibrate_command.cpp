@@ -93,6 +93,7 @@ int runCalibrate(const CalibrateArgs& a) {
   std::vector<Loaded> used;
   for (const std::string& path : a.images) {
     auto img = readImage(path);
+    std::fflush(stdout);  // keep the messages of each image in order when both go to one file
     if (!img) {
       std::fprintf(stderr, "syclop: %s (skipped)\n", img.error().message.c_str());
       continue;
@@ -135,17 +136,26 @@ int runCalibrate(const CalibrateArgs& a) {
     return fail(Error{"calibration did not converge (" +
                       std::string(terminationName(joint.termination)) + ")"});
 
-  // The parameter table: the joint solution (written) beside the paper's per-image protocol.
+  // The parameter table: the joint solution (written) beside the paper's per-image protocol,
+  // with the standard error of the image mean (image SD / sqrt(images)) to compare with sigma.
   const auto jv = joint.sensor.calibVector(), nv = nominal->calibVector();
-  std::printf("\n%-4s %-7s %12s %12s %12s %12s %12s\n", "", "unit", "joint", "sigma", "nominal",
-              "image mean", "image SD");
+  const Mat<double, kSensorParams, 1> meanError =
+      st.spread / std::sqrt(double(std::max(st.averaged, 1)));
+  std::printf(
+      "\n%d sensor parameters calibrated; the 11th, the camera's rotation about the cone axis, is\n"
+      "not observable (the mirror is a solid of revolution) and stays 0 (SPEC §1)\n",
+      kSensorParams);
+  std::printf("%-4s %-7s %12s %12s %12s %12s %12s %12s\n", "", "unit", "joint", "sigma", "nominal",
+              "image mean", "image SD", "mean s.e.");
+  const char* const none = "           -";
   for (int k = 0; k < kSensorParams; ++k) {
     const ParamInfo& p = kParams[k];
     std::printf(
-        "%-4s %-7s %s %s %s %s %s\n", p.name, p.unit, num(p.format, jv[k] * p.scale).c_str(),
+        "%-4s %-7s %s %s %s %s %s %s\n", p.name, p.unit, num(p.format, jv[k] * p.scale).c_str(),
         num(p.format, joint.sigma[k] * p.scale).c_str(), num(p.format, nv[k] * p.scale).c_str(),
-        st.averaged > 0 ? num(p.format, st.mean[k] * p.scale).c_str() : "           -",
-        st.averaged > 1 ? num(p.format, st.spread[k] * p.scale).c_str() : "           -");
+        st.averaged > 0 ? num(p.format, st.mean[k] * p.scale).c_str() : none,
+        st.averaged > 1 ? num(p.format, st.spread[k] * p.scale).c_str() : none,
+        st.averaged > 1 ? num(p.format, meanError[k] * p.scale).c_str() : none);
   }
   std::printf(
       "\nmodel: %s; reprojection RMS %.4f px over %d of %d points (%d outliers), %d images\n",
@@ -176,20 +186,41 @@ int runCalibrate(const CalibrateArgs& a) {
                 cp.column, cp.row, cp.pixel.x(), cp.pixel.y(),
                 joint.images[worst[w].image].inlier[worst[w].point] ? "" : " (outlier)");
   }
-  // Which of the two is kept: the joint solve uses every point with one consistent sensor; the
-  // mean of the single-image solutions is shown for the paper's protocol and its spread.
+  // Which of the two is kept, and why: the joint solve fits one sensor to every point, while
+  // each single-image solve spends its points on its own sensor, so the mean of those is the
+  // less precise (its standard error is the larger) wherever the images' errors dominate.
   std::printf("output: the joint solution (one sensor, one box pose per image)");
   if (st.averaged > 1) {
+    int smaller = 0, free = 0;
     double worstZ = 0;
-    for (int k = 0; k < kSensorParams; ++k)
-      if (joint.sigma[k] > 0)
-        worstZ =
-            std::max(worstZ, std::abs(st.mean[k] - jv[k]) /
-                                 (st.spread[k] / std::sqrt(double(st.averaged)) + joint.sigma[k]));
-    std::printf("; image mean within %.2f standard errors of it", worstZ);
+    for (int k = 0; k < kSensorParams; ++k) {
+      if (!(joint.sigma[k] > 0)) continue;
+      ++free;
+      smaller += joint.sigma[k] < meanError[k];
+      worstZ = std::max(worstZ, std::abs(st.mean[k] - jv[k]) / (meanError[k] + joint.sigma[k]));
+    }
+    std::printf(
+        ", not the image mean:\n  its sigma is below the mean's standard error (image SD / "
+        "sqrt(images)) for %d of %d parameters,\n  and the two agree within %.2f of their "
+        "combined uncertainty",
+        smaller, free, worstZ);
   }
   std::printf("\nobservability: reciprocal condition %.2e of the scaled normal matrix\n",
               joint.reciprocalCondition);
+  // The principal point trades off with the camera tilt and the apex's lateral offset, most for
+  // k1 near -3e-7 (README, Calibration); more images are the remedy (sigma ~ 1 / sqrt(images)).
+  constexpr double kPrincipalPointSigmaPx = 0.5 / 3;  // a third of the 0.5 px target
+  std::string weak;
+  for (const int k : {int(kU0), int(kV0)})
+    if (joint.sigma[k] > kPrincipalPointSigmaPx)
+      weak += std::string(weak.empty() ? "" : ", ") + "sigma(" + kParams[k].name + ") " +
+              num("%.2f", joint.sigma[k]) + " px";
+  if (!weak.empty())
+    std::printf(
+        "note: %s:\n  for this sensor the principal point trades off with the camera tilt; "
+        "grab more images\n  (sigma falls as 1 / sqrt(images)) and calibrate again on all of "
+        "them\n",
+        weak.c_str());
 
   const std::string comment = "Calibrated by syclop calibrate from " + std::to_string(used.size()) +
                               " image(s) of " + a.pattern + ", " + a.model +
@@ -204,7 +235,7 @@ int runCalibrate(const CalibrateArgs& a) {
       rep.push_back({baseName(used[i].path), &used[i].image, &used[i].detection, &joint.images[i]});
     for (size_t i = 0; i < used.size(); ++i) {
       const std::string path = a.report + "/" + stem(used[i].path) + "-overlay.png";
-      if (const Status s = writeOverlay(path, rep[i], 100); !s) return fail(s.error());
+      if (const Status s = writeOverlay(path, rep[i], 200); !s) return fail(s.error());
     }
     const std::string plots = a.report + "/residuals.png";
     if (const Status s = writeResidualPlots(plots, rep, joint.rmsPx); !s) return fail(s.error());

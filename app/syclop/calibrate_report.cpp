@@ -28,29 +28,51 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-// The conic's points along rays from the centre, over the arc's angles.
-void drawArc(Canvas& cv, const DetectedArc& arc, const Vec2<double>& centre, Rgb c) {
-  const int steps = 120;
-  bool have = false;
+// Image pixel coordinates to the overlay's, `s` times larger (pixel centres to pixel centres,
+// SPEC §2).
+struct Zoom {
+  double s;
+  double x(double u) const { return (u + 0.5) * s - 0.5; }
+  double y(double v) const { return (v + 0.5) * s - 0.5; }
+};
+
+// The conic's points along rays from the centre, over the arc's angles, each the root nearest
+// the previous one (the first nearest the arc's mean radius, within 10 px). A ring runs within
+// 14 degrees of the tangent to the circle about the centre (|dr/dangle| < r / 4): where the
+// conic's root moves faster, the conic has left the edge it was fitted to (a fit of a short
+// arc can bend away within its points' span) and is not drawn.
+void drawArc(Canvas& cv, const Zoom& z, const DetectedArc& arc, const Vec2<double>& centre, Rgb c) {
+  const int steps = 160;
+  bool have = false, started = false;
   Vec2<double> prev = Vec2<double>::Zero();
-  double lastR = -1;
+  double lastR = arc.radius;
   for (int s = 0; s <= steps; ++s) {
     const double a = arc.angleFrom + arc.span * s / steps;
     const Vec2<double> d(std::cos(a), std::sin(a));
     double t[2];
     const int n = intersectLine(arc.kept(), centre, d, t);
+    const double gate = started ? 0.1 + 0.25 * lastR * arc.span / steps : 10;
     double best = -1;
     for (int k = 0; k < n; ++k)
-      if (t[k] > 0 && (best < 0 || (lastR > 0 && std::abs(t[k] - lastR) < std::abs(best - lastR))))
+      if (t[k] > 0 && std::abs(t[k] - lastR) < gate &&
+          (best < 0 || std::abs(t[k] - lastR) < std::abs(best - lastR)))
         best = t[k];
     if (best < 0) {
       have = false;
       continue;
     }
     const Vec2<double> p = centre + best * d;
-    if (have) cv.line(prev.x(), prev.y(), p.x(), p.y(), c);
-    prev = p, have = true, lastR = best;
+    if (have) cv.line(z.x(prev.x()), z.y(prev.y()), z.x(p.x()), z.y(p.y()), c);
+    prev = p, have = started = true, lastR = best;
   }
+}
+
+// The grey image enlarged `scale` times (nearest pixel), as the overlay's background.
+Image enlarge(const Image& img, int scale) {
+  Image out(img.width() * scale, img.height() * scale);
+  for (int j = 0; j < out.height(); ++j)
+    for (int i = 0; i < out.width(); ++i) out.at(i, j) = img.at(i / scale, j / scale);
+  return out;
 }
 
 // A plot frame: data (x0..x1, y0..y1) mapped into the pixel box (px, py, w, h), y up.
@@ -84,42 +106,44 @@ void drawFrame(Canvas& cv, const Frame& f, int ticks, const char* xfmt, const ch
 }  // namespace
 
 Status writeOverlay(const std::string& path, const ReportImage& r, double gain) {
-  Canvas cv(*r.image);
+  // Twice the image size, so that the points and the residual vectors are visible.
+  const Zoom z{2};
+  Canvas cv(enlarge(*r.image, 2));
   const PatternDetection& d = *r.detection;
   for (size_t l = 0; l < d.lines.size(); ++l) {
     const RadialLine& line = d.lines[l];
     const Vec2<double> a = line.point + line.rMin * line.direction;
     const Vec2<double> b = line.point + line.rMax * line.direction;
-    cv.line(a.x(), a.y(), b.x(), b.y(), d.lineEdge[l] >= 0 ? kGreen : kOrange);
+    cv.line(z.x(a.x()), z.y(a.y()), z.x(b.x()), z.y(b.y()), d.lineEdge[l] >= 0 ? kGreen : kOrange);
   }
-  for (const DetectedArc& arc : d.arcs) drawArc(cv, arc, d.centre, kBlue);
-  cv.circle(d.markPixel.x(), d.markPixel.y(), 8, kMagenta);
-  cv.circle(d.markPixel.x(), d.markPixel.y(), 9, kMagenta);
-  cv.cross(d.centre.x(), d.centre.y(), 4, kMagenta);
+  for (const DetectedArc& arc : d.arcs) drawArc(cv, z, arc, d.centre, kBlue);
+  cv.circle(z.x(d.markPixel.x()), z.y(d.markPixel.y()), 16, kMagenta);
+  cv.circle(z.x(d.markPixel.x()), z.y(d.markPixel.y()), 17, kMagenta);
+  cv.cross(z.x(d.centre.x()), z.y(d.centre.y()), 6, kMagenta);
   const ImageCalibration* c = r.calibration;
   for (size_t k = 0; k < d.points.size(); ++k) {
     const Vec2<double>& p = d.points[k].pixel;
-    const bool inl = c && k < c->inlier.size() && c->inlier[k];
-    cv.set(int(std::lround(p.x())), int(std::lround(p.y())), kCyan);
-    cv.circle(p.x(), p.y(), 1.5, inl || !c ? kCyan : kRed);
+    const bool inl = !c || (k < c->inlier.size() && c->inlier[k]);
+    cv.circle(z.x(p.x()), z.y(p.y()), 3, inl ? kCyan : kRed);
     if (!c || k >= c->residual.size() || !c->residual[k].allFinite()) continue;
     const Vec2<double> q = p + gain * c->residual[k];
-    cv.line(p.x(), p.y(), q.x(), q.y(), inl ? kYellow : kRed);
+    cv.line(z.x(p.x()), z.y(p.y()), z.x(q.x()), z.y(q.y()), inl ? kYellow : kRed, 2);
   }
   // Legend on the black corners of the frame.
-  cv.text(8, 8, r.name, {255, 255, 255}, 2);
-  std::string stats = std::to_string(d.points.size()) + " points";
+  const Rgb white{255, 255, 255};
+  cv.text(16, 16, r.name, white, 3);
+  std::string stats = std::to_string(d.points.size()) + " calibration points";
   if (c)
     stats += ", " + std::to_string(c->inliers) + " inliers, RMS " + fmt("%.4f", c->rmsPx) + " px";
-  cv.text(8, 28, stats, {255, 255, 255}, 1);
-  int y = cv.height() - 70;
-  cv.text(8, y, "radial lines (identified)", kGreen, 1);
-  cv.text(8, y + 10, "radial lines not identified", kOrange, 1);
-  cv.text(8, y + 20, "conics of the curves", kBlue, 1);
-  cv.text(8, y + 30, "calibration points", kCyan, 1);
-  cv.text(8, y + 40, "residual x" + fmt("%.0f", gain) + " (projected - observed)", kYellow, 1);
-  cv.text(8, y + 50, "outliers", kRed, 1);
-  cv.text(8, y + 60, "reference mark, centre", kMagenta, 1);
+  cv.text(16, 48, stats, white, 2);
+  const int y = cv.height() - 150;
+  cv.text(16, y, "radial lines (identified)", kGreen, 2);
+  cv.text(16, y + 20, "radial lines not identified", kOrange, 2);
+  cv.text(16, y + 40, "conics of the curves", kBlue, 2);
+  cv.text(16, y + 60, "calibration points", kCyan, 2);
+  cv.text(16, y + 80, "residual x" + fmt("%.0f", gain) + " (projected - observed)", kYellow, 2);
+  cv.text(16, y + 100, "outliers", kRed, 2);
+  cv.text(16, y + 120, "reference mark, centre", kMagenta, 2);
   return cv.writePng(path);
 }
 

@@ -19,9 +19,9 @@ struct ReportImage {
   const ImageCalibration* calibration = nullptr;  // of the joint solve
 };
 
-// Overlay on the grey image: identified radial lines (green; others orange), the kept conic of
-// every arc (blue), the mark (magenta), each calibration point (cyan) with its residual vector
-// magnified `gain` times (yellow; red for an outlier).
+// Overlay on the grey image, enlarged twice: identified radial lines (green; others orange),
+// the kept conic of every arc (blue), the mark (magenta), each calibration point (cyan) with
+// its residual vector magnified `gain` times (yellow; red for an outlier).
 Status writeOverlay(const std::string& path, const ReportImage& r, double gain);
 
 // Two panels over all images: the residual vectors (du, dv) as a scatter with the RMS circle,

@@ -22,7 +22,7 @@ namespace {
 struct Trajectory {
   double maxPlanar = 0, sum2 = 0, maxRz = 0;
   int valid = 0;
-  double rms() const { return valid ? std::sqrt(sum2 / valid) : 1e9; }
+  double rms() const { return valid ? std::sqrt(sum2 / valid) : INFINITY; }
 };
 
 // Localizes the frames with `sensor` and a base built for it.

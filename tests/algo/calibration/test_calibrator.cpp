@@ -1,8 +1,10 @@
 // The calibration solve on synthetic calibration points (exact projections of the box corners):
-// exact recovery, covariance against the actual errors, outliers, observability, and the
-// virtual-point model's failure on an off-axis sensor.
+// exact recovery, covariance against the actual errors, outliers, observability, the
+// virtual-point model's failure on an off-axis sensor, and the exact projection's sensor
+// Jacobian against central differences.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -147,6 +149,54 @@ TEST(Calibrator, VirtualModelCannotDescribeAnOffAxisSensor) {
   EXPECT_GT(v.rmsPx, 0.05);
   EXPECT_GT(std::abs(v.sensor.u0 - trueSensor().u0) + std::abs(v.sensor.v0 - trueSensor().v0), 2);
   EXPECT_LT(e.rmsPx, 1e-6);
+}
+
+// Property: ExactCalibrationProjector gives projectExactCone's pixel and d(pixel)/d(P_C), and
+// its sensor Jacobian (analytic intrinsic columns, differences for the extrinsic ones) matches
+// central differences of projectExactCone with ten times smaller steps, to 1e-6 of each
+// column's size (its largest norm), at every box corner the true sensor sees from the first
+// pose.
+TEST(Calibrator, ExactSensorJacobianMatchesDifferences) {
+  const SensorParams<double>& s = trueSensor();
+  const ExactCalibrationProjector projector(s);
+  const SensorModel<double> m(s);
+  const auto images = syntheticImages(s, 0, 8, 1);
+  const PoseTransform<double> tf(boxPoses()[0]);
+  // au av u0 v0 (px), k1 (1/px^2), crx cry (rad), ctx cty ctz (mm).
+  const std::array<double, kSensorParams> step = {5e-3, 5e-3, 5e-3, 5e-3, 1e-11,
+                                                  1e-6, 1e-6, 1e-4, 1e-4, 1e-4};
+  std::array<double, kSensorParams> worst{}, size{};
+  for (const CalibrationPoint& p : images[0].points) {
+    const Vec3<double> pc = tf.toCone(p.box);
+    Vec2<double> px, ref;
+    Mat<double, 2, 3> jCone, jConeRef;
+    Mat<double, 2, kSensorParams> jSensor;
+    ASSERT_EQ(projector.project(pc, &px, &jCone, &jSensor), Visibility::kSeen);
+    ASSERT_EQ(projectExactCone<double>(m, pc, &ref, nullptr, &jConeRef), Visibility::kSeen);
+    EXPECT_LT((px - ref).norm(), 1e-9);
+    EXPECT_LT((jCone - jConeRef).norm(), 1e-9 * jConeRef.norm());
+    for (int k = 0; k < kSensorParams; ++k) {
+      Mat<double, kSensorParams, 1> v = s.calibVector();
+      SensorParams<double> sp = s, sm = s;
+      v[k] += step[size_t(k)];
+      sp.setCalibVector(v);
+      v[k] -= 2 * step[size_t(k)];
+      sm.setCalibVector(v);
+      Vec2<double> pp, pm;
+      ASSERT_EQ(projectExactCone(SensorModel<double>(sp), pc, &pp), Visibility::kSeen);
+      ASSERT_EQ(projectExactCone(SensorModel<double>(sm), pc, &pm), Visibility::kSeen);
+      const Vec2<double> d = (pp - pm) / (2 * step[size_t(k)]);
+      worst[size_t(k)] = std::max(worst[size_t(k)], (jSensor.col(k) - d).norm());
+      size[size_t(k)] = std::max(size[size_t(k)], d.norm());
+    }
+  }
+  std::printf("worst error over %zu points, relative to the column's size:",
+              images[0].points.size());
+  for (int k = 0; k < kSensorParams; ++k) {
+    std::printf(" %.1e", worst[size_t(k)] / size[size_t(k)]);
+    EXPECT_LT(worst[size_t(k)], 1e-6 * size[size_t(k)]) << "parameter " << k;
+  }
+  std::printf("\n");
 }
 
 // Property: parameters marked fixed keep their nominal values.

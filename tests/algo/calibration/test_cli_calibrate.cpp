@@ -40,9 +40,9 @@ double jsonNumber(const std::string& json, const std::string& key) {
 }
 
 // Property: five good images and a blank one: the blank one is named and skipped, the sensor
-// file written is the true sensor within the targets, the last line is the JSON summary
-// {"rms_px", "images", "points"}, and the report holds a readable overlay per image and the
-// residual plots.
+// file written is the true sensor within the targets, the output explains itself (see
+// below), the last line is the JSON summary {"rms_px", "images", "points"}, and the report holds
+// a readable overlay per image and the residual plots.
 TEST(CliCalibrate, CalibratesFromImageFiles) {
   const std::string dir = tempBase();
   std::string files;
@@ -59,7 +59,13 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
   ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
   EXPECT_NE(r.err.find(blank), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("skipped"), std::string::npos) << r.err;
-  EXPECT_NE(r.out.find("ctz"), std::string::npos);  // the table
+  // The table (with the Table 2 columns), the 11th parameter's absence explained, the worst
+  // residuals, the output's choice justified, and (this sensor's sigma(v0) being 0.28 px) the
+  // advice to take more images.
+  for (const char* text :
+       {"ctz", "image SD", "mean s.e.", "not observable (the mirror is a solid of revolution)",
+        "worst residuals:", "output: the joint solution", "not the image mean", "grab more images"})
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
   const std::string json = lastLine(r.out);
   EXPECT_EQ(json.front(), '{') << json;
   EXPECT_EQ(jsonNumber(json, "images"), 5) << json;
@@ -82,7 +88,7 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
                                 std::to_string(k) + "-overlay.png";
     const auto img = readImage(overlay);
     ASSERT_TRUE(img) << img.error().message;
-    EXPECT_EQ(img->width(), 768);
+    EXPECT_EQ(img->width(), 2 * 768);  // drawn twice the image size
     std::remove(overlay.c_str());
   }
   const auto plots = readImage(report + "/residuals.png");

@@ -10,6 +10,7 @@
 #include "syclop/algo/pose.hpp"
 #include "syclop/algo/pose_solver.hpp"
 #include "syclop/algo/sensor.hpp"
+#include "syclop/algo/visibility.hpp"
 
 namespace syclop {
 
@@ -23,7 +24,7 @@ struct CalibrationImage {
 struct CalibratorOptions {
   // The model the residuals use. The virtual-point model (SPEC §3) has analytic sensor
   // Jacobians but is wrong by pixels for a camera centre a few mm off the cone axis; the exact
-  // model (SPEC §4) is right, and its sensor columns are central differences (see Calibrator).
+  // model (SPEC §4) is right (its Jacobians: ExactCalibrationProjector).
   ProjectionModel model = ProjectionModel::kExact;
   // Parameters held at their nominal values (order of SensorParam).
   std::array<bool, kSensorParams> fixed{};
@@ -72,11 +73,37 @@ struct CalibrationResult {
   std::vector<double> weakestDirection;
 };
 
-// Solves for the sensor (and the box poses) that best explain the calibration points. For the
-// exact model the derivative with respect to P_C is analytic (implicit differentiation of the
-// mirror-point equation, projectExactCone) and the sensor columns are central differences of
-// the exact projection: the mirror point moves with the sensor through the same 1-D equation,
-// and this offline tool can afford 20 more projections per point.
+// The exact projection of cone-frame points (SPEC §4) at one sensor, with the Jacobians the
+// calibration needs. d(pixel)/d(P_C) is analytic (implicit differentiation of the mirror-point
+// equation, projectExactCone). Of d(pixel)/d(calibration parameters), the intrinsic columns
+// (au av u0 v0 k1) are analytic: the mirror point depends only on where the camera centre is,
+// so the intrinsics act through the pinhole alone, whose Jacobian is taken at the mirror point.
+// The extrinsic ones (crx cry ctx cty ctz) move the centre and the mirror point with it through
+// the 1-D reflection equation; they are central differences of the exact projection (10 more
+// projections per point, which this offline tool can afford).
+class ExactCalibrationProjector {
+ public:
+  explicit ExactCalibrationProjector(const SensorParams<double>& sensor);
+
+  // As projectExactCone; the Jacobians are written only when the result is Visibility::kSeen
+  // (a difference column stays 0 where a perturbed sensor does not see the point).
+  Visibility project(const Vec3<double>& pc, Vec2<double>* px, Mat<double, 2, 3>* jCone = nullptr,
+                     Mat<double, 2, kSensorParams>* jSensor = nullptr) const;
+
+  const SensorModel<double>& model() const { return model_; }
+
+  // Central-difference steps of the extrinsic parameters (crx cry in radians, ctx cty ctz in mm):
+  // small enough that the second-order error is far below the pixel, large enough that the exact
+  // projection's ~1e-12 px round-off does not matter.
+  static constexpr std::array<double, kSensorParams - kCrx> kSteps = {1e-5, 1e-5, 1e-3, 1e-3, 1e-3};
+
+ private:
+  SensorModel<double> model_;
+  std::vector<SensorModel<double>> plus_, minus_;  // per extrinsic parameter, stepped
+};
+
+// Solves for the sensor (and the box poses) that best explain the calibration points, with the
+// model's analytic Jacobians (for the exact model, ExactCalibrationProjector's).
 //
 // Gauge: the camera's rotation about the cone axis is not a parameter (fixed to 0, SPEC §1), so
 // the cone frame's azimuth is defined by the camera and every image's box yaw is observable;

@@ -54,8 +54,9 @@ struct DetectedArc {
   double ellipseRms = 0, generalRms = 0;
   bool generalKept = false;  // the general conic is the one intersected (see ConicChoice)
   int points = 0;
-  // The angles about the centre its points span, radians: from angleFrom, growing by `span`.
-  double angleFrom = 0, span = 0;
+  // The angles about the centre its points span, radians: from angleFrom, growing by `span`;
+  // their mean distance from the centre, pixels.
+  double angleFrom = 0, span = 0, radius = 0;
   const Conic& kept() const { return generalKept ? general : ellipse; }
 };
 
