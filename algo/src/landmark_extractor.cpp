@@ -26,7 +26,7 @@ constexpr float kSmoothToGrey = 1.0f / 16;
 constexpr float kResponseScale = 16.0f * 16.0f * 16.0f;
 
 #if defined(__x86_64__)
-#define SYCLOP_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#define SYCLOP_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define SYCLOP_VECTOR_CLONES
 #endif
@@ -37,15 +37,15 @@ void smoothRow(const std::uint8_t* __restrict in, std::uint16_t* __restrict out,
     out[i] = std::uint16_t(in[i - 2] + in[i + 2] + 4 * (in[i - 1] + in[i + 1]) + 6 * in[i]);
 }
 
-// `in` points at row j - 2 of the row-smoothed image; writes row j.
+// rows[0..4]: rows j - 2 .. j + 2 of the row-smoothed image; writes row j.
 SYCLOP_VECTOR_CLONES
-void smoothColumns(const std::uint16_t* __restrict in, int stride, std::uint16_t* __restrict out,
-                   int x0, int x1) {
-  const std::uint16_t* a = in;
-  const std::uint16_t* b = a + stride;
-  const std::uint16_t* c = b + stride;
-  const std::uint16_t* d = c + stride;
-  const std::uint16_t* e = d + stride;
+void smoothColumns(const std::uint16_t* const* rows, std::uint16_t* __restrict out, int x0,
+                   int x1) {
+  const std::uint16_t* __restrict a = rows[0];
+  const std::uint16_t* __restrict b = rows[1];
+  const std::uint16_t* __restrict c = rows[2];
+  const std::uint16_t* __restrict d = rows[3];
+  const std::uint16_t* __restrict e = rows[4];
   for (int i = x0; i < x1; ++i)
     out[i] = std::uint16_t((a[i] + e[i] + 4 * (b[i] + d[i]) + 6 * c[i] + 8) >> 4);
 }
@@ -55,12 +55,38 @@ void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t* __re
                int x1) {
   const std::uint16_t* up = p - stride;
   const std::uint16_t* dn = p + stride;
+  // In int16 lanes: |4 Ixx|, |4 Iyy| <= 4 * 2 * 4080 = 32640 and |4 Ixy| <= 2 * 4080 fit; only the
+  // products need 32 bits.
   for (int i = x0; i < x1; ++i) {
-    const std::int32_t ixx = p[i + 1] - 2 * p[i] + p[i - 1];
-    const std::int32_t iyy = up[i] - 2 * p[i] + dn[i];
-    const std::int32_t ixy4 = dn[i + 1] - dn[i - 1] - up[i + 1] + up[i - 1];
-    out[i] = ixy4 * ixy4 - 16 * ixx * iyy;
+    const std::int16_t ixx4 = std::int16_t(4 * (p[i + 1] - 2 * p[i] + p[i - 1]));
+    const std::int16_t iyy4 = std::int16_t(4 * (up[i] - 2 * p[i] + dn[i]));
+    const std::int16_t ixy4 = std::int16_t(dn[i + 1] - dn[i - 1] - up[i + 1] + up[i - 1]);
+    out[i] = std::int32_t(ixy4) * ixy4 - std::int32_t(ixx4) * iyy4;
   }
+}
+
+// out[b] = the largest response of row `o` in columns [x0 + 16 b, x0 + 16 b + 16) (to x1):
+// few blocks hold anything above the threshold, and only those are searched for maxima.
+constexpr int kBlock = 16;
+SYCLOP_VECTOR_CLONES
+void blockMaxima(const std::int32_t* __restrict o, int x0, int x1, std::int32_t* __restrict out) {
+  int b = 0, i0 = x0;
+  for (; i0 + kBlock <= x1; ++b, i0 += kBlock) {
+    std::int32_t m = o[i0];
+    for (int k = 1; k < kBlock; ++k) m = std::max(m, o[i0 + k]);
+    out[b] = m;
+  }
+  if (i0 < x1) out[b] = *std::max_element(o + i0, o + x1);
+}
+
+// Catmull-Rom weights of the 4 samples about t in [0, 1) and of the derivative; bilinear
+// interpolation would bias the symmetry fit of refine() by up to ~0.05 px on sharp corners.
+void catmullRom(float t, float* w, float* dw) {
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5f * (-t3 + 2 * t2 - t), w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
+  w[2] = 0.5f * (-3 * t3 + 4 * t2 + t), w[3] = 0.5f * (t3 - t2);
+  dw[0] = 0.5f * (-3 * t2 + 4 * t - 1), dw[1] = 0.5f * (9 * t2 - 10 * t);
+  dw[2] = 0.5f * (-9 * t2 + 8 * t + 1), dw[3] = 0.5f * (3 * t2 - 2 * t);
 }
 
 }  // namespace
@@ -105,9 +131,23 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   // The apex's neighbourhood is cut out of the spans as a separate test in extract(); keep the
   // apex for that.
   apexU_ = float(apex.x()), apexV_ = float(apex.y());
-  rowBlur_.assign(size_t(width_) * height_, 0);
+  // The response of row j is needed where the maximum test of rows j - 1 .. j + 1 reads it.
+  responseSpans_.assign(height_, Span{0, 0});
+  for (int j = 1; j + 1 < height_; ++j) {
+    Span r{width_, 0};
+    for (int k = j - 1; k <= j + 1; ++k)
+      if (spans_[k].end > spans_[k].begin)
+        r.begin = std::min(r.begin, spans_[k].begin - 1),
+        r.end = std::max(r.end, spans_[k].end + 1);
+    if (r.end > r.begin) responseSpans_[j] = r;
+  }
+  // The rows stream through small rings: the quick ring test of row j reads the smoothed image
+  // down to row j + lag_, and the maximum test the responses of rows j - 1 .. j + 1.
+  lag_ = std::max(2, int(std::lround(config.ringRadius)));
+  rowBlur_.assign(size_t(width_) * kBlurRows, 0);
   smooth_.assign(size_t(width_) * height_, 0);
-  response_.assign(size_t(width_) * height_, 0);
+  response_.assign(size_t(width_) * (lag_ + 2), 0);
+  blockMax_.assign(size_t(width_ / kBlock + 1), 0);
   candidates_.reserve(size_t(config.maxCandidates));
   for (int k = 0; k < kRingSamples; ++k) {
     const float a = float(k) * (2.0f * kPi<float> / kRingSamples);
@@ -121,33 +161,6 @@ float LandmarkExtractor::smoothedAt(float u, float v) const {
   const std::uint16_t* p = &smooth_[size_t(j) * width_ + i];
   return kSmoothToGrey * ((1 - fv) * ((1 - fu) * float(p[0]) + fu * float(p[1])) +
                           fv * ((1 - fu) * float(p[width_]) + fu * float(p[width_ + 1])));
-}
-
-// Catmull-Rom bicubic value of the smoothed image and its gradient; bilinear interpolation
-// would bias the symmetry fit of refine() by up to ~0.05 px on sharp corners.
-float LandmarkExtractor::cubicAt(float u, float v, float* du, float* dv) const {
-  const int i = int(std::floor(u)), j = int(std::floor(v));
-  const float tu = u - float(i), tv = v - float(j);
-  const auto weights = [](float t, float* w, float* dw) {
-    const float t2 = t * t, t3 = t2 * t;
-    w[0] = 0.5f * (-t3 + 2 * t2 - t), w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
-    w[2] = 0.5f * (-3 * t3 + 4 * t2 + t), w[3] = 0.5f * (t3 - t2);
-    dw[0] = 0.5f * (-3 * t2 + 4 * t - 1), dw[1] = 0.5f * (9 * t2 - 10 * t);
-    dw[2] = 0.5f * (-9 * t2 + 8 * t + 1), dw[3] = 0.5f * (3 * t2 - 2 * t);
-  };
-  float wu[4], dwu[4], wv[4], dwv[4];
-  weights(tu, wu, dwu);
-  weights(tv, wv, dwv);
-  float val = 0, gu = 0, gv = 0;
-  for (int b = 0; b < 4; ++b) {
-    const std::uint16_t* q = &smooth_[size_t(j - 1 + b) * width_ + (i - 1)];
-    const float p[4] = {float(q[0]), float(q[1]), float(q[2]), float(q[3])};
-    const float row = wu[0] * p[0] + wu[1] * p[1] + wu[2] * p[2] + wu[3] * p[3];
-    const float drow = dwu[0] * p[0] + dwu[1] * p[1] + dwu[2] * p[2] + dwu[3] * p[3];
-    val += wv[b] * row, gu += wv[b] * drow, gv += dwv[b] * row;
-  }
-  *du = kSmoothToGrey * gu, *dv = kSmoothToGrey * gv;
-  return kSmoothToGrey * val;
 }
 
 // Four alternating sectors around the point, point-symmetric, with enough contrast.
@@ -203,23 +216,54 @@ bool LandmarkExtractor::sectorTest(float u, float v) const {
 
 // Sub-pixel X-corner position q. Two edge lines crossing at q, blurred by any symmetric kernel
 // and seen through any locally affine warp, give an image that is point-symmetric about q:
-// S(q + d) = S(q - d). Gauss-Newton on r_d(q) = S(q + d) - S(q - d) over a window of offsets d
-// (each pair once, Gaussian weights) finds that centre whatever the crossing angle.
+// S(q + d) = S(q - d). Gauss-Newton on r_d(q) = S(q + d) - S(q - d) over a window of integer
+// offsets d (each pair once, Gaussian weights) finds that centre whatever the crossing angle.
+// All samples q + d share q's fractional part, hence their Catmull-Rom weights: per iteration
+// the smoothed image is interpolated along the rows once, then down the columns.
 bool LandmarkExtractor::refine(float* u, float* v) const {
-  constexpr int kHalf = 5;
-  constexpr float kInvTwoSigma2 = 1.0f / (2.0f * 3.0f * 3.0f);
+  constexpr int kHalf = 5, kSide = 2 * kHalf + 1, kRows = kSide + 3;
+  static const auto kWeight = [] {
+    std::array<std::array<float, kSide>, kHalf + 1> w{};
+    for (int dy = 0; dy <= kHalf; ++dy)
+      for (int dx = -kHalf; dx <= kHalf; ++dx)
+        w[dy][dx + kHalf] = std::exp(-float(dx * dx + dy * dy) / (2.0f * 3.0f * 3.0f));
+    return w;
+  }();
   const float u0 = *u, v0 = *v;
   float qu = u0, qv = v0;
   for (int it = 0; it < 8; ++it) {
+    const int i = int(std::floor(qu)), j = int(std::floor(qv));
+    float wu[4], dwu[4], wv[4], dwv[4];
+    catmullRom(qu - float(i), wu, dwu);
+    catmullRom(qv - float(j), wv, dwv);
+    // Along the rows j - kHalf - 1 .. j + kHalf + 2: value and u-derivative at i + dx + fu.
+    float row[kRows][kSide], rowDu[kRows][kSide];
+    for (int r = 0; r < kRows; ++r) {
+      const std::uint16_t* p = &smooth_[size_t(j - kHalf - 1 + r) * width_ + (i - kHalf - 1)];
+      for (int c = 0; c < kSide; ++c) {
+        const float a = p[c], b = p[c + 1], d = p[c + 2], e = p[c + 3];
+        row[r][c] = wu[0] * a + wu[1] * b + wu[2] * d + wu[3] * e;
+        rowDu[r][c] = dwu[0] * a + dwu[1] * b + dwu[2] * d + dwu[3] * e;
+      }
+    }
+    // Down the columns: S, dS/du, dS/dv at q + (dx, dy), index [dy + kHalf][dx + kHalf].
+    float val[kSide][kSide], gu[kSide][kSide], gv[kSide][kSide];
+    for (int y = 0; y < kSide; ++y)
+      for (int c = 0; c < kSide; ++c) {
+        float s0 = 0, s1 = 0, s2 = 0;
+        for (int k = 0; k < 4; ++k) {
+          s0 += wv[k] * row[y + k][c], s1 += wv[k] * rowDu[y + k][c], s2 += dwv[k] * row[y + k][c];
+        }
+        val[y][c] = s0, gu[y][c] = s1, gv[y][c] = s2;
+      }
     float a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
     for (int dy = 0; dy <= kHalf; ++dy)
       for (int dx = -kHalf; dx <= kHalf; ++dx) {
         if (dy == 0 && dx <= 0) continue;
-        const float w = std::exp(-float(dx * dx + dy * dy) * kInvTwoSigma2);
-        float gpu, gpv, gmu, gmv;
-        const float r = cubicAt(qu + float(dx), qv + float(dy), &gpu, &gpv) -
-                        cubicAt(qu - float(dx), qv - float(dy), &gmu, &gmv);
-        const float ju = gpu - gmu, jv = gpv - gmv;
+        const int py = kHalf + dy, px = kHalf + dx, my = kHalf - dy, mx = kHalf - dx;
+        const float w = kWeight[dy][dx + kHalf];
+        const float r = val[py][px] - val[my][mx];
+        const float ju = gu[py][px] - gu[my][mx], jv = gv[py][px] - gv[my][mx];
         a11 += w * ju * ju, a12 += w * ju * jv, a22 += w * jv * jv;
         b1 += w * ju * r, b2 += w * jv * r;
       }
@@ -236,36 +280,26 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
   return true;
 }
 
-int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out) {
-  if (frame.width != width_ || frame.height != height_ || frame.data == nullptr) return -1;
-  for (int j = boxY0_ - 2; j < boxY1_ + 2; ++j)
-    smoothRow(frame.row(j), &rowBlur_[size_t(j) * width_], boxX0_, boxX1_);
-  for (int j = boxY0_; j < boxY1_; ++j)
-    smoothColumns(&rowBlur_[size_t(j - 2) * width_], width_, &smooth_[size_t(j) * width_], boxX0_,
-                  boxX1_);
-  for (int j = 0; j < height_; ++j) {
-    const Span s = spans_[j];
-    if (s.end > s.begin)
-      saddleRow(&smooth_[size_t(j) * width_], width_, &response_[size_t(j) * width_], s.begin,
-                s.end);
-  }
-  // Local maxima above the threshold, the strongest maxCandidates kept in a min-heap.
-  candidates_.clear();
-  const float r2Inner = float(config_.innerRadius * config_.innerRadius);
+// Local maxima of row j above the threshold that pass the cheap ring test (most maxima on edges,
+// blobs and the mirror's rim stop there), the strongest maxCandidates kept in a min-heap.
+void LandmarkExtractor::findCandidates(int j) {
+  const Span s = spans_[j];
+  const std::int32_t* o = responseRow(j);
+  const std::int32_t* up = responseRow(j - 1);
+  const std::int32_t* dn = responseRow(j + 1);
   const std::int32_t threshold = std::int32_t(std::min(config_.minStrength * kResponseScale, 2e9f));
-  for (int j = 0; j < height_; ++j) {
-    const Span s = spans_[j];
-    const std::int32_t* o = &response_[size_t(j) * width_];
-    for (int i = s.begin; i < s.end; ++i) {
+  const float r2Inner = float(config_.innerRadius * config_.innerRadius);
+  blockMaxima(o, s.begin, s.end, blockMax_.data());
+  for (int b = 0, i0 = s.begin; i0 < s.end; ++b, i0 += kBlock) {
+    if (blockMax_[b] <= threshold) continue;
+    for (int i = i0; i < std::min(i0 + kBlock, s.end); ++i) {
       const std::int32_t r = o[i];
-      if (r <= threshold) continue;
       // Ties go to the first pixel in raster order.
-      if (!(r > o[i - 1] && r >= o[i + 1] && r > o[i - width_ - 1] && r > o[i - width_] &&
-            r > o[i - width_ + 1] && r >= o[i + width_ - 1] && r >= o[i + width_] &&
-            r >= o[i + width_ + 1]))
+      if (!(r > threshold && r > o[i - 1] && r >= o[i + 1] && r > up[i - 1] && r > up[i] &&
+            r > up[i + 1] && r >= dn[i - 1] && r >= dn[i] && r >= dn[i + 1]))
         continue;
       const float du = float(i) - apexU_, dv = float(j) - apexV_;
-      if (du * du + dv * dv < r2Inner) continue;
+      if (du * du + dv * dv < r2Inner || !quickSymmetryTest(i, j)) continue;
       const ImagePoint c{float(i), float(j), float(r) / kResponseScale};
       if (int(candidates_.size()) < config_.maxCandidates) {
         candidates_.push_back(c);
@@ -277,16 +311,39 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
       }
     }
   }
+}
+
+int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out) {
+  if (frame.width != width_ || frame.height != height_ || frame.data == nullptr) return -1;
+  // One pass down the rows, each stage as soon as its input rows are there, so that the rows
+  // in flight stay in cache: smoothing along row y, then down the columns for row y - 2, the
+  // saddle strength of row y - 3, the maxima of row y - 2 - lag_.
+  candidates_.clear();
+  const auto blurRow = [&](int y) { return &rowBlur_[size_t(y % kBlurRows) * width_]; };
+  int nextMaxima = boxY0_;
+  for (int y = boxY0_ - 2; y < boxY1_ + 2; ++y) {
+    smoothRow(frame.row(y), blurRow(y), boxX0_, boxX1_);
+    const int js = y - 2;
+    if (js < boxY0_) continue;
+    const std::uint16_t* rows[5] = {blurRow(js - 2), blurRow(js - 1), blurRow(js), blurRow(js + 1),
+                                    blurRow(js + 2)};
+    smoothColumns(rows, &smooth_[size_t(js) * width_], boxX0_, boxX1_);
+    const int jr = js - 1;
+    const Span rs = responseSpans_[jr];
+    if (jr > boxY0_ && rs.end > rs.begin)
+      saddleRow(&smooth_[size_t(jr) * width_], width_, responseRow(jr), rs.begin, rs.end);
+    for (; nextMaxima <= js - lag_; ++nextMaxima)
+      if (spans_[nextMaxima].end > spans_[nextMaxima].begin) findCandidates(nextMaxima);
+  }
+  for (; nextMaxima < boxY1_; ++nextMaxima)
+    if (spans_[nextMaxima].end > spans_[nextMaxima].begin) findCandidates(nextMaxima);
   std::sort(candidates_.begin(), candidates_.end(), weaker);  // strongest first
 
   int n = 0;
   for (const ImagePoint& c : candidates_) {
     if (n == int(out.size())) break;
     float u = c.u, v = c.v;
-    // The cheap ring test first: most maxima (noise, edges, blobs) stop there.
-    if (!quickSymmetryTest(int(c.u), int(c.v)) || !sectorTest(u, v) || !refine(&u, &v) ||
-        !sectorTest(u, v))
-      continue;
+    if (!sectorTest(u, v) || !refine(&u, &v) || !sectorTest(u, v)) continue;
     bool duplicate = false;  // two maxima of one saddle refine to the same point
     for (int k = 0; k < n && !duplicate; ++k)
       duplicate = std::abs(out[k].u - u) < 1.5f && std::abs(out[k].v - v) < 1.5f;

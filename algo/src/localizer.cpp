@@ -2,6 +2,7 @@
 #include "syclop/algo/localizer.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 
@@ -35,6 +36,50 @@ LocalizeStatus statusOf(PoseRejection r) {
       return LocalizeStatus::kHighRms;
   }
   return LocalizeStatus::kDiverged;
+}
+
+// The paper's refinement (SPEC §7): a 100 mm window sampled every 25 mm, then a 50 mm window
+// every 12.5 mm about the best sample; at each sample only the orientation is optimised.
+constexpr SearchGrid kRefineStages[2] = {{50, 25, 1.0, 0.25}, {25, 12.5, 0.25, 0.0625}};
+
+// Samples each side of the centre, in x and y and in orientation (at most 63 orientations: the
+// search keeps sets of them in 64 bits).
+struct GridShape {
+  int n, nYaw;
+  explicit GridShape(const SearchGrid& g)
+      : n(int(std::lround(g.halfMm / g.stepMm))),
+        nYaw(std::min(int(std::lround(g.yawHalfDeg / g.yawStepDeg)), 31)) {}
+  int side() const { return 2 * n + 1; }
+  int yaws() const { return 2 * nYaw + 1; }
+};
+
+// A squared fixed-point distance plus px pixels: the slack between two approximations of one
+// score, e.g. the base's exact model and the search's virtual model with turned images.
+constexpr double kModelSlackPx = 1.0;
+std::int32_t widenedSq(std::int32_t distSq, double px) {
+  if (distSq >= kMaxDistSq) return kMaxDistSq;
+  const double d = std::sqrt(double(distSq)) + px * kFixedOne;
+  return std::int32_t(std::min(d * d, double(kMaxDistSq)));
+}
+
+// A squared distance times ratio^2, at most kMaxDistSq.
+constexpr double kUnlimited = 1e9;
+std::int32_t scaledSq(std::int32_t distSq, double ratio) {
+  return std::int32_t(std::min(double(distSq) * ratio * ratio, double(kMaxDistSq)));
+}
+
+// Inserts `item` into list[0, n), kept sorted by scoreSq (later equal scores after earlier ones)
+// and at most `cap` long; returns the new length.
+template <class T>
+int insertSorted(std::span<T> list, int n, int cap, const T& item) {
+  int at = std::min(n, cap);
+  while (at > 0 && list[at - 1].scoreSq > item.scoreSq) {
+    if (at < cap) list[at] = list[at - 1];
+    --at;
+  }
+  if (at == cap) return n;
+  list[at] = item;
+  return std::min(n + 1, cap);
 }
 
 }  // namespace
@@ -83,83 +128,306 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   const double angA = std::atan2(a.y() - apexPx_.y(), a.x() - apexPx_.x());
   const double angB = std::atan2(b.y() - apexPx_.y(), b.x() - apexPx_.x());
   imageTurn_ = std::remainder(angB - angA, 2 * kPi<double>) > 0 ? 1 : -1;
+  const double au = sensor.params().au, av = sensor.params().av, scale = std::sqrt(au * av);
+  normal_ = Vec2<double>(scale / au, scale / av);
+  normalMax_ = normal_.maxCoeff();
+  // The lattice covers the base's positions and the fine search's reach about them.
+  const GridShape fine(config_.fine);
+  const double step = config_.fine.stepMm;
+  latticeX0_ = base_.grid.x0 - fine.n * step, latticeY0_ = base_.grid.y0 - fine.n * step;
+  latticeNx_ = int(std::lround((base_.grid.nx - 1) * base_.grid.step / step)) + fine.side();
+  latticeNy_ = int(std::lround((base_.grid.ny - 1) * base_.grid.step / step)) + fine.side();
+  lattice_.resize(std::size_t(latticeNx_) * latticeNy_);
+  for (int i = 0; i < latticeNx_; ++i)
+    for (int j = 0; j < latticeNy_; ++j) {
+      const double x = latticeX0_ + i * step, y = latticeY0_ + j * step;
+      ModelView& v = lattice_[std::size_t(i) * latticeNy_ + j];
+      v = viewFrom(x, y, 0);
+      v.turnSlack = measureTurnSlack(v, x, y);
+      maxTurnSlack_ = std::max(maxTurnSlack_, v.turnSlack);
+    }
+  const int candidates = fine.side() * fine.side();
+  int yaws = fine.yaws(), views = 0;
+  for (const SearchGrid& stage : kRefineStages) {
+    const GridShape shape(stage);
+    views = std::max(views, shape.side() * shape.side());
+    yaws = std::max(yaws, shape.yaws());
+  }
+  candidates_.resize(std::size_t(std::max(candidates, views)));
+  views_.resize(std::size_t(views));
+  entries_.resize(std::size_t(yaws));
+  const int sectors = std::clamp(config_.orientationSectors, 1, base_.grid.orientations);
+  scanEntries_.resize(std::size_t((base_.grid.orientations + sectors - 1) / sectors));
 }
 
-void Localizer::projectModel(double x, double y, double rz,
-                             std::array<Point16, kEntryPoints>* out) const {
-  Pose<double> p;
-  p.t << x, y, base_.grid.z;
-  p.r << 0, 0, rz;
-  const PoseTransform<double> tf(p);
-  out->fill(kNotSeen);
+bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
+                        Vec2<double>* px) const {
+  const Vec3<double> d = landmarks_[i].position - Vec3<double>(x, y, base_.grid.z);
+  const Vec3<double> cone(cosRz * d.x() + sinRz * d.y(), -sinRz * d.x() + cosRz * d.y(), d.z());
+  return projectVirtualCone(sensor_, cone, px) == Visibility::kSeen;
+}
+
+Localizer::ModelView Localizer::viewFrom(double x, double y, double rz) const {
+  ModelView view;
+  view.rz = float(rz);
+  const double c = std::cos(rz), s = std::sin(rz);
   for (int i = 0; i < nLandmarks_; ++i) {
     Vec2<double> px;
-    if (projectVirtual(sensor_, tf, landmarks_[i].position, &px) == Visibility::kSeen)
-      quantizePoint(px.x(), px.y(), &(*out)[i]);
+    if (!project(x, y, c, s, i, &px)) continue;
+    const Vec2<double> n = (px - apexPx_).cwiseProduct(normal_);
+    view.radius[i] = float(n.norm());
+    view.angle[i] = float(std::atan2(n.y(), n.x()));
+    view.seen |= 1u << i;
   }
+  return view;
 }
 
-std::int32_t Localizer::score(const std::array<Point16, kEntryPoints>& model,
-                              std::int32_t bound) const {
-  const int kImage = std::min(config_.imageRank, image_.size());
-  return kernel_->partialSymmetricSq(PointSet16{model.data(), kEntryPoints}, image_.view(),
-                                     config_.modelRank, kImage, bound);
-}
-
-// The base is coarse (500 mm windows): about a window's pose, a 100 mm grid of positions, each
-// with a range of orientations. Orientations come cheaply: turning the sensor about its axis
-// turns the image about the apex image, so one projection per position serves them all (the
-// small tilt and distortion offsets make this approximate, well within what the search needs).
-Localizer::Hypothesis Localizer::fineSearch(double xc, double yc, double rzc) const {
-  Hypothesis best;
-  const int nSteps = int(std::floor(config_.fineHalfMm / config_.fineStepMm + 1e-9));
-  const int nYaw = int(std::floor(config_.fineYawHalfDeg / config_.fineYawStepDeg + 1e-9));
-  std::array<Point16, kEntryPoints> atZero, model;
-  for (int ix = -nSteps; ix <= nSteps; ++ix)
-    for (int iy = -nSteps; iy <= nSteps; ++iy) {
-      const double x = xc + ix * config_.fineStepMm, y = yc + iy * config_.fineStepMm;
-      projectModel(x, y, rzc, &atZero);
-      for (int k = -nYaw; k <= nYaw; ++k) {
-        const double dyaw = degToRad(k * config_.fineYawStepDeg);
-        const double c = std::cos(imageTurn_ * dyaw), s = std::sin(imageTurn_ * dyaw);
-        model.fill(kNotSeen);
-        for (int i = 0; i < nLandmarks_; ++i) {
-          if (!isSeen(atZero[i])) continue;
-          const double du = toPixels(atZero[i].x) - apexPx_.x();
-          const double dv = toPixels(atZero[i].y) - apexPx_.y();
-          quantizePoint(apexPx_.x() + c * du - s * dv, apexPx_.y() + s * du + c * dv, &model[i]);
-        }
-        const std::int32_t sc = score(model, best.scoreSq);
-        if (sc < best.scoreSq) best = {x, y, rzc + dyaw, sc};
-      }
+// Sampled every 30 degrees; the misplacement varies slowly with the turn, hence the margin.
+float Localizer::measureTurnSlack(const ModelView& view, double x, double y) const {
+  constexpr int kTurns = 12;
+  double worst = 0;
+  for (int k = 1; k < kTurns; ++k) {
+    const double a = view.rz + k * 2 * kPi<double> / kTurns;
+    const double c = std::cos(a), s = std::sin(a);
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      Vec2<double> px;
+      if (!project(x, y, c, s, i, &px)) continue;
+      const double turned = view.angle[i] + imageTurn_ * (a - view.rz);
+      const Vec2<double> rigid = view.radius[i] * Vec2<double>(std::cos(turned), std::sin(turned));
+      worst = std::max(worst, ((px - apexPx_).cwiseProduct(normal_) - rigid).norm());
     }
+  }
+  return float(1.1 * worst + 0.1);
+}
+
+// Turning the sensor by a about its axis nearly turns the view rigidly about the apex image by
+// imageTurn_ a (in the view's units; the camera's tilt and offset from the axis and the
+// distortion make the difference, bounded by the view's turnSlack): one projection per
+// position then tells, for all its orientations at once, which can score within a bound.
+//
+// Landmark i (radius ri, angle ai in the view) lands within tau of an extracted point (rj, aj)
+// when (ri - rj)^2 + 4 ri rj sin^2(e / 2) <= tau^2, e = ai + imageTurn_ a - aj: for turns a
+// within w of imageTurn_ (aj - ai), 2 asin(x) = w, x^2 = (tau^2 - (ri - rj)^2) / (4 ri rj).
+// Taking w = 2 x / sqrt(1 - x^2) >= 2 asin(x) keeps every such turn (and a few more) without
+// a transcendental function. Counting, per turn, the landmarks that have a point so near tells
+// whether the K-th nearest can be; the counts live in bit planes, one bit per turn.
+std::uint64_t Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad,
+                                     int count, std::int32_t boundSq) const {
+  const std::uint64_t all = count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+  const int seen = std::popcount(view.seen);
+  const int k = config_.modelRank == kRankAll ? seen : config_.modelRank;
+  if (k < 1 || k > seen) return 0;
+  if (boundSq >= kMaxDistSq) return all;
+  // In the view's units, with slack for the rigid turn and for the fixed point of the entries
+  // and the extracted points.
+  const float tau =
+      float(normalMax_) * (std::sqrt(float(boundSq)) + 2.0f) / kFixedOne + view.turnSlack;
+  const float invStep = float(1 / stepRad), twoPi = 2 * kPi<float>;
+  // Turn offsets from the first turn, centred on the range so that one wrap suffices.
+  const float centre = float(firstRad + 0.5 * (count - 1) * stepRad);
+  const float half = float(0.5 * (count - 1));
+  constexpr int kPlanes = 5;  // counters up to 31 >= kEntryPoints
+  std::array<std::uint64_t, kPlanes> plane{};
+  const Polar* const first = polar_.data();
+  const Polar* const last = first + nPoints_;
+  int missing = 0;  // landmarks with no point near at any turn
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const int i = std::countr_zero(m);
+    const float ri = view.radius[i];
+    std::uint64_t near = 0;
+    const Polar* q = std::lower_bound(first, last, ri - tau,
+                                      [](const Polar& p, float r) { return p.radius < r; });
+    for (; q != last && q->radius <= ri + tau && near != all; ++q) {
+      const float dr = ri - q->radius, x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
+      if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
+        near = all;
+        break;
+      }
+      const float w = 2 * std::sqrt(x2 / (1 - x2)) * invStep;
+      float d = imageTurn_ * (q->angle - view.angle[i]) - centre;
+      d -= twoPi * std::nearbyint(d / twoPi);
+      d = d * invStep + half;  // in turns from the first
+      const int lo = std::max(0, int(std::ceil(d - w)));
+      const int hi = std::min(count - 1, int(std::floor(d + w)));
+      if (lo <= hi)
+        near |= (hi - lo == 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << (hi - lo)) - 1) << lo;
+    }
+    if (near == 0 && ++missing > seen - k) return 0;
+    // Add `near` to the per-turn counters: bit b of plane p is bit p of turn b's count.
+    for (std::uint64_t& pl : plane) {
+      const std::uint64_t carry = pl & near;
+      pl ^= near, near = carry;
+    }
+  }
+  // Turns whose count >= k, comparing the bit planes with k from the top bit down.
+  std::uint64_t greater = 0, equal = all;
+  for (int p = kPlanes - 1; p >= 0; --p) {
+    if ((k >> p) & 1) {
+      equal &= plane[p];
+    } else {
+      greater |= equal & plane[p];
+      equal &= ~plane[p];
+    }
+  }
+  return (greater | equal) & all;
+}
+
+int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double firstRad,
+                          double stepRad, std::uint64_t turns, BaseEntry16* out) const {
+  // The same bounds as the base: a point off the image is not seen.
+  const double maxU = sensor_.params().width - 1, maxV = sensor_.params().height - 1;
+  int n = 0;
+  for (; turns != 0; turns &= turns - 1, ++n) {
+    const double rz = view.rz + firstRad + std::countr_zero(turns) * stepRad;
+    const double c = std::cos(rz), s = std::sin(rz);
+    BaseEntry16& e = out[n];
+    e = BaseEntry16{};
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      Vec2<double> px;
+      // quantizePoint inlined (the search's inner loop): the range is checked here.
+      if (project(cand.x, cand.y, c, s, i, &px) && px.x() >= 0 && px.y() >= 0 && px.x() <= maxU &&
+          px.y() <= maxV)
+        e.p[i] = {std::int16_t(px.x() * kFixedOne + 0.5), std::int16_t(px.y() * kFixedOne + 0.5)};
+    }
+  }
+  return n;
+}
+
+// Branch and bound: a candidate's turns are scored only where the filter lets them beat the
+// best so far. The result is that of scoring every pose.
+Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz,
+                                        const SearchGrid& grid, std::int32_t boundSq) {
+  const GridShape shape(grid);
+  const double stepRad = degToRad(grid.yawStepDeg), firstRad = rz - shape.nYaw * stepRad;
+  ScanParams sp;
+  sp.modelRank = config_.modelRank;
+  sp.imageRank = std::min(config_.imageRank, image_.size());
+  Hypothesis best;
+  for (int c = 0; c < n; ++c) {
+    const std::int32_t bound = std::min({boundSq, best.scoreSq - 1, kMaxDistSq});
+    if (bound < 0) break;
+    const Candidate& cand = candidates_[c];
+    const std::uint64_t turns =
+        turnsWithin(views[cand.view], firstRad, stepRad, shape.yaws(), bound);
+    if (turns == 0) continue;
+    const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries_.data());
+    sp.maxScoreSq = bound;
+    const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(count)}, image_.view(), sp);
+    if (scan.count == 0) continue;
+    std::uint64_t t = turns;  // the entry-th set bit is the turn
+    for (int e = 0; e < scan.best[0].entry; ++e) t &= t - 1;
+    best = {cand.x, cand.y, firstRad + std::countr_zero(t) * stepRad, scan.best[0].scoreSq};
+  }
   return best;
 }
 
-// The paper's refinement (SPEC §7): a 100 mm window sampled every 25 mm, then a 50 mm window
-// every 12.5 mm about the best sample; at each sample only the orientation is optimised.
-Localizer::Hypothesis Localizer::refine(const Hypothesis& start) const {
+int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
+  const int cap = std::clamp(config_.windows, 1, kMaxWindows);
+  const int perPosition = base_.grid.orientations;
+  const int sectors = std::clamp(config_.orientationSectors, 1, perPosition);
+  const int stride = std::clamp(config_.scanStride, 1, perPosition);
+  const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
+  ScanParams sp;
+  sp.modelRank = config_.modelRank;
+  sp.imageRank = std::min(config_.imageRank, image_.size());
+  int n = 0;
+  for (std::size_t pos = 0; (pos + 1) * perPosition <= base_.entries.size(); ++pos)
+    for (int sector = 0; sector < sectors; ++sector) {
+      const std::size_t begin = pos * perPosition + std::size_t(sector * perPosition / sectors);
+      const std::size_t end = pos * perPosition + std::size_t((sector + 1) * perPosition / sectors);
+      // Every stride-th orientation (gathered for the kernel when not every one).
+      std::span<const BaseEntry16> entries = base_.entries.subspan(begin, end - begin);
+      if (stride > 1) {
+        std::size_t count = 0;
+        for (std::size_t e = begin; e < end; e += std::size_t(stride))
+          scanEntries_[count++] = base_.entries[e];
+        entries = {scanEntries_.data(), count};
+      }
+      // Once the list is full, only entries that would get in are worth scoring.
+      sp.maxScoreSq = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
+      const ScanResult scan = kernel_->scan(entries, image_.view(), sp);
+      if (scan.count == 0) continue;
+      const Pose<double> p = base_.grid.pose(begin + std::size_t(scan.best[0].entry) * stride);
+      const Hypothesis w{p.t.x(), p.t.y(), p.r.z(), scan.best[0].scoreSq};
+      // A minimum at a sector boundary shows in both sectors: keep the better one only.
+      int same = 0;
+      while (same < n &&
+             !(windows[same].x == w.x && windows[same].y == w.y &&
+               std::abs(std::remainder(windows[same].rz - w.rz, 2 * kPi<double>)) < sameWindowRad))
+        ++same;
+      if (same < n) {
+        if (windows[same].scoreSq <= w.scoreSq) continue;
+        std::copy(windows.begin() + same + 1, windows.begin() + n, windows.begin() + same);
+        --n;
+      }
+      n = insertSorted(std::span<Hypothesis>(windows), n, cap, w);
+    }
+  return n;
+}
+
+int Localizer::latticeIndex(double x, double y) const {
+  const double step = config_.fine.stepMm;
+  const int i = std::clamp(int(std::lround((x - latticeX0_) / step)), 0, latticeNx_ - 1);
+  const int j = std::clamp(int(std::lround((y - latticeY0_) / step)), 0, latticeNy_ - 1);
+  return i * latticeNy_ + j;
+}
+
+// About a window's pose: the lattice positions within the fine grid, at its orientations. The
+// window's own pose is among them, so nothing worse than its score (plus the virtual model's
+// difference from the base's exact one) needs scoring.
+Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32_t boundSq) {
+  const GridShape shape(config_.fine);
+  const int ci = latticeIndex(window.x, window.y);
+  const int i0 = ci / latticeNy_, j0 = ci % latticeNy_;
+  int n = 0;
+  for (int i = std::max(i0 - shape.n, 0); i <= std::min(i0 + shape.n, latticeNx_ - 1); ++i)
+    for (int j = std::max(j0 - shape.n, 0); j <= std::min(j0 + shape.n, latticeNy_ - 1); ++j)
+      candidates_[n++] = {i * latticeNy_ + j, latticeX0_ + i * config_.fine.stepMm,
+                          latticeY0_ + j * config_.fine.stepMm};
+  return bestOf(n, lattice_.data(), window.rz, config_.fine,
+                std::min(boundSq, widenedSq(window.scoreSq, kModelSlackPx)));
+}
+
+int Localizer::searchWindows(std::span<const Hypothesis> windows, double ratio,
+                             std::span<Hypothesis, kMaxWindows> hyps) {
+  const int verify = std::clamp(config_.verify, 1, kMaxWindows);
+  const double sameRad = degToRad(2 * config_.fine.yawStepDeg);
+  int n = 0;
+  for (const Hypothesis& window : windows) {
+    // Only what would get into the list needs to be found.
+    std::int32_t boundSq = n == verify ? hyps[verify - 1].scoreSq - 1 : kMaxDistSq;
+    if (n > 0) boundSq = std::min(boundSq, scaledSq(hyps[0].scoreSq, ratio));
+    const Hypothesis h = fineSearch(window, boundSq);
+    if (h.scoreSq == kNoMatchSq) continue;
+    // Neighbouring windows often lead to one pose: keep it once.
+    bool known = false;
+    for (int k = 0; k < n && !known; ++k)
+      known = std::hypot(hyps[k].x - h.x, hyps[k].y - h.y) <= config_.fine.stepMm &&
+              std::abs(std::remainder(hyps[k].rz - h.rz, 2 * kPi<double>)) <= sameRad;
+    if (!known) n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
+  }
+  // Those found before a better one set the bound.
+  while (n > 0 && hyps[n - 1].scoreSq > scaledSq(hyps[0].scoreSq, ratio)) --n;
+  return n;
+}
+
+Localizer::Hypothesis Localizer::refine(const Hypothesis& start) {
   Hypothesis best = start;
-  struct Stage {
-    double halfMm, stepMm, yawHalfDeg, yawStepDeg;
-  };
-  const Stage stages[2] = {{50, 25, 1.0, 0.25}, {25, 12.5, 0.25, 0.0625}};
-  std::array<Point16, kEntryPoints> model;
-  for (const Stage& st : stages) {
-    const Hypothesis centre = best;
-    best.scoreSq = kNoMatchSq;
-    const int n = int(std::lround(st.halfMm / st.stepMm));
-    const int nYaw = int(std::lround(st.yawHalfDeg / st.yawStepDeg));
-    for (int ix = -n; ix <= n; ++ix)
-      for (int iy = -n; iy <= n; ++iy)
-        for (int k = -nYaw; k <= nYaw; ++k) {
-          const double x = centre.x + ix * st.stepMm, y = centre.y + iy * st.stepMm;
-          const double rz = centre.rz + degToRad(k * st.yawStepDeg);
-          projectModel(x, y, rz, &model);
-          const std::int32_t sc = score(model, best.scoreSq);
-          if (sc < best.scoreSq) best = {x, y, rz, sc};
-        }
-    if (best.scoreSq == kNoMatchSq) best = centre;
+  for (const SearchGrid& stage : kRefineStages) {
+    const GridShape shape(stage);
+    int n = 0;
+    for (int ix = -shape.n; ix <= shape.n; ++ix)
+      for (int iy = -shape.n; iy <= shape.n; ++iy, ++n) {
+        const double x = best.x + ix * stage.stepMm, y = best.y + iy * stage.stepMm;
+        views_[n] = viewFrom(x, y, best.rz);
+        views_[n].turnSlack = maxTurnSlack_;
+        candidates_[n] = {n, x, y};
+      }
+    // The centre pose is among the samples; from other approximations, though.
+    const Hypothesis h = bestOf(n, views_.data(), 0, stage, widenedSq(best.scoreSq, kModelSlackPx));
+    if (h.scoreSq != kNoMatchSq) best = {h.x, h.y, best.rz + h.rz, h.scoreSq};
   }
   return best;
 }
@@ -167,11 +435,16 @@ Localizer::Hypothesis Localizer::refine(const Hypothesis& start) const {
 bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) const {
   Pose<double> pose = start;
   // Match, solve, and match again from the solution: landmarks too far off at the start to be
-  // matched come in on the later rounds.
-  constexpr int kRounds = 3;
+  // matched come in on the later rounds. The gate narrows geometrically from the start gate to
+  // the match gate, which the last two rounds keep.
+  constexpr int kRounds = 4;
   for (int round = 0; round < kRounds; ++round) {
-    const std::int32_t gateSq =
-        pixelsToDistSq(round == 0 ? config_.startGatePx : config_.matchGatePx);
+    const bool narrowing = round < kRounds - 2;
+    const double gatePx =
+        narrowing ? config_.startGatePx * std::pow(config_.matchGatePx / config_.startGatePx,
+                                                   double(round) / (kRounds - 2))
+                  : config_.matchGatePx;
+    const std::int32_t gateSq = pixelsToDistSq(gatePx);
     std::array<Point16, kEntryPoints> model;
     model.fill(kNotSeen);
     const PoseTransform<double> tf(pose);
@@ -189,9 +462,9 @@ bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) con
       if (m.image < 0 || !m.mutual || m.distSq > gateSq) continue;
       corr[n++] = {Vec2<double>(points_[m.image].u, points_[m.image].v), landmarks_[i].position};
     }
-    // Six matches (twelve residuals) let a first round move towards the pose; a trusted one
-    // needs the solver's minimum.
-    if (n < (round == 0 ? 6 : config_.solver.minInliers)) {
+    // Six matches (twelve residuals) let a round move towards the pose; a trusted one needs the
+    // solver's minimum.
+    if (n < (narrowing ? 6 : config_.solver.minInliers)) {
       result->status = LocalizeStatus::kTooFewPoints;
       return false;
     }
@@ -202,9 +475,9 @@ bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) con
     result->inliers = sol.inliers;
     result->valid = sol.valid;
     result->status = statusOf(sol.rejection);
-    // A first round from a rough start may stop short (iteration limit, too few inliers) yet
-    // land near the pose: matching again from there is what the next round is for. Only the
-    // last round's verdict counts, and a run-away first round ends it.
+    // A round from a rough start may stop short (iteration limit, too few inliers) yet land
+    // near the pose: matching again from there is what the next round is for. Only the last
+    // round's verdict counts, and a run-away round ends it.
     if (sol.rejection == PoseRejection::kDiverged) return false;
     if (round == kRounds - 1) return sol.valid;
     pose = sol.pose;
@@ -252,83 +525,63 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
     }
   }
 
-  // Global search: the base scan gives candidate windows; each is searched finely.
+  // Global search: the base scan gives candidate windows; each is searched finely; the best
+  // hypotheses are refined and solved in turn. The Hausdorff score ranks them, the solve decides
+  // (a pose explaining more landmarks, then a lower RMS, wins). Once a pose is trusted, the
+  // hypotheses scoring beyond the ambiguity ratio of the best are not tried: so the first pass
+  // searches only for those within it, and only when none is trusted does a second pass search
+  // for the rest. Two trusted poses far apart that explain about as many landmarks are
+  // ambiguous.
   t0 = Clock::now();
-  ScanParams sp;
-  sp.modelRank = config_.modelRank;
-  sp.imageRank = std::min(config_.imageRank, image_.size());
-  // The best orientation of every base position (the positions' orientations are contiguous),
-  // so that one position scoring well at several orientations cannot crowd out the others.
-  struct Window {
-    std::size_t entry = 0;
-    std::int32_t scoreSq = kNoMatchSq;
-  };
-  std::array<Window, kMaxWindows> windows{};
-  int nWindows = 0;
-  const std::size_t perPosition = std::size_t(base_.grid.orientations);
-  for (std::size_t pos = 0; pos * perPosition < base_.entries.size(); ++pos) {
-    const ScanResult scan =
-        kernel_->scan(base_.entries.subspan(pos * perPosition, perPosition), image_.view(), sp);
-    if (scan.count == 0) continue;
-    const Window w{pos * perPosition + std::size_t(scan.best[0].entry), scan.best[0].scoreSq};
-    // Keep the `windows` best, sorted.
-    int at = std::min(nWindows, config_.windows);
-    while (at > 0 && windows[at - 1].scoreSq > w.scoreSq) {
-      if (at < config_.windows) windows[at] = windows[at - 1];
-      --at;
-    }
-    if (at < config_.windows) {
-      windows[at] = w;
-      nWindows = std::min(nWindows + 1, config_.windows);
-    }
+  std::array<Hypothesis, kMaxWindows> windows, hyps;
+  const int nWindows = selectWindows(windows);
+  r.scanUs = microsSince(t0);
+  for (int i = 0; i < nPoints_; ++i) {
+    const float du = float(normal_.x()) * (points_[i].u - float(apexPx_.x()));
+    const float dv = float(normal_.y()) * (points_[i].v - float(apexPx_.y()));
+    polar_[i] = {std::hypot(du, dv), std::atan2(dv, du)};
   }
-  std::array<Hypothesis, kMaxWindows> hyps;
-  int nHyps = 0;
-  for (int c = 0; c < nWindows; ++c) {
-    const Pose<double> p = base_.grid.pose(windows[c].entry);
-    hyps[nHyps++] = fineSearch(p.t.x(), p.t.y(), p.r.z());
-  }
-  std::sort(hyps.begin(), hyps.begin() + nHyps,
-            [](const Hypothesis& a, const Hypothesis& b) { return a.scoreSq < b.scoreSq; });
+  std::sort(polar_.begin(), polar_.begin() + nPoints_,
+            [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
   r.searchUs = microsSince(t0);
-  if (nHyps == 0 || hyps[0].scoreSq == kNoMatchSq) {
-    r.status = LocalizeStatus::kNoMatch;
-    return r;
-  }
-
-  // The best hypotheses are refined and solved in turn: the Hausdorff score ranks them, the
-  // solve decides (a pose explaining more landmarks, then a lower RMS, wins). Two trusted poses
-  // far apart that explain about as many landmarks are ambiguous.
   LocalizeResult best = r, runnerUp = r;
   best.valid = runnerUp.valid = false;
-  for (int h = 0; h < nHyps && h < config_.verify; ++h) {
-    if (hyps[h].scoreSq == kNoMatchSq) break;
-    // Stop once a pose is trusted and the next hypothesis scores clearly worse.
-    if (best.valid && double(hyps[h].scoreSq) >
-                          config_.ambiguityRatio * config_.ambiguityRatio * double(hyps[0].scoreSq))
-      break;
+  best.status = LocalizeStatus::kNoMatch;
+  bool tried = false;
+  std::int32_t triedSq = -1;  // the first pass's hypotheses score within this
+  for (const double ratio : {config_.ambiguityRatio, kUnlimited}) {
     t0 = Clock::now();
-    const Hypothesis refined = refine(hyps[h]);
-    r.refineUs += microsSince(t0);
-    t0 = Clock::now();
-    Pose<double> start;
-    start.t << refined.x, refined.y, base_.grid.z;
-    start.r << 0, 0, refined.rz;
-    LocalizeResult trial = r;
-    solveFrom(start, &trial);
-    r.solveUs += microsSince(t0);
-    const bool better =
-        trial.valid && (!best.valid || trial.inliers > best.inliers ||
-                        (trial.inliers == best.inliers && trial.rmsPx < best.rmsPx));
-    if (better) {
-      if (best.valid) runnerUp = best;
-      best = trial;
-    } else if (trial.valid && !runnerUp.valid) {
-      runnerUp = trial;
+    const int nHyps = searchWindows({windows.data(), std::size_t(nWindows)}, ratio, hyps);
+    r.searchUs += microsSince(t0);
+    for (int h = 0; h < nHyps; ++h) {
+      if (hyps[h].scoreSq <= triedSq) continue;
+      if (best.valid && hyps[h].scoreSq > scaledSq(hyps[0].scoreSq, config_.ambiguityRatio)) break;
+      t0 = Clock::now();
+      const Hypothesis refined = refine(hyps[h]);
+      r.refineUs += microsSince(t0);
+      t0 = Clock::now();
+      Pose<double> start;
+      start.t << refined.x, refined.y, base_.grid.z;
+      start.r << 0, 0, refined.rz;
+      LocalizeResult trial = r;
+      solveFrom(start, &trial);
+      r.solveUs += microsSince(t0);
+      const bool better =
+          trial.valid && (!best.valid || trial.inliers > best.inliers ||
+                          (trial.inliers == best.inliers && trial.rmsPx < best.rmsPx));
+      if (better) {
+        if (best.valid) runnerUp = best;
+        best = trial;
+      } else if (trial.valid && !runnerUp.valid) {
+        runnerUp = trial;
+      }
+      if (!tried && !best.valid) best = trial;  // keep the first failure's reason
+      tried = true;
     }
-    if (h == 0 && !best.valid) best = trial;  // keep the first failure's reason
+    if (best.valid || nHyps == 0) break;
+    triedSq = scaledSq(hyps[0].scoreSq, ratio);
   }
-  best.extractUs = r.extractUs, best.searchUs = r.searchUs;
+  best.extractUs = r.extractUs, best.searchUs = r.searchUs, best.scanUs = r.scanUs;
   best.refineUs = r.refineUs, best.solveUs = r.solveUs;
   if (best.valid && runnerUp.valid && runnerUp.inliers + 1 >= best.inliers &&
       (runnerUp.pose.t - best.pose.t).head<2>().norm() > config_.ambiguityMm) {

@@ -1,5 +1,6 @@
 // Landmark extraction per frame against a plain copy of the frame (the floor of any one-pass
 // method), on a synthetic 768 x 576 frame with 12 X-corners and clutter inside the mirror disc.
+// Run on one core, e.g. `taskset -c 1 bench_extraction`.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <cstring>
 #include <random>
 
+#include "frame_timing.hpp"
 #include "syclop/algo/landmark_extractor.hpp"
 
 namespace syclop {
@@ -41,20 +43,28 @@ void BM_CopyFrame(benchmark::State& state) {
   }
 }
 
+// Per frame: p50 and p99 (microseconds) and as multiples of a copy of the frame measured in the
+// same run.
 void BM_ExtractLandmarks(benchmark::State& state) {
   const Image src = syntheticFrame();
   LandmarkExtractor ex(SensorModel<double>(SensorParams<double>{}), ExtractorConfig{});
   std::vector<ImagePoint> pts(64);
+  const double copyUs = bench::copyFrameUs(src);
+  bench::Samples perFrame;
   int n = 0;
   for (auto _ : state) {
+    const auto t0 = bench::Clock::now();
     n = ex.extract(src.view(), pts);
     benchmark::DoNotOptimize(pts.data());
+    perFrame.add(bench::microsSince(t0));
   }
   state.counters["points"] = n;
   state.counters["candidates"] = ex.lastCandidates();
   float weakest = 1e9f;
   for (int k = 0; k < n; ++k) weakest = std::min(weakest, pts[k].strength);
   state.counters["weakest"] = weakest;
+  perFrame.report(state, "extract");
+  bench::reportAgainstCopy(state, perFrame, copyUs);
 }
 
 BENCHMARK(BM_CopyFrame);

@@ -1,12 +1,12 @@
 // The localizer per frame on the recorded Table 4 frames: end to end (global and tracking) and
-// by stage, beside a plain copy of the frame measured in the same run.
+// by stage, p50 and p99, extraction also as a multiple of a plain copy of the frame measured in
+// the same run. Run on one core, e.g. `taskset -c 1 bench_localizer`.
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cstring>
 #include <vector>
 
+#include "frame_timing.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/localizer_loader.hpp"
 #include "syclop/hal/truth_file.hpp"
@@ -46,49 +46,50 @@ void BM_CopyFrame(benchmark::State& state) {
   }
 }
 
-// mode 0: global search; 1: tracking from the previous frame's pose.
+// The frames in the order they are located: 0, 1, ..., n - 1, n - 2, ..., 1, 0, 1, ... (back and
+// forth along the trajectory, so that tracking always has the previous position's pose).
+std::size_t sequenceFrame(std::size_t k, std::size_t n) {
+  const std::size_t period = 2 * (n - 1);
+  const std::size_t p = k % period;
+  return p < n ? p : period - p;
+}
+
+// mode 0: global search; 1: tracking from the previous frame's pose. Per frame, end to end and
+// by stage: p50 and p99 (microseconds), and extraction against a copy of the frame. "search"
+// is the base scan ("scan") and the fine search.
 void BM_Locate(benchmark::State& state) {
   const Data& d = data();
   Localizer& loc = *d.engine->localizer;
-  size_t i = 0;
-  double extract = 0, search = 0, refine = 0, solve = 0;
-  int valid = 0, n = 0;
-  Pose<double> prior = d.truth.back();
-  std::vector<double> perFrame;
-  perFrame.reserve(1 << 20);
+  const bool tracking = state.range(0) != 0;
+  const double copyUs = bench::copyFrameUs(d.frames.at(0));
+  bench::Samples total, extract, scan, search, refine, solve;
+  int valid = 0, tracked = 0, n = 0;
+  double points = 0;
+  Pose<double> prior = d.truth.front();
+  std::size_t k = 0;
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const LocalizeResult r = loc.locate(d.frames[i].view(), state.range(0) ? &prior : nullptr);
-    perFrame.push_back(
-        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
-    prior = r.pose;
-    extract += r.extractUs, search += r.searchUs, refine += r.refineUs, solve += r.solveUs;
-    valid += r.valid, ++n;
-    i = (i + 1) % d.frames.size();
+    const std::size_t i = sequenceFrame(k++, d.frames.size());
+    const auto t0 = bench::Clock::now();
+    const LocalizeResult r = loc.locate(d.frames[i].view(), tracking ? &prior : nullptr);
+    total.add(bench::microsSince(t0));
+    extract.add(r.extractUs), scan.add(r.scanUs), search.add(r.searchUs);
+    refine.add(r.refineUs), solve.add(r.solveUs);
+    if (r.valid) prior = r.pose;
+    valid += r.valid, tracked += r.tracked, points += r.extracted, ++n;
   }
-  state.counters["extract_us"] = extract / n;
-  state.counters["search_us"] = search / n;
-  state.counters["refine_us"] = refine / n;
-  state.counters["solve_us"] = solve / n;
   state.counters["valid"] = double(valid) / n;
-  std::sort(perFrame.begin(), perFrame.end());
-  state.counters["p50_us"] = perFrame[perFrame.size() / 2];
-  state.counters["p99_us"] = perFrame[std::min(perFrame.size() - 1, perFrame.size() * 99 / 100)];
-}
-
-void BM_Extract(benchmark::State& state) {
-  const Data& d = data();
-  LandmarkExtractor ex(SensorModel<double>(d.engine->sensor), ExtractorConfig{});
-  std::vector<ImagePoint> pts(kMaxSetPoints);
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(ex.extract(d.frames[i].view(), pts));
-    i = (i + 1) % d.frames.size();
-  }
+  state.counters["tracked"] = double(tracked) / n;
+  state.counters["points"] = points / n;  // extracted per frame
+  total.report(state, "total");
+  scan.report(state, "scan");
+  search.report(state, "search");
+  refine.report(state, "refine");
+  solve.report(state, "solve");
+  bench::reportAgainstCopy(state, extract, copyUs);
+  extract.report(state, "extract");
 }
 
 BENCHMARK(BM_CopyFrame);
-BENCHMARK(BM_Extract)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Locate)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -128,15 +128,15 @@ void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
   }
 }
 
-// Robustness (point level, on every Table 4 frame, 3 random draws each): with 2 of the 12
-// landmarks hidden and 10 spurious points a valid pose is within 15 mm, and at least 90 % of the
-// draws are valid; with 6 hidden the pose is either not valid or within 15 mm - never a
-// confident wrong pose.
+// Robustness (point level, on every Table 4 frame, 5 random draws each): with 2 of the 12
+// landmarks hidden and 10 spurious points every pose is valid and within 15 mm; with 6 hidden
+// the pose is either not valid or within 15 mm - never a confident wrong pose.
 TEST(Localizer, HiddenLandmarksAndClutter) {
   const auto frames = test::recordedFrames("table4");
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
                 LocalizerConfig{});
   std::mt19937 rng(42);
+  constexpr int kDraws = 5;
   int validWith2 = 0, trials2 = 0, confidentWrong6 = 0, valid6 = 0, trials6 = 0;
   double worst2 = 0;
   for (const auto& f : frames) {
@@ -144,7 +144,7 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
     const std::vector<ImagePoint> all(loc.lastPoints().begin(), loc.lastPoints().end());
     const Split split = splitPoints(all, f.truth.pose);
     for (int hidden : {2, 6})
-      for (int draw = 0; draw < 3; ++draw) {
+      for (int draw = 0; draw < kDraws; ++draw) {
         std::vector<int> order(paperLab().landmarks.size());
         std::iota(order.begin(), order.end(), 0);
         std::shuffle(order.begin(), order.end(), rng);
@@ -163,12 +163,11 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
         if (hidden == 2) {
           ++trials2;
           validWith2 += r.valid;
+          EXPECT_TRUE(r.valid) << "frame " << f.truth.frame
+                               << ", 2 hidden: " << localizeStatusName(r.status);
           if (r.valid) {
             worst2 = std::max(worst2, e);
             EXPECT_LE(e, 15.0) << "frame " << f.truth.frame;
-          } else {
-            std::printf("frame %d, 2 hidden: not valid (%s)\n", f.truth.frame,
-                        localizeStatusName(r.status));
           }
         } else {
           ++trials6;
@@ -184,6 +183,8 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
       "2 hidden + 10 spurious: %d/%d valid, worst %.3f mm; 6 hidden + 10 spurious: "
       "%d/%d valid, %d confidently wrong\n",
       validWith2, trials2, worst2, valid6, trials6, confidentWrong6);
+  EXPECT_EQ(validWith2, trials2);
+  EXPECT_EQ(confidentWrong6, 0);
 }
 
 // Property: frames that cannot be localized say why: a frame of the wrong size, a black frame.

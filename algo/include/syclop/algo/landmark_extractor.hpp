@@ -23,7 +23,7 @@ struct ExtractorConfig {
   float ringRadius = 4.0f;     // px, radius of the sector test around a candidate
   int rimMargin = 6;           // px kept clear of the mirror rim (housing edge makes T-junctions)
   int innerRadius = 12;        // px about the apex image left out (camera's own reflection)
-  int maxCandidates = 512;     // saddle maxima examined per frame, strongest first
+  int maxCandidates = 512;     // saddle maxima passing the quick ring test examined per frame
 };
 
 // Finds X-corner landmarks in 8-bit frames of one sensor. The constructor sizes every buffer for
@@ -50,21 +50,27 @@ class LandmarkExtractor {
   };
   const std::vector<Span>& spans() const { return spans_; }
 
-  // Saddle maxima above the threshold in the last frame (for tuning and tests).
+  // Saddle maxima above the threshold that passed the quick ring test in the last frame (for
+  // tuning and tests).
   int lastCandidates() const { return int(candidates_.size()); }
 
  private:
+  void findCandidates(int j);
+  std::int32_t* responseRow(int j) { return &response_[size_t(j % (lag_ + 2)) * width_]; }
   bool quickSymmetryTest(int i, int j) const;
   bool sectorTest(float u, float v) const;
   float smoothedAt(float u, float v) const;
-  float cubicAt(float u, float v, float* du, float* dv) const;
 
   ExtractorConfig config_;
   int width_, height_;
-  std::vector<Span> spans_;             // per row, the disc minus margins
-  std::vector<std::uint16_t> rowBlur_;  // frame smoothed along rows, 16 x grey
+  std::vector<Span> spans_;          // per row, the disc minus margins
+  std::vector<Span> responseSpans_;  // per row, where the maxima of the spans read the response
+  static constexpr int kBlurRows = 5;
+  std::vector<std::uint16_t> rowBlur_;  // ring of rows smoothed along the row, 16 x grey
   std::vector<std::uint16_t> smooth_;   // smoothed frame, 16 x grey
-  std::vector<std::int32_t> response_;  // saddle strength, fixed point (see the source)
+  std::vector<std::int32_t> response_;  // ring of lag_ + 2 rows of saddle strength (see source)
+  std::vector<std::int32_t> blockMax_;  // per block of 16 columns of one row: the largest response
+  int lag_ = 2;                         // rows the maxima wait for the quick ring test
   std::vector<ImagePoint> candidates_;  // capacity fixed at construction
   static constexpr int kRingSamples = 24;
   std::array<ImagePoint, kRingSamples> ring_;          // sample offsets of the sector test

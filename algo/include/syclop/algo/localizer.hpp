@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "syclop/algo/hausdorff.hpp"
 #include "syclop/algo/image.hpp"
@@ -25,20 +26,34 @@ inline PoseSolverOptions localizerSolverOptions() {
 
 inline constexpr int kMaxWindows = 16;
 
+// A grid of sensor poses about a centre: positions every stepMm within halfMm in x and y, each
+// with orientations every yawStepDeg within yawHalfDeg.
+struct SearchGrid {
+  double halfMm, stepMm, yawHalfDeg, yawStepDeg;
+};
+
 struct LocalizerConfig {
   ExtractorConfig extractor;
   PoseSolverOptions solver = localizerSolverOptions();
-  int minPoints = 6;          // extracted points needed to try at all
-  int modelRank = 8;          // K of the partial distance base -> image (landmarks)
-  int imageRank = 8;          // K of image -> base (extracted points, clutter included)
-  int windows = 6;            // best base positions searched finely (<= kMaxWindows)
-  int verify = 6;             // best fine-search hypotheses refined and solved, at most
-  double fineStepMm = 100;    // fine search grid, about each window's centre
-  double fineHalfMm = 300;    // half width: the window plus a margin into its neighbours
-  double fineYawHalfDeg = 6;  // about the base entry's orientation
-  double fineYawStepDeg = 1;
+  int minPoints = 6;  // extracted points needed to try at all
+  int modelRank = 8;  // K of the partial distance base -> image (landmarks)
+  int imageRank = 8;  // K of image -> base (extracted points, clutter included)
+  // The base scan keeps the best orientation of each position in each of this many sectors,
+  // so that a wrong orientation scoring well cannot hide the right one of the same position.
+  int orientationSectors = 8;
+  // ... scoring every scanStride-th orientation: the fine search covers the orientations about
+  // a window's, so 2 finds nearly the same windows with a ~25 % faster scan (measured: 2834
+  // instead of 2835 of 2835 draws of the hidden-landmark test valid).
+  int scanStride = 1;
+  int windows = 16;  // best base entries searched finely (<= kMaxWindows)
+  int verify = 6;    // best fine-search hypotheses refined and solved, at most
+  // About each window: the window plus a margin into its neighbours, and the orientations a
+  // position up to a window away can make the base's best orientation miss; a step fine
+  // enough that the best sample is within the refinement's first window (+-50 mm) of the
+  // pose even when clutter lets a neighbouring sample score a little better.
+  SearchGrid fine{300, 50, 15, 1};
   // Correspondences further apart than this are not used: a wide gate from the start pose
-  // (refined, or the tracking prior), a tight one from the first solution.
+  // (refined, or the tracking prior), narrowing to a tight one over the solve's rounds.
   double startGatePx = 20;
   double matchGatePx = 3;
   // Hypotheses scoring beyond this factor of the best are not tried once a pose is trusted.
@@ -70,6 +85,7 @@ struct LocalizeResult {
   bool tracked = false;  // solved from the prior without the global search
   // Microseconds per stage: extraction, base scan + fine search, refinement, LM solve.
   double extractUs = 0, searchUs = 0, refineUs = 0, solveUs = 0;
+  double scanUs = 0;  // of searchUs, the base scan alone
 };
 
 class Localizer {
@@ -96,12 +112,52 @@ class Localizer {
     double x = 0, y = 0, rz = 0;
     std::int32_t scoreSq = kNoMatchSq;
   };
+  // The landmarks seen from one position at one orientation, about the apex image, in pixels
+  // scaled by normal_ (so that turning the sensor about its axis nearly turns them rigidly).
+  struct ModelView {
+    std::array<float, kEntryPoints> radius, angle;  // angle in radians
+    float rz = 0;                                   // the orientation seen from, radians
+    float turnSlack = 0;     // how far at most a rigid turn misplaces a landmark
+    std::uint32_t seen = 0;  // bit i: landmark i is seen
+  };
+  // A position to search: views[view], seen from x, y.
+  struct Candidate {
+    int view;
+    double x, y;
+  };
+  struct Polar {
+    float radius, angle;
+  };
   LocalizeResult locateFromPoints(LocalizeResult r, const Pose<double>* prior);
-  // Projects the landmarks from (x, y, base height, 0, 0, rz) into `out` (slot = landmark).
-  void projectModel(double x, double y, double rz, std::array<Point16, kEntryPoints>* out) const;
-  std::int32_t score(const std::array<Point16, kEntryPoints>& model, std::int32_t bound) const;
-  Hypothesis fineSearch(double xc, double yc, double rzc) const;
-  Hypothesis refine(const Hypothesis& start) const;
+  // Landmark i seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
+  // (virtual model).
+  bool project(double x, double y, double cosRz, double sinRz, int i, Vec2<double>* px) const;
+  ModelView viewFrom(double x, double y, double rz) const;
+  // The largest misplacement of a landmark when `view` is turned rigidly instead of projected.
+  float measureTurnSlack(const ModelView& view, double x, double y) const;
+  // Turns k < count of a view: the sensor turned by firstRad + k stepRad about its axis from
+  // the view's orientation. The turns at which h_K(model -> image) can be within boundSq (bit
+  // k).
+  std::uint64_t turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                            std::int32_t boundSq) const;
+  // Writes the base entries (exact projections) of the turns in `turns` of a candidate, in
+  // order; returns how many.
+  int writeTurns(const Candidate& cand, const ModelView& view, double firstRad, double stepRad,
+                 std::uint64_t turns, BaseEntry16* out) const;
+  // The best pose within boundSq among candidates_[0, n), each at the orientations of `grid`
+  // about rz (kNoMatchSq when there is none).
+  Hypothesis bestOf(int n, const ModelView* views, double rz, const SearchGrid& grid,
+                    std::int32_t boundSq);
+  // The base entries that start the fine search, best first; returns how many.
+  int selectWindows(std::span<Hypothesis, kMaxWindows> windows);
+  Hypothesis fineSearch(const Hypothesis& window, std::int32_t boundSq);
+  int latticeIndex(double x, double y) const;  // of the lattice position nearest to x, y
+  // The fine search of every window: the `verify` best distinct hypotheses that score within
+  // ratio of the best of them, best first; returns how many.
+  int searchWindows(std::span<const Hypothesis> windows, double ratio,
+                    std::span<Hypothesis, kMaxWindows> hyps);
+  // The paper's refinement: every pose of each stage's grid about the best so far.
+  Hypothesis refine(const Hypothesis& start);
   // Matches at `pose`, solves; fills result. Returns true when the solution is valid.
   bool solveFrom(const Pose<double>& pose, LocalizeResult* result) const;
 
@@ -115,6 +171,23 @@ class Localizer {
   const HausdorffKernel* kernel_;
   Vec2<double> apexPx_;
   double imageTurn_ = 1;  // image rotation per unit rz about the apex image (+1 or -1)
+  // Pixel offsets times this are in units of the same size along u and v, s / au and s / av
+  // with s = sqrt(au av); normalMax_, the larger, bounds how they stretch a distance.
+  Vec2<double> normal_ = Vec2<double>::Ones();
+  double normalMax_ = 1;
+  float maxTurnSlack_ = 0;  // over the lattice
+  // Start-up: the views from a lattice of positions fine.stepMm apart over the base's area and
+  // the fine search's margin, at orientation 0 (the fine search turns them).
+  std::vector<ModelView> lattice_;
+  int latticeNx_ = 0, latticeNy_ = 0;
+  double latticeX0_ = 0, latticeY0_ = 0;
+  // Per frame: the extracted points about the apex image (in the views' units), by increasing
+  // radius; scratch.
+  std::array<Polar, kMaxSetPoints> polar_{};
+  std::vector<Candidate> candidates_;
+  std::vector<ModelView> views_;  // the refinement's positions
+  std::vector<BaseEntry16> entries_;
+  std::vector<BaseEntry16> scanEntries_;  // one sector's orientations of a base position
   std::array<ImagePoint, kMaxSetPoints> points_{};
   int nPoints_ = 0;
   ImagePoints image_;
