@@ -46,8 +46,12 @@ void smoothColumns(const std::uint16_t* const* rows, std::uint16_t* __restrict o
   const std::uint16_t* __restrict c = rows[2];
   const std::uint16_t* __restrict d = rows[3];
   const std::uint16_t* __restrict e = rows[4];
-  for (int i = x0; i < x1; ++i)
-    out[i] = std::uint16_t((a[i] + e[i] + 4 * (b[i] + d[i]) + 6 * c[i] + 8) >> 4);
+  // The rows hold at most 16 x 255 = 4080, so the sum (<= 65288) is exact in 16 bits: keeping
+  // it there before the shift lets the loop run in 16-bit lanes instead of 32-bit ones.
+  for (int i = x0; i < x1; ++i) {
+    const std::uint16_t sum = std::uint16_t(a[i] + e[i] + 4 * (b[i] + d[i]) + 6 * c[i] + 8);
+    out[i] = std::uint16_t(sum >> 4);
+  }
 }
 
 SYCLOP_VECTOR_CLONES
