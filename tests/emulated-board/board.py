@@ -28,6 +28,10 @@ import sys
 import time
 
 
+# Shortest time between two triggers: QEMU's virt board pulses PL061 line 3 for ~100 ms.
+MIN_TRIGGER_GAP_S = 0.3
+
+
 class BoardError(Exception):
     """A failure of the board run, with the message to print."""
 
@@ -118,6 +122,7 @@ def main():
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGINT, on_term)
     qmp = None
+    last_trigger = -MIN_TRIGGER_GAP_S
     files = {}
     done_rc = None
     tail = []
@@ -174,7 +179,11 @@ def main():
                     elif word == "TRIGGER-WAIT":
                         if qmp is None:
                             raise BoardError("@@TRIGGER-WAIT before @@BOOTED")
+                        # QEMU holds the line high for ~100 ms per system_powerdown; a request
+                        # inside that pulse re-arms it and makes no new edge, so space them.
+                        time.sleep(max(0.0, last_trigger + MIN_TRIGGER_GAP_S - time.monotonic()))
                         qmp.execute("system_powerdown")
+                        last_trigger = time.monotonic()
                         report["triggers"] += 1
                     elif word == "FILE":
                         name, _, text = rest.partition(" ")
