@@ -13,6 +13,8 @@
 #include <cstring>
 #include <vector>
 
+#include "syclop/hal/atomic_file.hpp"
+
 namespace syclop {
 
 static_assert(std::endian::native == std::endian::little, "the base file is little-endian");
@@ -76,21 +78,10 @@ Status writeBaseFile(const std::string& path, const BaseFileInfo& info,
   }
   const std::uint32_t crcLe = std::uint32_t(crc);
 
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) return Error{tmp + ": cannot create file"};
-  const bool ok = std::fwrite(header.data(), 1, header.size(), f) == header.size() &&
-                  std::fwrite(body, 1, bodySize, f) == bodySize &&
-                  std::fwrite(&crcLe, 1, 4, f) == 4 && std::fflush(f) == 0 && fsync(fileno(f)) == 0;
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    return Error{tmp + ": write error"};
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return Error{path + ": cannot replace file"};
-  }
-  return Ok{};
+  return writeFileAtomically(path, [&](std::FILE* f) {
+    return std::fwrite(header.data(), 1, header.size(), f) == header.size() &&
+           std::fwrite(body, 1, bodySize, f) == bodySize && std::fwrite(&crcLe, 1, 4, f) == 4;
+  });
 }
 
 Result<BaseFileInfo> parseBaseHeader(const unsigned char* d, std::size_t size,

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "syclop/hal/atomic_file.hpp"
+
 namespace syclop {
 
 namespace {
@@ -46,25 +48,6 @@ Result<Image> decodePng(const std::string& bytes, const std::string& name) {
   if (!png_image_finish_read(&png, nullptr, img.data(), png_int_32(png.width), nullptr))
     return Error{name + ": bad PNG: " + png.message};
   return img;
-}
-
-Status writeFileAtomically(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{tmp + ": cannot create file"};
-    out.write(bytes.data(), std::streamsize(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      return Error{tmp + ": write error"};
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return Error{path + ": cannot replace file"};
-  }
-  return Ok{};
 }
 
 }  // namespace

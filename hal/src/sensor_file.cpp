@@ -8,6 +8,8 @@
 #include <functional>
 #include <sstream>
 
+#include "syclop/hal/atomic_file.hpp"
+
 namespace syclop {
 
 namespace {
@@ -158,22 +160,7 @@ std::string formatSensorFile(const SensorParams<double>& p, const std::string& c
 
 Status writeSensorFile(const std::string& path, const SensorParams<double>& p,
                        const std::string& comment) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{tmp + ": cannot create file"};
-    out << formatSensorFile(p, comment);
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      return Error{tmp + ": write error"};
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return Error{path + ": cannot replace file"};
-  }
-  return Ok{};
+  return writeFileAtomically(path, formatSensorFile(p, comment));
 }
 
 }  // namespace syclop
