@@ -31,21 +31,28 @@ struct Stats {
   double rms() const { return valid ? std::sqrt(sum2 / valid) : 0; }
 };
 
-// Property: every Table 4 frame is localized without a prior, within 5 mm (max), 2 mm (RMS) and
-// 0.1 degree in rz.
-TEST(Localizer, Table4FramesMeetTheTargets) {
-  const auto frames = test::recordedFrames("table4");
-  ASSERT_EQ(frames.size(), 21u);
+// Every frame of a recorded set located with no prior (each expected valid), and their errors.
+Stats locateEachWithoutPrior(const char* set, std::size_t expectedFrames) {
+  const auto frames = test::recordedFrames(set);
+  EXPECT_EQ(frames.size(), expectedFrames) << set;
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
                 LocalizerConfig{});
   Stats s;
   for (const auto& f : frames) {
     const LocalizeResult r = loc.locate(f.image.view());
-    EXPECT_TRUE(r.valid) << "frame " << f.truth.frame << ": " << localizeStatusName(r.status);
+    EXPECT_TRUE(r.valid) << set << " frame " << f.truth.frame << ": "
+                         << localizeStatusName(r.status);
     s.add(r, f.truth.pose);
   }
-  std::printf("table4: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", s.valid,
+  std::printf("%s: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", set, s.valid,
               s.n, s.maxPlanar, s.rms(), s.maxRz);
+  return s;
+}
+
+// Property: every Table 4 frame is localized without a prior, within 5 mm (max), 2 mm (RMS) and
+// 0.1 degree in rz.
+TEST(Localizer, Table4FramesMeetTheTargets) {
+  const Stats s = locateEachWithoutPrior("table4", 21);
   EXPECT_EQ(s.valid, 21);
   EXPECT_LE(s.maxPlanar, 5.0);
   EXPECT_LE(s.rms(), 2.0);
@@ -55,18 +62,7 @@ TEST(Localizer, Table4FramesMeetTheTargets) {
 // Property: global localization with no prior over the free floor (any rz, small tilts): all
 // valid, within 10 mm.
 TEST(Localizer, RandomFramesGlobal) {
-  const auto frames = test::recordedFrames("random");
-  ASSERT_EQ(frames.size(), 20u);
-  Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
-                LocalizerConfig{});
-  Stats s;
-  for (const auto& f : frames) {
-    const LocalizeResult r = loc.locate(f.image.view());
-    EXPECT_TRUE(r.valid) << "frame " << f.truth.frame << ": " << localizeStatusName(r.status);
-    s.add(r, f.truth.pose);
-  }
-  std::printf("random: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", s.valid,
-              s.n, s.maxPlanar, s.rms(), s.maxRz);
+  const Stats s = locateEachWithoutPrior("random", 20);
   EXPECT_EQ(s.valid, 20);
   EXPECT_LE(s.maxPlanar, 10.0);
 }
