@@ -16,7 +16,7 @@ syclopd_test(syclopd_faults SOURCES test_faults.cpp LIBS syclopd_test_fakes)
 # Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test
 # is listed but not built or run (the release build runs it).
 if(NOT SYCLOP_SANITIZE)
-  syclopd_test(syclopd_no_alloc SOURCES test_no_alloc.cpp LIBS syclopd_test_fakes)
+  syclopd_test(syclopd_no_alloc SOURCES test_no_alloc.cpp LIBS syclopd_test_fakes syclop_alloc_counter)
 else()
   add_test(NAME syclopd_no_alloc COMMAND ${CMAKE_COMMAND} -E false)
   set_tests_properties(syclopd_no_alloc PROPERTIES DISABLED TRUE LABELS "unit;syclopd")

@@ -1,121 +1,34 @@
-// syclopd_no_alloc: after start-up the loop allocates nothing. This binary replaces the global
-// allocation functions (operator new/delete and malloc/calloc/realloc, which glibc's own code
-// uses) with counting ones, builds the loop from host parts (replay source over frames in
-// memory, fake localizer, candump sink on a pre-opened descriptor), and counts allocations
-// over 1,000 iterations in each mode, faults and latency reports included.
+// syclopd_no_alloc: after start-up the loop allocates nothing. This binary links the tests'
+// counting allocation functions (tests/support/alloc_counter: operator new/delete and
+// malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
+// source over frames in memory, fake localizer, candump sink on a pre-opened descriptor), and
+// counts allocations over 1,000 iterations in each mode, faults and latency reports included.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 
+#include "alloc_counter.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
 #include "syclop/hal/candump_sink.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-}
-
-namespace {
-
-std::atomic<bool> gCounting{false};
-std::atomic<long> gAllocations{0};
-
-void count() {
-  if (gCounting.load(std::memory_order_relaxed))
-    gAllocations.fetch_add(1, std::memory_order_relaxed);
-}
-
-void* allocate(std::size_t size) {
-  count();
-  if (void* p = __libc_malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* allocateAligned(std::size_t size, std::align_val_t align) {
-  count();
-  if (void* p = __libc_memalign(static_cast<std::size_t>(align), size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  count();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  count();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  count();
-  return __libc_realloc(p, size);
-}
-void free(void* p) {
-  __libc_free(p);
-}
-}
-
-void* operator new(std::size_t size) {
-  return allocate(size);
-}
-void* operator new[](std::size_t size) {
-  return allocate(size);
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  count();
-  return __libc_malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  count();
-  return __libc_malloc(size == 0 ? 1 : size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  return allocateAligned(size, align);
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return allocateAligned(size, align);
-}
-void operator delete(void* p) noexcept {
-  __libc_free(p);
-}
-void operator delete[](void* p) noexcept {
-  __libc_free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  __libc_free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  __libc_free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  __libc_free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  __libc_free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  __libc_free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  __libc_free(p);
-}
-
 namespace syclop::test {
 namespace {
 
 constexpr int kW = 160, kH = 120;
 constexpr int kIterations = 1000;
+
+// Allocations since `before`: on glibc every operator new goes through the counted malloc, so the
+// malloc count is all of them; elsewhere only operator new is seen.
+long allocationsSince(const AllocCounts& before) {
+  const AllocCounts now = allocationCounts();
+  return kMallocCounted ? now.mallocs - before.mallocs : now.news - before.news;
+}
 
 // A ring of 16 frames played in a loop: good ones, a corrupt one, ids the fake localizer
 // refuses, one where tracking fails and the global search succeeds.
@@ -152,15 +65,14 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
   // locale data), which are start-up too.
   for (int i = 0; i < 20; ++i) loop.step();
-  gAllocations = 0;
-  gCounting = true;
+  const AllocCounts before = allocationCounts();
   for (int i = 0; i < kIterations; ++i) {
     loop.step();
     if (i % 100 == 0) loop.report();  // SIGUSR1
   }
-  gCounting = false;
+  const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
-  return {gAllocations.load(), loop.counters().groups, loop.counters()};
+  return {allocations, loop.counters().groups, loop.counters()};
 }
 
 // The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
@@ -203,14 +115,13 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
 
 // The counter itself works: an allocation inside the window is seen.
 TEST(SyclopdNoAlloc, CounterSeesAllocations) {
-  gAllocations = 0;
-  gCounting = true;
+  const AllocCounts before = allocationCounts();
+  // Called directly: a new-expression with its delete may be elided by the compiler.
   void* volatile p = std::malloc(64);
   std::free(p);
-  auto* q = new std::vector<int>(10);
-  delete q;
-  gCounting = false;
-  EXPECT_EQ(gAllocations.load(), 3);
+  void* volatile q = ::operator new(40);
+  ::operator delete(q);
+  EXPECT_EQ(allocationsSince(before), kMallocCounted ? 2 : 1);
 }
 
 }  // namespace
