@@ -1,29 +1,56 @@
-// X-corner extraction: smoothing, saddle strength, non-maximum suppression, ring test, sub-pixel
-// saddle fit. All buffers are sized in the constructor.
+// X-corner extraction: candidates from the saddle strength of a half-resolution copy of the disc
+// (2 x 2 sums, smoothing, saddle strength, non-maximum suppression, quick ring test), then for
+// each candidate the full-resolution frame smoothed around it, a sub-pixel saddle fit and the
+// sector test. All buffers are sized in the constructor.
 #include "syclop/algo/landmark_extractor.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "syclop/algo/camera.hpp"
 #include "syclop/algo/exact_model.hpp"
 
 namespace syclop {
-
 namespace {
-
-constexpr int kPad = 4;  // smoothing (2) + derivative (1) + one spare, px
 
 bool weaker(const ImagePoint& a, const ImagePoint& b) {
   return a.strength > b.strength;
 }
 
-// The filters run in integers so that they vectorise: the binomial [1 4 6 4 1] smoothing keeps
-// 16 x grey (<= 4080, uint16) after each pass (the second pass divides its sum by 16, rounded);
-// the saddle strength (4 Ixy)^2 - 16 Ixx Iyy = 16 (Ixy^2 - Ixx Iyy) on that scale stays within
-// int32. Hence one unit of response is 1 / (16 * 16 * 16) grey^2.
+// The filters run in integers so that they vectorise. At full resolution the binomial
+// [1 4 6 4 1] smoothing keeps 16 x grey (<= 4080, uint16) after each pass (the second pass
+// divides its sum by 16, rounded). At half resolution a 2 x 2 sum is 4 x grey, [1 2 1] along the
+// row makes it 16 x grey, and [1 2 1] down the columns divided by 4 keeps 16 x grey. On that
+// scale the saddle strength (4 Ixy)^2 - 16 Ixx Iyy = 16 (Ixy^2 - Ixx Iyy) stays within int32, so
+// one unit of response is 1 / (16 * 16 * 16) grey^2 per pixel^4 of its grid.
 constexpr float kSmoothToGrey = 1.0f / 16;
 constexpr float kResponseScale = 16.0f * 16.0f * 16.0f;
+// A half pixel's second derivatives are 4 times a pixel's, so its -det H is 16 times larger;
+// kHalfScale brings it to full-resolution units. The half grid smooths more (sigma 1.5 px against
+// 1 px) and may sample a saddle 1 px off its peak, so a corner's half-resolution strength is a
+// fraction of its full-resolution one: 0.15 to 0.27 on the recorded frames, down to 0.10 on the
+// narrowest sharp corners of the extraction tests. A candidate needs a tenth of minStrength;
+// the full-resolution maximum it leads to needs minStrength itself.
+constexpr float kHalfScale = 16.0f;
+constexpr float kCandidateStrength = 0.1f;
+// The quick ring test on the smoother half image sees a little less contrast.
+constexpr float kCandidateContrast = 0.75f;
+// A candidate's full-resolution saddle maximum is searched within kClimb px of it: the patch
+// smoothed for that reaches one more pixel for the neighbours and one for the derivatives.
+constexpr int kClimb = 3;
+constexpr int kPatchReach = kClimb + 2;
+constexpr int kPatchW = 16, kPatchH = 2 * kPatchReach + 1;  // i - 5 .. i + 10: one vector
+// Full-resolution pixels about a saddle maximum i that the tests and the fit read: refine()
+// reads from 6 px before to 7 px after floor(q), q within 2.5 px of the start (3 px once
+// floored), so i - 9 .. i + 10; the rings (4 px, interpolated) about the maximum and the fitted
+// point stay within that. One pixel spare.
+constexpr int kReach = 10;
+constexpr int kWindowW = 32, kWindowH = 2 * kReach + 1;  // i - 16 .. i + 15: whole vectors
+constexpr int kWindowLeft = kWindowW / 2;
+// The fitted point moves up to 2.5 px from its maximum, and its ring is interpolated.
+constexpr int kMaxRingRadius = kReach - 4;
 
 #if defined(__x86_64__)
 #define SYCLOP_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
@@ -31,16 +58,40 @@ constexpr float kResponseScale = 16.0f * 16.0f * 16.0f;
 #define SYCLOP_VECTOR_CLONES
 #endif
 
+// out[i] = the sum of the 2 x 2 pixels (2i .. 2i + 1) of rows a and b.
 SYCLOP_VECTOR_CLONES
-void smoothRow(const std::uint8_t* __restrict in, std::uint16_t* __restrict out, int x0, int x1) {
+void halfSumRow(const std::uint8_t* __restrict a, const std::uint8_t* __restrict b,
+                std::uint16_t* __restrict out, int x0, int x1) {
+  for (int i = x0; i < x1; ++i)
+    out[i] = std::uint16_t(a[2 * i] + a[2 * i + 1] + b[2 * i] + b[2 * i + 1]);
+}
+
+SYCLOP_VECTOR_CLONES
+void smoothHalfRow(const std::uint16_t* __restrict in, std::uint16_t* __restrict out, int x0,
+                   int x1) {
+  for (int i = x0; i < x1; ++i) out[i] = std::uint16_t(in[i - 1] + 2 * in[i] + in[i + 1]);
+}
+
+SYCLOP_VECTOR_CLONES
+void smoothHalfColumns(const std::uint16_t* __restrict a, const std::uint16_t* __restrict b,
+                       const std::uint16_t* __restrict c, std::uint16_t* __restrict out, int x0,
+                       int x1) {
+  // The sum (<= 4 * 4080 + 2) is exact in 16 bits: the loop runs in 16-bit lanes.
+  for (int i = x0; i < x1; ++i) {
+    const std::uint16_t sum = std::uint16_t(a[i] + 2 * b[i] + c[i] + 2);
+    out[i] = std::uint16_t(sum >> 2);
+  }
+}
+
+inline void smoothRow(const std::uint8_t* __restrict in, std::uint16_t* __restrict out, int x0,
+                      int x1) {
   for (int i = x0; i < x1; ++i)
     out[i] = std::uint16_t(in[i - 2] + in[i + 2] + 4 * (in[i - 1] + in[i + 1]) + 6 * in[i]);
 }
 
 // rows[0..4]: rows j - 2 .. j + 2 of the row-smoothed image; writes row j.
-SYCLOP_VECTOR_CLONES
-void smoothColumns(const std::uint16_t* const* rows, std::uint16_t* __restrict out, int x0,
-                   int x1) {
+inline void smoothColumns(const std::uint16_t* const* rows, std::uint16_t* __restrict out, int x0,
+                          int x1) {
   const std::uint16_t* __restrict a = rows[0];
   const std::uint16_t* __restrict b = rows[1];
   const std::uint16_t* __restrict c = rows[2];
@@ -54,19 +105,60 @@ void smoothColumns(const std::uint16_t* const* rows, std::uint16_t* __restrict o
   }
 }
 
+// The full-resolution smoothing of a block of H x W pixels at `in` (stride in bytes) into `out`
+// (stride in pixels); `blur` holds H + 4 rows of W. Sizes known here let the loops vectorise
+// whole.
+template <int W, int H>
+inline void smoothBlock(const std::uint8_t* in, int inStride, std::uint16_t* __restrict blur,
+                        std::uint16_t* out, int outStride) {
+  for (int r = 0; r < H + 4; ++r)
+    smoothRow(in + std::ptrdiff_t(r - 2) * inStride, blur + r * W, 0, W);
+  for (int r = 0; r < H; ++r) {
+    const std::uint16_t* rows[5] = {blur + r * W, blur + (r + 1) * W, blur + (r + 2) * W,
+                                    blur + (r + 3) * W, blur + (r + 4) * W};
+    smoothColumns(rows, out + std::ptrdiff_t(r) * outStride, 0, W);
+  }
+}
+
 SYCLOP_VECTOR_CLONES
-void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t* __restrict out, int x0,
-               int x1) {
+void smoothPatchPixels(const std::uint8_t* in, int inStride, std::uint16_t* blur,
+                       std::uint16_t* out, int outStride) {
+  smoothBlock<kPatchW, kPatchH>(in, inStride, blur, out, outStride);
+}
+
+SYCLOP_VECTOR_CLONES
+void smoothWindowPixels(const std::uint8_t* in, int inStride, std::uint16_t* blur,
+                        std::uint16_t* out, int outStride) {
+  smoothBlock<kWindowW, kWindowH>(in, inStride, blur, out, outStride);
+}
+
+// The saddle strength of pixel p of an image smoothed to 16 x grey (stride in pixels).
+inline std::int32_t saddleAt(const std::uint16_t* p, int stride) {
   const std::uint16_t* up = p - stride;
   const std::uint16_t* dn = p + stride;
   // In int16 lanes: |4 Ixx|, |4 Iyy| <= 4 * 2 * 4080 = 32640 and |4 Ixy| <= 2 * 4080 fit; only the
   // products need 32 bits.
-  for (int i = x0; i < x1; ++i) {
-    const std::int16_t ixx4 = std::int16_t(4 * (p[i + 1] - 2 * p[i] + p[i - 1]));
-    const std::int16_t iyy4 = std::int16_t(4 * (up[i] - 2 * p[i] + dn[i]));
-    const std::int16_t ixy4 = std::int16_t(dn[i + 1] - dn[i - 1] - up[i + 1] + up[i - 1]);
-    out[i] = std::int32_t(ixy4) * ixy4 - std::int32_t(ixx4) * iyy4;
-  }
+  const std::int16_t ixx4 = std::int16_t(4 * (p[1] - 2 * p[0] + p[-1]));
+  const std::int16_t iyy4 = std::int16_t(4 * (up[0] - 2 * p[0] + dn[0]));
+  const std::int16_t ixy4 = std::int16_t(dn[1] - dn[-1] - up[1] + up[-1]);
+  return std::int32_t(ixy4) * ixy4 - std::int32_t(ixx4) * iyy4;
+}
+
+SYCLOP_VECTOR_CLONES
+void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t* __restrict out, int x0,
+               int x1) {
+  for (int i = x0; i < x1; ++i) out[i] = saddleAt(p + i, stride);
+}
+
+// 1 where the response of row o at column i exceeds the threshold and is a local maximum against
+// rows up and dn (ties go to the first pixel in raster order), else 0: branch-free, so that a
+// block of columns vectorises, and its maxima are then read a word at a time.
+inline std::uint8_t isMaximum(const std::int32_t* o, const std::int32_t* up, const std::int32_t* dn,
+                              int i, std::int32_t threshold) {
+  const std::int32_t r = o[i];
+  return std::uint8_t((r > threshold) & (r > o[i - 1]) & (r >= o[i + 1]) & (r > up[i - 1]) &
+                      (r > up[i]) & (r > up[i + 1]) & (r >= dn[i - 1]) & (r >= dn[i]) &
+                      (r >= dn[i + 1]));
 }
 
 // out[b] = the largest response of row `o` in columns [x0 + 16 b, x0 + 16 b + 16) (to x1):
@@ -83,6 +175,19 @@ void blockMaxima(const std::int32_t* __restrict o, int x0, int x1, std::int32_t*
   if (i0 < x1) out[b] = *std::max_element(o + i0, o + x1);
 }
 
+// isMaximum() of the kBlock columns from i0 (or to x1), into flags[0 .. kBlock).
+SYCLOP_VECTOR_CLONES
+void blockFlags(const std::int32_t* __restrict o, const std::int32_t* __restrict up,
+                const std::int32_t* __restrict dn, int i0, int x1, std::int32_t threshold,
+                std::uint8_t* __restrict flags) {
+  if (i0 + kBlock <= x1) {
+    for (int k = 0; k < kBlock; ++k) flags[k] = isMaximum(o, up, dn, i0 + k, threshold);
+    return;
+  }
+  for (int k = 0; k < kBlock; ++k)
+    flags[k] = i0 + k < x1 ? isMaximum(o, up, dn, i0 + k, threshold) : 0;
+}
+
 // Catmull-Rom weights of the 4 samples about t in [0, 1) and of the derivative; bilinear
 // interpolation would bias the symmetry fit of refine() by up to ~0.05 px on sharp corners.
 void catmullRom(float t, float* w, float* dw) {
@@ -93,11 +198,25 @@ void catmullRom(float t, float* w, float* dw) {
   dw[2] = 0.5f * (-9 * t2 + 8 * t + 1), dw[3] = 0.5f * (3 * t2 - 2 * t);
 }
 
+// Offset in [-0.5, 0.5] of the peak of the parabola through (-1, a), (0, b), (1, c), b >= a, c.
+float peakOffset(std::int32_t a, std::int32_t b, std::int32_t c) {
+  const float curvature = float(a) - 2.0f * float(b) + float(c);
+  if (!(curvature < 0)) return 0;
+  return std::clamp(0.5f * (float(a) - float(c)) / curvature, -0.5f, 0.5f);
+}
+
 }  // namespace
 
 LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
                                      const ExtractorConfig& config)
-    : config_(config), width_(sensor.params().width), height_(sensor.params().height) {
+    : config_(config),
+      width_(sensor.params().width),
+      height_(sensor.params().height),
+      halfWidth_(width_ / 2),
+      halfHeight_(height_ / 2) {
+  // The rings about a fitted point (up to 3 px from its maximum) stay in the maximum's window.
+  config_.ringRadius = std::clamp(config_.ringRadius, 1.0f, float(kMaxRingRadius));
+  config_.maxCandidates = std::max(config_.maxCandidates, 1);
   // The mirror disc: pixels whose ray meets the mirror, eroded by the rim margin, minus a small
   // disc about the apex image.
   std::vector<std::uint8_t> disc(size_t(width_) * height_, 0);
@@ -108,13 +227,14 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
     }
   Vec2<double> apex;
   projectPinhole(sensor.params(), sensor.params().ct, &apex);
+  apexU_ = float(apex.x()), apexV_ = float(apex.y());
   const int m = std::max(config.rimMargin, 1);
   const auto inDisc = [&](int i, int j) {
     return i >= 0 && j >= 0 && i < width_ && j < height_ && disc[size_t(j) * width_ + i];
   };
-  const int border = kPad + int(std::ceil(config.ringRadius)) + 3;
+  // A candidate's full-resolution window and its smoothing (2 px) stay inside the frame.
+  const int border = kWindowLeft + 2;
   spans_.assign(height_, Span{0, 0});
-  boxX0_ = width_, boxY0_ = height_, boxX1_ = 0, boxY1_ = 0;
   for (int j = border; j < height_ - border; ++j) {
     Span s{0, 0};
     for (int i = border; i < width_ - border; ++i) {
@@ -126,39 +246,95 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
       if (s.end <= s.begin) s.begin = i;
       s.end = i + 1;  // the disc is convex per row: one span
     }
-    if (s.end > s.begin) {
-      spans_[j] = s;
-      boxX0_ = std::min(boxX0_, s.begin - kPad), boxX1_ = std::max(boxX1_, s.end + kPad);
-      boxY0_ = std::min(boxY0_, j - kPad), boxY1_ = std::max(boxY1_, j + 1 + kPad);
-    }
+    spans_[j] = s;
   }
-  // The apex's neighbourhood is cut out of the spans as a separate test in extract(); keep the
-  // apex for that.
-  apexU_ = float(apex.x()), apexV_ = float(apex.y());
+  fullQuickR_ = std::max(1, int(std::lround(config_.ringRadius)));
+  fullQuickD_ = std::max(1, int(std::lround(config_.ringRadius * 0.7071f)));
+  quickR_ = std::max(1, int(std::lround(config_.ringRadius / 2)));
+  quickD_ = std::max(1, int(std::lround(config_.ringRadius / 2 * 0.7071f)));
+  // Half pixels whose four pixels are all in the search region, and the box about them that the
+  // saddle strength (2 half pixels) and the quick ring test read.
+  const int pad = std::max(2, quickR_);
+  halfSpans_.assign(halfHeight_, Span{0, 0});
+  boxX0_ = halfWidth_, boxY0_ = halfHeight_, boxX1_ = 0, boxY1_ = 0;
+  for (int j = 0; j < halfHeight_; ++j) {
+    const Span a = spans_[2 * j], b = spans_[2 * j + 1];
+    const Span s{(std::max(a.begin, b.begin) + 1) / 2, std::min(a.end, b.end) / 2};
+    if (a.end <= a.begin || b.end <= b.begin || s.end <= s.begin) continue;
+    halfSpans_[j] = s;
+    boxX0_ = std::min(boxX0_, s.begin - pad), boxX1_ = std::max(boxX1_, s.end + pad);
+    boxY0_ = std::min(boxY0_, j - pad), boxY1_ = std::max(boxY1_, j + 1 + pad);
+  }
+  // The 2 x 2 sums reach one half pixel beyond the box on every side.
+  boxX0_ = std::max(boxX0_, 1), boxY0_ = std::max(boxY0_, 1);
+  boxX1_ = std::min(boxX1_, halfWidth_ - 1), boxY1_ = std::min(boxY1_, halfHeight_ - 1);
   // The response of row j is needed where the maximum test of rows j - 1 .. j + 1 reads it.
-  responseSpans_.assign(height_, Span{0, 0});
-  for (int j = 1; j + 1 < height_; ++j) {
-    Span r{width_, 0};
+  responseSpans_.assign(halfHeight_, Span{0, 0});
+  for (int j = 1; j + 1 < halfHeight_; ++j) {
+    Span r{halfWidth_, 0};
     for (int k = j - 1; k <= j + 1; ++k)
-      if (spans_[k].end > spans_[k].begin)
-        r.begin = std::min(r.begin, spans_[k].begin - 1),
-        r.end = std::max(r.end, spans_[k].end + 1);
+      if (halfSpans_[k].end > halfSpans_[k].begin)
+        r.begin = std::min(r.begin, halfSpans_[k].begin - 1),
+        r.end = std::max(r.end, halfSpans_[k].end + 1);
     if (r.end > r.begin) responseSpans_[j] = r;
   }
-  // The rows stream through small rings: the quick ring test of row j reads the smoothed image
-  // down to row j + lag_, and the maximum test the responses of rows j - 1 .. j + 1.
-  lag_ = std::max(2, int(std::lround(config.ringRadius)));
-  rowBlur_.assign(size_t(width_) * kBlurRows, 0);
+  // The half rows stream through small rings: the quick ring test of row j reads the smoothed
+  // half image down to row j + lag_, and the maximum test the responses of rows j - 1 .. j + 1.
+  lag_ = std::max(2, quickR_);
+  halfSum_.assign(size_t(halfWidth_), 0);
+  rowBlur_.assign(size_t(halfWidth_) * kBlurRows, 0);
+  halfSmooth_.assign(size_t(halfWidth_) * halfHeight_, 0);
+  response_.assign(size_t(halfWidth_) * (lag_ + 2), 0);
+  blockMax_.assign(size_t(halfWidth_ / kBlock + 1), 0);
+  candidates_.reserve(size_t(config_.maxCandidates));
+  blockBlur_.assign(size_t(std::max(kWindowW * (kWindowH + 4), kPatchW * (kPatchH + 4))), 0);
+  climbed_.reserve(size_t(config_.maxCandidates));
   smooth_.assign(size_t(width_) * height_, 0);
-  response_.assign(size_t(width_) * (lag_ + 2), 0);
-  blockMax_.assign(size_t(width_ / kBlock + 1), 0);
-  candidates_.reserve(size_t(config.maxCandidates));
   for (int k = 0; k < kRingSamples; ++k) {
     const float a = float(k) * (2.0f * kPi<float> / kRingSamples);
-    ring_[k] = {config.ringRadius * std::cos(a), config.ringRadius * std::sin(a), 0};
+    ring_[k] = {config_.ringRadius * std::cos(a), config_.ringRadius * std::sin(a), 0};
   }
 }
 
+// Smooths the full-resolution frame in the window of pixel (i, j) (windows may overlap, and
+// smoothing a pixel twice writes the same value); false when the window leaves the frame.
+bool LandmarkExtractor::smoothWindow(const ImageView& frame, int i, int j) {
+  const int x0 = i - kWindowLeft, y0 = j - kReach;
+  if (x0 < 2 || y0 < 2 || x0 + kWindowW > width_ - 2 || y0 + kWindowH > height_ - 2) return false;
+  smoothWindowPixels(frame.row(y0) + x0, frame.stride, blockBlur_.data(),
+                     &smooth_[size_t(y0) * width_ + x0], width_);
+  return true;
+}
+
+// From pixel (i, j) uphill on the full-resolution saddle strength to its maximum, which must
+// lie within kClimb px; returns the strength there (0 when there is none) and moves (i, j) to it.
+std::int32_t LandmarkExtractor::climbToMaximum(const ImageView& frame, int* i, int* j) {
+  const int i0 = *i, j0 = *j, x0 = i0 - kPatchReach, y0 = j0 - kPatchReach;
+  if (x0 < 2 || y0 < 2 || x0 + kPatchW > width_ - 2 || y0 + kPatchH > height_ - 2) return 0;
+  smoothPatchPixels(frame.row(y0) + x0, frame.stride, blockBlur_.data(),
+                    &smooth_[size_t(y0) * width_ + x0], width_);
+  const auto strength = [&](int x, int y) {
+    return saddleAt(&smooth_[size_t(y) * width_ + x], width_);
+  };
+  int ci = i0, cj = j0;
+  std::int32_t best = strength(ci, cj);
+  for (;;) {
+    int bi = ci, bj = cj;
+    std::int32_t top = best;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx != 0 || dy != 0)
+          if (const std::int32_t r = strength(ci + dx, cj + dy); r > top)
+            top = r, bi = ci + dx, bj = cj + dy;
+    if (bi == ci && bj == cj) break;
+    if (std::abs(bi - i0) > kClimb || std::abs(bj - j0) > kClimb) return 0;
+    ci = bi, cj = bj, best = top;
+  }
+  *i = ci, *j = cj;
+  return best;
+}
+
+// Bilinear interpolation of the smoothed frame at (u, v), in grey levels.
 float LandmarkExtractor::smoothedAt(float u, float v) const {
   const int i = int(std::floor(u)), j = int(std::floor(v));
   const float fu = u - float(i), fv = v - float(j);
@@ -167,14 +343,20 @@ float LandmarkExtractor::smoothedAt(float u, float v) const {
                           fv * ((1 - fu) * float(p[width_]) + fu * float(p[width_ + 1])));
 }
 
-// Four alternating sectors around the point, point-symmetric, with enough contrast.
-bool LandmarkExtractor::quickSymmetryTest(int i, int j) const {
-  // Point symmetry on 8 grid neighbours at distance ~ringRadius: at an X-corner opposite samples
-  // agree; on the flank of a blob or an edge they differ by the contrast. No interpolation.
-  const int r = int(std::lround(config_.ringRadius)),
-            d = int(std::lround(config_.ringRadius * 0.7071f));
-  const std::uint16_t* p = &smooth_[size_t(j) * width_ + i];
-  const int w = width_;
+// In the search region: the pixel nearest (u, v) in the spans and out of the apex's disc.
+bool LandmarkExtractor::inRegion(float u, float v) const {
+  const int i = int(std::lround(u)), j = int(std::lround(v));
+  if (j < 0 || j >= height_ || i < spans_[j].begin || i >= spans_[j].end) return false;
+  const float du = u - apexU_, dv = v - apexV_;
+  return du * du + dv * dv >= float(config_.innerRadius * config_.innerRadius);
+}
+
+// Four alternating sectors around pixel p of a smoothed image of row stride w: point symmetry
+// on 8 grid neighbours at distance r (d along the diagonals), with enough contrast. At an
+// X-corner opposite samples agree; on the flank of a blob or an edge they differ by the
+// contrast. No interpolation.
+bool LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, int d,
+                                          float minContrast) {
   const int a[4][2] = {{p[r], p[-r]},
                        {p[r * w], p[-r * w]},
                        {p[d * w + d], p[-d * w - d]},
@@ -185,9 +367,11 @@ bool LandmarkExtractor::quickSymmetryTest(int i, int j) const {
     asym += std::abs(pair[0] - pair[1]);
   }
   const int range = hi - lo;
-  return float(range) * kSmoothToGrey >= config_.minContrast && asym <= 2 * range;
+  return float(range) * kSmoothToGrey >= minContrast && asym <= 2 * range;
 }
 
+// The ring of kRingSamples about (u, v) of the smoothed frame: enough contrast, point-symmetric,
+// a mid-grey centre, four sectors.
 bool LandmarkExtractor::sectorTest(float u, float v) const {
   float s[kRingSamples];
   float lo = 1e9f, hi = -1e9f, mean = 0;
@@ -284,75 +468,105 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
   return true;
 }
 
-// Local maxima of row j above the threshold that pass the cheap ring test (most maxima on edges,
-// blobs and the mirror's rim stop there), the strongest maxCandidates kept in a min-heap.
+// Local maxima of half row j above the threshold that pass the cheap ring test (most maxima on
+// edges, blobs and the mirror's rim stop there), the strongest maxCandidates kept, at
+// full-resolution coordinates.
 void LandmarkExtractor::findCandidates(int j) {
-  const Span s = spans_[j];
+  const Span s = halfSpans_[j];
   const std::int32_t* o = responseRow(j);
   const std::int32_t* up = responseRow(j - 1);
   const std::int32_t* dn = responseRow(j + 1);
-  const std::int32_t threshold = std::int32_t(std::min(config_.minStrength * kResponseScale, 2e9f));
+  const std::int32_t threshold = std::int32_t(
+      std::min(kCandidateStrength * config_.minStrength * kHalfScale * kResponseScale, 2e9f));
   const float r2Inner = float(config_.innerRadius * config_.innerRadius);
   blockMaxima(o, s.begin, s.end, blockMax_.data());
   for (int b = 0, i0 = s.begin; i0 < s.end; ++b, i0 += kBlock) {
     if (blockMax_[b] <= threshold) continue;
-    for (int i = i0; i < std::min(i0 + kBlock, s.end); ++i) {
-      const std::int32_t r = o[i];
-      // Ties go to the first pixel in raster order.
-      if (!(r > threshold && r > o[i - 1] && r >= o[i + 1] && r > up[i - 1] && r > up[i] &&
-            r > up[i + 1] && r >= dn[i - 1] && r >= dn[i] && r >= dn[i + 1]))
-        continue;
-      const float du = float(i) - apexU_, dv = float(j) - apexV_;
-      if (du * du + dv * dv < r2Inner || !quickSymmetryTest(i, j)) continue;
-      const ImagePoint c{float(i), float(j), float(r) / kResponseScale};
-      if (int(candidates_.size()) < config_.maxCandidates) {
-        candidates_.push_back(c);
-        std::push_heap(candidates_.begin(), candidates_.end(), weaker);
-      } else if (c.strength > candidates_.front().strength) {
-        std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
-        candidates_.back() = c;
-        std::push_heap(candidates_.begin(), candidates_.end(), weaker);
+    std::uint8_t flags[kBlock];
+    blockFlags(o, up, dn, i0, s.end, threshold, flags);
+    std::uint64_t words[2];
+    std::memcpy(words, flags, sizeof words);
+    for (int w = 0; w < 2; ++w)
+      for (std::uint64_t word = words[w]; word != 0; word &= word - 1) {
+        const int i = i0 + 8 * w + std::countr_zero(word) / 8;
+        const std::int32_t r = o[i];
+        // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
+        const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
+        const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
+        const float du = u - apexU_, dv = v - apexV_;
+        if (du * du + dv * dv < r2Inner ||
+            !quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_,
+                               quickD_, kCandidateContrast * config_.minContrast))
+          continue;
+        const ImagePoint c{u, v, float(r) / (kHalfScale * kResponseScale)};
+        // Appended until the capacity is reached, then kept as a min-heap of the strongest.
+        if (int(candidates_.size()) < config_.maxCandidates) {
+          candidates_.push_back(c);
+          if (int(candidates_.size()) == config_.maxCandidates)
+            std::make_heap(candidates_.begin(), candidates_.end(), weaker);
+        } else if (c.strength > candidates_.front().strength) {
+          std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
+          candidates_.back() = c;
+          std::push_heap(candidates_.begin(), candidates_.end(), weaker);
+        }
       }
-    }
   }
 }
 
 int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out) {
   if (frame.width != width_ || frame.height != height_ || frame.data == nullptr) return -1;
-  // One pass down the rows, each stage as soon as its input rows are there, so that the rows
-  // in flight stay in cache: smoothing along row y, then down the columns for row y - 2, the
-  // saddle strength of row y - 3, the maxima of row y - 2 - lag_.
+  // One pass down the half rows, each stage as soon as its input rows are there, so that the
+  // rows in flight stay in cache: the 2 x 2 sums and their smoothing along half row y, then
+  // down the columns for row y - 1, the saddle strength of row y - 2, the maxima of row
+  // y - 1 - lag_.
   candidates_.clear();
-  const auto blurRow = [&](int y) { return &rowBlur_[size_t(y % kBlurRows) * width_]; };
+  const int w = halfWidth_;
+  const auto blurRow = [&](int y) { return &rowBlur_[size_t(y % kBlurRows) * w]; };
   int nextMaxima = boxY0_;
-  for (int y = boxY0_ - 2; y < boxY1_ + 2; ++y) {
-    smoothRow(frame.row(y), blurRow(y), boxX0_, boxX1_);
-    const int js = y - 2;
+  for (int y = boxY0_ - 1; y < boxY1_ + 1; ++y) {
+    halfSumRow(frame.row(2 * y), frame.row(2 * y + 1), halfSum_.data(), boxX0_ - 1, boxX1_ + 1);
+    smoothHalfRow(halfSum_.data(), blurRow(y), boxX0_, boxX1_);
+    const int js = y - 1;
     if (js < boxY0_) continue;
-    const std::uint16_t* rows[5] = {blurRow(js - 2), blurRow(js - 1), blurRow(js), blurRow(js + 1),
-                                    blurRow(js + 2)};
-    smoothColumns(rows, &smooth_[size_t(js) * width_], boxX0_, boxX1_);
+    smoothHalfColumns(blurRow(js - 1), blurRow(js), blurRow(js + 1), &halfSmooth_[size_t(js) * w],
+                      boxX0_, boxX1_);
     const int jr = js - 1;
     const Span rs = responseSpans_[jr];
     if (jr > boxY0_ && rs.end > rs.begin)
-      saddleRow(&smooth_[size_t(jr) * width_], width_, responseRow(jr), rs.begin, rs.end);
+      saddleRow(&halfSmooth_[size_t(jr) * w], w, responseRow(jr), rs.begin, rs.end);
     for (; nextMaxima <= js - lag_; ++nextMaxima)
-      if (spans_[nextMaxima].end > spans_[nextMaxima].begin) findCandidates(nextMaxima);
+      if (halfSpans_[nextMaxima].end > halfSpans_[nextMaxima].begin) findCandidates(nextMaxima);
   }
   for (; nextMaxima < boxY1_; ++nextMaxima)
-    if (spans_[nextMaxima].end > spans_[nextMaxima].begin) findCandidates(nextMaxima);
+    if (halfSpans_[nextMaxima].end > halfSpans_[nextMaxima].begin) findCandidates(nextMaxima);
   std::sort(candidates_.begin(), candidates_.end(), weaker);  // strongest first
 
+  // Each candidate on the full-resolution frame, smoothed only about the candidates: the
+  // saddle maximum there, its strength and quick ring test, then the sector test, the
+  // sub-pixel fit and the sector test again at the fitted point.
+  climbed_.clear();
   int n = 0;
   for (const ImagePoint& c : candidates_) {
     if (n == int(out.size())) break;
-    float u = c.u, v = c.v;
-    if (!sectorTest(u, v) || !refine(&u, &v) || !sectorTest(u, v)) continue;
+    int i = int(c.u), j = int(c.v);
+    const std::int32_t r = climbToMaximum(frame, &i, &j);
+    if (!(float(r) > config_.minStrength * kResponseScale) || !inRegion(float(i), float(j)))
+      continue;
+    const std::int32_t at = j * width_ + i;  // two candidates often climb to one maximum
+    if (std::find(climbed_.begin(), climbed_.end(), at) != climbed_.end()) continue;
+    climbed_.push_back(at);
+    float u = float(i), v = float(j);
+    if (!smoothWindow(frame, i, j) ||
+        !quickSymmetryTest(&smooth_[size_t(at)], width_, fullQuickR_, fullQuickD_,
+                           config_.minContrast) ||
+        !sectorTest(u, v) || !refine(&u, &v) || !sectorTest(u, v))
+      continue;
     bool duplicate = false;  // two maxima of one saddle refine to the same point
     for (int k = 0; k < n && !duplicate; ++k)
       duplicate = std::abs(out[k].u - u) < 1.5f && std::abs(out[k].v - v) < 1.5f;
-    if (!duplicate) out[n++] = ImagePoint{u, v, c.strength};
+    if (!duplicate) out[n++] = ImagePoint{u, v, float(r) / kResponseScale};
   }
+  std::sort(out.begin(), out.begin() + n, weaker);
   return n;
 }
 

@@ -49,6 +49,40 @@ Stats locateEachWithoutPrior(const char* set, std::size_t expectedFrames) {
   return s;
 }
 
+// Property: on every recorded frame, each landmark the mirror shows is extracted, within 0.15 px
+// of its exact projection (the frames carry optics blur and noise; the search starts on a half-
+// resolution image, so this also guards what that coarser search might miss).
+TEST(Localizer, ExtractionFindsEveryLandmarkOfTheRecordedFrames) {
+  const SensorModel<double> m(paperLab().sensor);
+  LandmarkExtractor ex(m, ExtractorConfig{});
+  std::vector<ImagePoint> pts(kMaxSetPoints);
+  double worst = 0;
+  int seen = 0, others = 0;
+  for (const char* set : {"table4", "random"})
+    for (const auto& f : test::recordedFrames(set)) {
+      const int n = ex.extract(f.image.view(), pts);
+      ASSERT_GE(n, 0);
+      const PoseTransform<double> tf(f.truth.pose);
+      int matched = 0;
+      for (const Landmark& l : paperLab().landmarks) {
+        Vec2<double> px;
+        if (projectExact(m, tf, l.position, &px) != Visibility::kSeen) continue;
+        ++seen;
+        double best = 1e9;
+        for (int k = 0; k < n; ++k)
+          best = std::min(best, std::hypot(pts[k].u - px.x(), pts[k].v - px.y()));
+        EXPECT_LT(best, 0.15) << set << " frame " << f.truth.frame << ": landmark " << l.id
+                              << " at " << px.x() << ", " << px.y();
+        worst = std::max(worst, best);
+        matched += best < 0.15;
+      }
+      others += n - matched;
+    }
+  std::printf("%d landmarks seen, worst extraction error %.3f px; %d other points\n", seen, worst,
+              others);
+  EXPECT_GE(seen, 41 * 12);
+}
+
 // Property: every Table 4 frame is localized without a prior, within 5 mm (max), 2 mm (RMS) and
 // 0.1 degree in rz.
 TEST(Localizer, Table4FramesMeetTheTargets) {

@@ -20,7 +20,7 @@ struct ImagePoint {
 struct ExtractorConfig {
   float minStrength = 300.0f;  // -det H of the smoothed image; a 200-grey corner gives ~1400
   float minContrast = 40.0f;   // grey levels between the bright and dark sectors of the ring
-  float ringRadius = 4.0f;     // px, radius of the sector test around a candidate
+  float ringRadius = 4.0f;     // px, radius of the sector test around a candidate (1 .. 6)
   int rimMargin = 6;           // px kept clear of the mirror rim (housing edge makes T-junctions)
   int innerRadius = 12;        // px about the apex image left out (camera's own reflection)
   int maxCandidates = 512;     // saddle maxima passing the quick ring test examined per frame
@@ -32,6 +32,10 @@ struct ExtractorConfig {
 // symmetric blur, so the saddle of the smoothed image is the landmark. Saddles come from
 // -det(Hessian); a ring test keeps only 4-sector, point-symmetric ones, which L-corners,
 // T-junctions, edges and blobs are not.
+//
+// Two scales: candidates are searched on a half-resolution copy of the disc (a quarter of the
+// pixels, and a landmark's squares are several pixels wide at the least), and each one is then
+// tested and located on the full-resolution frame, smoothed only in a window about each one.
 class LandmarkExtractor {
  public:
   LandmarkExtractor(const SensorModel<double>& sensor, const ExtractorConfig& config);
@@ -40,42 +44,54 @@ class LandmarkExtractor {
   // sensor's size (returns -1 otherwise).
   int extract(const ImageView& frame, std::span<ImagePoint> out);
 
-  // Sub-pixel X-corner of the last smoothed frame near (u, v); false when there is none
-  // within 2.5 px.
-  bool refine(float* u, float* v) const;
-
   // Rows of the search region: columns [begin, end) of row j (empty when begin >= end).
   struct Span {
     int begin, end;
   };
   const std::vector<Span>& spans() const { return spans_; }
 
-  // Saddle maxima above the threshold that passed the quick ring test in the last frame (for
-  // tuning and tests).
+  // Saddle maxima of the half-resolution image above the threshold that passed the quick ring
+  // test in the last frame (for tuning and tests).
   int lastCandidates() const { return int(candidates_.size()); }
 
  private:
   void findCandidates(int j);
-  std::int32_t* responseRow(int j) { return &response_[size_t(j % (lag_ + 2)) * width_]; }
-  bool quickSymmetryTest(int i, int j) const;
+  std::int32_t* responseRow(int j) { return &response_[size_t(j % (lag_ + 2)) * halfWidth_]; }
+  static bool quickSymmetryTest(const std::uint16_t* p, int w, int r, int d, float minContrast);
+  std::int32_t climbToMaximum(const ImageView& frame, int* i, int* j);
+  bool smoothWindow(const ImageView& frame, int i, int j);
   bool sectorTest(float u, float v) const;
   float smoothedAt(float u, float v) const;
+  bool refine(float* u, float* v) const;
+  bool inRegion(float u, float v) const;
 
   ExtractorConfig config_;
   int width_, height_;
-  std::vector<Span> spans_;          // per row, the disc minus margins
-  std::vector<Span> responseSpans_;  // per row, where the maxima of the spans read the response
-  static constexpr int kBlurRows = 5;
-  std::vector<std::uint16_t> rowBlur_;  // ring of rows smoothed along the row, 16 x grey
-  std::vector<std::uint16_t> smooth_;   // smoothed frame, 16 x grey
-  std::vector<std::int32_t> response_;  // ring of lag_ + 2 rows of saddle strength (see source)
-  std::vector<std::int32_t> blockMax_;  // per block of 16 columns of one row: the largest response
-  int lag_ = 2;                         // rows the maxima wait for the quick ring test
-  std::vector<ImagePoint> candidates_;  // capacity fixed at construction
+  std::vector<Span> spans_;      // per row, the disc minus margins
+  float apexU_ = 0, apexV_ = 0;  // image of the apex
+
+  // Half resolution: pixel (i, j) is the sum of full-resolution pixels (2i .. 2i+1, 2j .. 2j+1).
+  int halfWidth_, halfHeight_;
+  std::vector<Span> halfSpans_;      // half pixels whose four pixels are in spans_
+  std::vector<Span> responseSpans_;  // per half row, where the maxima read the response
+  static constexpr int kBlurRows = 3;
+  std::vector<std::uint16_t> halfSum_;     // one row of 2 x 2 sums, 4 x grey
+  std::vector<std::uint16_t> rowBlur_;     // ring of half rows smoothed along the row, 16 x grey
+  std::vector<std::uint16_t> halfSmooth_;  // smoothed half image, 16 x grey
+  std::vector<std::int32_t> response_;     // ring of lag_ + 2 half rows of saddle strength
+  std::vector<std::int32_t> blockMax_;   // per block of 16 columns of one row: the largest response
+  int lag_ = 2;                          // rows the maxima wait for the quick ring test
+  int quickR_ = 2, quickD_ = 1;          // offsets of the quick ring test, half pixels
+  int fullQuickR_ = 4, fullQuickD_ = 3;  // and at full resolution
+  int boxX0_ = 0, boxX1_ = 0, boxY0_ = 0, boxY1_ = 0;  // half-resolution smoothing box
+  std::vector<ImagePoint> candidates_;  // at full-resolution coordinates; capacity fixed at start
+
+  // Full resolution, smoothed only about each candidate.
+  std::vector<std::uint16_t> blockBlur_;  // the block's rows smoothed along the row, 16 x grey
+  std::vector<std::uint16_t> smooth_;     // smoothed frame, 16 x grey, valid about candidates
+  std::vector<std::int32_t> climbed_;     // saddle maxima examined in this frame (j * width + i)
   static constexpr int kRingSamples = 24;
-  std::array<ImagePoint, kRingSamples> ring_;          // sample offsets of the sector test
-  int boxX0_ = 0, boxX1_ = 0, boxY0_ = 0, boxY1_ = 0;  // smoothing box around the spans
-  float apexU_ = 0, apexV_ = 0;                        // image of the apex
+  std::array<ImagePoint, kRingSamples> ring_;  // sample offsets of the sector test
 };
 
 }  // namespace syclop
