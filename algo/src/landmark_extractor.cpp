@@ -489,15 +489,15 @@ void LandmarkExtractor::findCandidates(int j) {
     for (int w = 0; w < 2; ++w)
       for (std::uint64_t word = words[w]; word != 0; word &= word - 1) {
         const int i = i0 + 8 * w + std::countr_zero(word) / 8;
+        if (!quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_,
+                               quickD_, kCandidateContrast * config_.minContrast))
+          continue;
         const std::int32_t r = o[i];
         // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
         const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
         const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
         const float du = u - apexU_, dv = v - apexV_;
-        if (du * du + dv * dv < r2Inner ||
-            !quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_,
-                               quickD_, kCandidateContrast * config_.minContrast))
-          continue;
+        if (du * du + dv * dv < r2Inner) continue;
         const ImagePoint c{u, v, float(r) / (kHalfScale * kResponseScale)};
         // Appended until the capacity is reached, then kept as a min-heap of the strongest.
         if (int(candidates_.size()) < config_.maxCandidates) {
