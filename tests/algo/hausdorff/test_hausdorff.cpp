@@ -222,6 +222,25 @@ TEST_P(HausdorffIsaTest, PartialDistanceIsKthSmallest) {
   EXPECT_EQ(kernel_->directedSq(m.view(), im.view()), 12 * 12 * kFixedOne * kFixedOne);
 }
 
+// Property: equal distances rank as many times as they occur (the K-th smallest of
+// d, d, d, 2d, 2d, 2d, ... is d for K = 1..3, 2d for K = 4..6, ...), in both directions.
+TEST_P(HausdorffIsaTest, EqualDistancesKeepTheirRanks) {
+  std::vector<Point16> model, image;
+  for (int i = 0; i < 12; ++i) {
+    const std::int16_t x = std::int16_t(1000 * (i + 1)), y = std::int16_t(500 + 700 * i);
+    model.push_back({x, y});
+    image.push_back({std::int16_t(x + kFixedOne * (i / 3 + 1)), y});
+  }
+  std::mt19937 rng(9);
+  std::shuffle(image.begin(), image.end(), rng);
+  const Set m = makeSet(model), im = makeSet(image);
+  for (int k = 1; k <= 12; ++k) {
+    const std::int32_t d = kFixedOne * ((k - 1) / 3 + 1);
+    EXPECT_EQ(kernel_->partialDirectedSq(m.view(), im.view(), k), d * d) << "k " << k;
+    EXPECT_EQ(kernel_->partialDirectedSq(im.view(), m.view(), k), d * d) << "k " << k;
+  }
+}
+
 // A base like the real one, small: entries are perturbed copies of a few views (so scores
 // spread out), with exact duplicates (so equal scores must be ordered by entry) and not-seen
 // landmarks. The image has imageSize slots: one entry's points with noise and one missed, then
