@@ -144,48 +144,25 @@ inline std::int32_t saddleAt(const std::uint16_t* p, int stride) {
   return std::int32_t(ixy4) * ixy4 - std::int32_t(ixx4) * iyy4;
 }
 
+// The saddle strength of row p, and hot[i] = 1 where it exceeds the threshold: most of a row is
+// below it, and the maxima are then searched among the hot columns only, a word at a time.
 SYCLOP_VECTOR_CLONES
-void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t* __restrict out, int x0,
-               int x1) {
-  for (int i = x0; i < x1; ++i) out[i] = saddleAt(p + i, stride);
+void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t threshold,
+               std::int32_t* __restrict out, std::uint8_t* __restrict hot, int x0, int x1) {
+  for (int i = x0; i < x1; ++i) {
+    const std::int32_t r = saddleAt(p + i, stride);
+    out[i] = r;
+    hot[i] = std::uint8_t(r > threshold);
+  }
 }
 
-// 1 where the response of row o at column i exceeds the threshold and is a local maximum against
-// rows up and dn (ties go to the first pixel in raster order), else 0: branch-free, so that a
-// block of columns vectorises, and its maxima are then read a word at a time.
-inline std::uint8_t isMaximum(const std::int32_t* o, const std::int32_t* up, const std::int32_t* dn,
-                              int i, std::int32_t threshold) {
+// Whether the response of row o at column i, above the threshold, is a local maximum against
+// rows up and dn (ties go to the first pixel in raster order); branch-free.
+inline bool isMaximum(const std::int32_t* o, const std::int32_t* up, const std::int32_t* dn,
+                      int i) {
   const std::int32_t r = o[i];
-  return std::uint8_t((r > threshold) & (r > o[i - 1]) & (r >= o[i + 1]) & (r > up[i - 1]) &
-                      (r > up[i]) & (r > up[i + 1]) & (r >= dn[i - 1]) & (r >= dn[i]) &
-                      (r >= dn[i + 1]));
-}
-
-// out[b] = the largest response of row `o` in columns [x0 + 16 b, x0 + 16 b + 16) (to x1):
-// few blocks hold anything above the threshold, and only those are searched for maxima.
-constexpr int kBlock = 16;
-SYCLOP_VECTOR_CLONES
-void blockMaxima(const std::int32_t* __restrict o, int x0, int x1, std::int32_t* __restrict out) {
-  int b = 0, i0 = x0;
-  for (; i0 + kBlock <= x1; ++b, i0 += kBlock) {
-    std::int32_t m = o[i0];
-    for (int k = 1; k < kBlock; ++k) m = std::max(m, o[i0 + k]);
-    out[b] = m;
-  }
-  if (i0 < x1) out[b] = *std::max_element(o + i0, o + x1);
-}
-
-// isMaximum() of the kBlock columns from i0 (or to x1), into flags[0 .. kBlock).
-SYCLOP_VECTOR_CLONES
-void blockFlags(const std::int32_t* __restrict o, const std::int32_t* __restrict up,
-                const std::int32_t* __restrict dn, int i0, int x1, std::int32_t threshold,
-                std::uint8_t* __restrict flags) {
-  if (i0 + kBlock <= x1) {
-    for (int k = 0; k < kBlock; ++k) flags[k] = isMaximum(o, up, dn, i0 + k, threshold);
-    return;
-  }
-  for (int k = 0; k < kBlock; ++k)
-    flags[k] = i0 + k < x1 ? isMaximum(o, up, dn, i0 + k, threshold) : 0;
+  return (r > o[i - 1]) & (r >= o[i + 1]) & (r > up[i - 1]) & (r > up[i]) & (r > up[i + 1]) &
+         (r >= dn[i - 1]) & (r >= dn[i]) & (r >= dn[i + 1]);
 }
 
 // Catmull-Rom weights of the 4 samples about t in [0, 1) and of the derivative; bilinear
@@ -285,7 +262,10 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   rowBlur_.assign(size_t(halfWidth_) * kBlurRows, 0);
   halfSmooth_.assign(size_t(halfWidth_) * halfHeight_, 0);
   response_.assign(size_t(halfWidth_) * (lag_ + 2), 0);
-  blockMax_.assign(size_t(halfWidth_ / kBlock + 1), 0);
+  // Whole words of flags can be read from any span start (rounded down to 8) to its end.
+  hot_.assign(size_t(halfWidth_ + 8) * (lag_ + 2), 0);
+  candidateThreshold_ = std::int32_t(
+      std::min(kCandidateStrength * config_.minStrength * kHalfScale * kResponseScale, 2e9f));
   candidates_.reserve(size_t(config_.maxCandidates));
   blockBlur_.assign(size_t(std::max(kWindowW * (kWindowH + 4), kPatchW * (kPatchH + 4))), 0);
   climbed_.reserve(size_t(config_.maxCandidates));
@@ -476,40 +456,35 @@ void LandmarkExtractor::findCandidates(int j) {
   const std::int32_t* o = responseRow(j);
   const std::int32_t* up = responseRow(j - 1);
   const std::int32_t* dn = responseRow(j + 1);
-  const std::int32_t threshold = std::int32_t(
-      std::min(kCandidateStrength * config_.minStrength * kHalfScale * kResponseScale, 2e9f));
+  const std::uint8_t* hot = hotRow(j);
   const float r2Inner = float(config_.innerRadius * config_.innerRadius);
-  blockMaxima(o, s.begin, s.end, blockMax_.data());
-  for (int b = 0, i0 = s.begin; i0 < s.end; ++b, i0 += kBlock) {
-    if (blockMax_[b] <= threshold) continue;
-    std::uint8_t flags[kBlock];
-    blockFlags(o, up, dn, i0, s.end, threshold, flags);
-    std::uint64_t words[2];
-    std::memcpy(words, flags, sizeof words);
-    for (int w = 0; w < 2; ++w)
-      for (std::uint64_t word = words[w]; word != 0; word &= word - 1) {
-        const int i = i0 + 8 * w + std::countr_zero(word) / 8;
-        if (!quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_,
-                               quickD_, kCandidateContrast * config_.minContrast))
-          continue;
-        const std::int32_t r = o[i];
-        // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
-        const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
-        const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
-        const float du = u - apexU_, dv = v - apexV_;
-        if (du * du + dv * dv < r2Inner) continue;
-        const ImagePoint c{u, v, float(r) / (kHalfScale * kResponseScale)};
-        // Appended until the capacity is reached, then kept as a min-heap of the strongest.
-        if (int(candidates_.size()) < config_.maxCandidates) {
-          candidates_.push_back(c);
-          if (int(candidates_.size()) == config_.maxCandidates)
-            std::make_heap(candidates_.begin(), candidates_.end(), weaker);
-        } else if (c.strength > candidates_.front().strength) {
-          std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
-          candidates_.back() = c;
-          std::push_heap(candidates_.begin(), candidates_.end(), weaker);
-        }
+  for (int i0 = s.begin & ~7; i0 < s.end; i0 += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, hot + i0, sizeof word);
+    for (; word != 0; word &= word - 1) {
+      const int i = i0 + std::countr_zero(word) / 8;
+      if (i < s.begin || i >= s.end || !isMaximum(o, up, dn, i)) continue;
+      if (!quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_, quickD_,
+                             kCandidateContrast * config_.minContrast))
+        continue;
+      const std::int32_t r = o[i];
+      // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
+      const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
+      const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
+      const float du = u - apexU_, dv = v - apexV_;
+      if (du * du + dv * dv < r2Inner) continue;
+      const ImagePoint c{u, v, float(r) / (kHalfScale * kResponseScale)};
+      // Appended until the capacity is reached, then kept as a min-heap of the strongest.
+      if (int(candidates_.size()) < config_.maxCandidates) {
+        candidates_.push_back(c);
+        if (int(candidates_.size()) == config_.maxCandidates)
+          std::make_heap(candidates_.begin(), candidates_.end(), weaker);
+      } else if (c.strength > candidates_.front().strength) {
+        std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
+        candidates_.back() = c;
+        std::push_heap(candidates_.begin(), candidates_.end(), weaker);
       }
+    }
   }
 }
 
@@ -533,7 +508,8 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
     const int jr = js - 1;
     const Span rs = responseSpans_[jr];
     if (jr > boxY0_ && rs.end > rs.begin)
-      saddleRow(&halfSmooth_[size_t(jr) * w], w, responseRow(jr), rs.begin, rs.end);
+      saddleRow(&halfSmooth_[size_t(jr) * w], w, candidateThreshold_, responseRow(jr), hotRow(jr),
+                rs.begin, rs.end);
     for (; nextMaxima <= js - lag_; ++nextMaxima)
       if (halfSpans_[nextMaxima].end > halfSpans_[nextMaxima].begin) findCandidates(nextMaxima);
   }

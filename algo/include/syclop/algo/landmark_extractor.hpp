@@ -57,6 +57,7 @@ class LandmarkExtractor {
  private:
   void findCandidates(int j);
   std::int32_t* responseRow(int j) { return &response_[size_t(j % (lag_ + 2)) * halfWidth_]; }
+  std::uint8_t* hotRow(int j) { return &hot_[size_t(j % (lag_ + 2)) * (halfWidth_ + 8)]; }
   static bool quickSymmetryTest(const std::uint16_t* p, int w, int r, int d, float minContrast);
   std::int32_t climbToMaximum(const ImageView& frame, int* i, int* j);
   bool smoothWindow(const ImageView& frame, int i, int j);
@@ -79,10 +80,11 @@ class LandmarkExtractor {
   std::vector<std::uint16_t> rowBlur_;     // ring of half rows smoothed along the row, 16 x grey
   std::vector<std::uint16_t> halfSmooth_;  // smoothed half image, 16 x grey
   std::vector<std::int32_t> response_;     // ring of lag_ + 2 half rows of saddle strength
-  std::vector<std::int32_t> blockMax_;   // per block of 16 columns of one row: the largest response
-  int lag_ = 2;                          // rows the maxima wait for the quick ring test
-  int quickR_ = 2, quickD_ = 1;          // offsets of the quick ring test, half pixels
-  int fullQuickR_ = 4, fullQuickD_ = 3;  // and at full resolution
+  std::vector<std::uint8_t> hot_;          // the same rows: 1 where the response is above threshold
+  std::int32_t candidateThreshold_ = 0;    // of the response, for a candidate
+  int lag_ = 2;                            // rows the maxima wait for the quick ring test
+  int quickR_ = 2, quickD_ = 1;            // offsets of the quick ring test, half pixels
+  int fullQuickR_ = 4, fullQuickD_ = 3;    // and at full resolution
   int boxX0_ = 0, boxX1_ = 0, boxY0_ = 0, boxY1_ = 0;  // half-resolution smoothing box
   std::vector<ImagePoint> candidates_;  // at full-resolution coordinates; capacity fixed at start
 
