@@ -56,89 +56,20 @@ bool backProject(const SensorModel<T>& m, const PoseTransform<T>& pose, const Ve
   return true;
 }
 
-namespace {
-
-// For a tangent plane of azimuth phi (normal n, containing the apex and the generatrix g):
-// P' = P mirrored in it, X = where the segment camera centre -> P' crosses it. The reflection
-// law holds iff X lies on the generatrix, i.e. its component along t = dn/dphi / cos a is 0.
-template <typename T>
-struct TangentPlaneCrossing {
-  T f, df;     // X . t and its derivative in phi
-  Vec3<T> x;   // the crossing, cone frame
-  bool valid;  // P and the camera both strictly in front of the plane
-};
-
-template <typename T>
-TangentPlaneCrossing<T> crossTangentPlane(const SensorModel<T>& m, const Vec3<T>& p,
-                                          const Vec3<T>& c, T phi) {
-  const T sa = m.sinAlpha(), ca = m.cosAlpha();
-  const T cp = std::cos(phi), sp = std::sin(phi);
-  const Vec3<T> n(ca * cp, ca * sp, -sa), t(-sp, cp, T(0)), dt(-cp, -sp, T(0));
-  const T pn = p.dot(n), cn = c.dot(n);
-  TangentPlaneCrossing<T> r;
-  r.valid = pn > T(0) && cn > T(0);
-  const T dpn = ca * p.dot(t), dcn = ca * c.dot(t);  // dn/dphi = cos a * t
-  const Vec3<T> pm = p - T(2) * pn * n;
-  const Vec3<T> dpm = T(-2) * (dpn * n + pn * ca * t);
-  const T s = cn + pn;
-  const T lambda = cn / s;
-  const T dlambda = (dcn * pn - cn * dpn) / (s * s);
-  r.x = c + lambda * (pm - c);
-  const Vec3<T> dx = dlambda * (pm - c) + lambda * dpm;
-  r.f = r.x.dot(t);
-  r.df = dx.dot(t) + r.x.dot(dt);
-  return r;
-}
-
-}  // namespace
-
-template <typename T>
-Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
-                            Vec3<T>* mirrorPoint) {
-  const T sa = m.sinAlpha(), ca = m.cosAlpha();
-  const T rho = std::sqrt(pc.x() * pc.x() + pc.y() * pc.y());
-  if (!(rho * ca - pc.z() * sa > T(0))) return Visibility::kBehindMirror;
-  if (!(rho > T(0))) return Visibility::kOnAxis;
-
-  // Newton on the azimuth from the point's own azimuth, exact when the camera is on the axis.
-  const Vec3<T>& c = m.camCentre();
-  T phi = std::atan2(pc.y(), pc.x());
-  const T tol = T(64) * std::numeric_limits<T>::epsilon();
-  TangentPlaneCrossing<T> r{};
-  bool converged = false;
-  for (int it = 0; it < 30 && !converged; ++it) {
-    r = crossTangentPlane(m, pc, c, phi);
-    if (!r.valid || r.df == T(0)) return Visibility::kNoSolution;
-    const T step = r.f / r.df;
-    phi -= step;
-    converged = std::abs(step) <= tol;
-  }
-  if (!converged) return Visibility::kNoSolution;
-  r = crossTangentPlane(m, pc, c, phi);
-  if (!r.valid) return Visibility::kNoSolution;
-  if (!(r.x.z() > T(0) && r.x.z() <= m.params().mirrorHeight)) return Visibility::kOffMirror;
-  if (!projectPinhole(m.params(), m.coneToCamera(r.x), px)) return Visibility::kBehindCamera;
-  if (mirrorPoint != nullptr) *mirrorPoint = r.x;
-  return Visibility::kSeen;
-}
-
-template <typename T>
-Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, const Vec3<T>& pw,
-                        Vec2<T>* px) {
-  return projectExactCone(m, pose.toCone(pw), px);
-}
-
-// The same reflection law in a form that is cheaper to solve and to differentiate. With n.t = 0,
-// X . t = c.t + lambda (P.t - c.t), so f s = g with s = c.n + P.n > 0 where both are valid and
+// The reflection law, solved over the azimuth phi of the mirror point. The tangent plane of
+// azimuth phi (normal n, containing the apex and the generatrix, t = dn/dphi / cos a) mirrors P
+// to P' = P - 2 (P.n) n; the segment from the camera centre c to P' crosses it at
+// X = c + lambda (P' - c), lambda = c.n / s, s = c.n + P.n, and the law holds iff X lies on the
+// generatrix: X . t = 0. With n.t = 0, X . t = c.t + lambda (P.t - c.t), so (X . t) s = g with
 //   g(phi) = (c.t)(P.n) + (c.n)(P.t)
 //          = cos a (A sin 2phi + B cos 2phi) - sin a (E cos phi - C sin phi),
 //   A = c_y P_y - c_x P_x, B = c_x P_y + c_y P_x, C = P_z c_x + c_z P_x, E = P_z c_y + c_z P_y
-// (cone frame, SPEC §4): same roots as f, no division. Newton runs on the unit vector
-// e = (cos phi, sin phi) from P's own azimuth, a step d rotating e by atan(d) (normalizing
-// e + d t); atan(d) - d = O(d^3) stays below Newton's own O(d^2) error, and no trigonometric
-// function is evaluated. Validity is checked on every iterate, as the solve above does. The two
-// solves stay separate so that the one above keeps its output bit for bit; they agree to ~1e-12
-// px (tests/algo/solver/test_exact_jacobians.cpp).
+// (cone frame, SPEC §4), where both P and c are in front of the plane (s > 0): same roots, no
+// division. Newton runs on the unit vector e = (cos phi, sin phi) from P's own azimuth (exact
+// when the camera is on the axis), a step d rotating e by atan(d) (normalizing e + d t);
+// atan(d) - d = O(d^3) stays below Newton's own O(d^2) error, and no trigonometric function is
+// evaluated. Validity is checked on every iterate. tests/algo/solver/test_exact_jacobians.cpp
+// checks it against the tangent-plane solve written directly (with trigonometry).
 //
 // The Jacobian follows from g(phi(P), P) = 0: dg/dP = (c.t) n^T + (c.n) t^T, so
 // dphi/dP = -(dg/dP) / (dg/dphi); at fixed phi, dpn/dP = n^T, dP'/dP = I - 2 n n^T and
@@ -219,6 +150,18 @@ Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, c
   if (jPoint != nullptr) *jPoint = jc * pose.rotationT();
   if (jPose != nullptr) *jPose = jc * pose.coneJacobianPose(pw);
   return vis;
+}
+
+template <typename T>
+Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
+                            Vec3<T>* mirrorPoint) {
+  return projectExactCone<T>(m, pc, px, mirrorPoint, nullptr);
+}
+
+template <typename T>
+Visibility projectExact(const SensorModel<T>& m, const PoseTransform<T>& pose, const Vec3<T>& pw,
+                        Vec2<T>* px) {
+  return projectExact<T>(m, pose, pw, px, nullptr, nullptr);
 }
 
 #define SYCLOP_INSTANTIATE(T)                                                                  \

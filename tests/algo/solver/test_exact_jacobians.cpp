@@ -1,8 +1,11 @@
 // Analytic Jacobians of the exact forward projection (SPEC §4) against central differences, and
-// the Jacobian-capable solve against the tangent-plane solve it stands beside.
+// its division-free solve against the reflection law solved directly, in this file.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "../model_fixtures.hpp"
+#include "syclop/algo/camera.hpp"
 #include "syclop/algo/virtual_model.hpp"
 
 namespace syclop {
@@ -23,12 +26,66 @@ double relError(const Mat<double, 2, C>& analytic, const Mat<double, 2, C>& nume
   return worst;
 }
 
-// The pixel by the original tangent-plane solve, so that the differences check the new solve's
-// Jacobian against an independent implementation.
+// The reference: the reflection law solved as stated, with trigonometry. For the tangent plane
+// of azimuth phi (normal n, containing the apex and the generatrix), P' = P mirrored in it and X =
+// where the segment camera centre -> P' crosses it; the law holds iff X lies on the generatrix,
+// i.e. its component along t = dn/dphi / cos a is 0. Newton on that component, with its
+// derivative, from the point's own azimuth.
+struct Crossing {
+  double f = 0, df = 0;  // X . t and its derivative in phi
+  Vec3<double> x;        // the crossing, cone frame
+  bool valid = false;    // P and the camera both strictly in front of the plane
+};
+
+Crossing crossTangentPlane(const SensorModel<double>& m, const Vec3<double>& p,
+                           const Vec3<double>& c, double phi) {
+  const double sa = m.sinAlpha(), ca = m.cosAlpha(), cp = std::cos(phi), sp = std::sin(phi);
+  const Vec3<double> n(ca * cp, ca * sp, -sa), t(-sp, cp, 0), dt(-cp, -sp, 0);
+  const double pn = p.dot(n), cn = c.dot(n);
+  const double dpn = ca * p.dot(t), dcn = ca * c.dot(t);  // dn/dphi = cos a * t
+  const Vec3<double> pm = p - 2 * pn * n, dpm = -2 * (dpn * n + pn * ca * t);
+  const double s = cn + pn, lambda = cn / s, dlambda = (dcn * pn - cn * dpn) / (s * s);
+  Crossing r;
+  r.valid = pn > 0 && cn > 0;
+  r.x = c + lambda * (pm - c);
+  r.f = r.x.dot(t);
+  r.df = (dlambda * (pm - c) + lambda * dpm).dot(t) + r.x.dot(dt);
+  return r;
+}
+
+Visibility referenceProjectCone(const SensorModel<double>& m, const Vec3<double>& pc,
+                                Vec2<double>* px, Vec3<double>* mirrorPoint) {
+  const double rho = std::hypot(pc.x(), pc.y());
+  if (!(rho * m.cosAlpha() - pc.z() * m.sinAlpha() > 0)) return Visibility::kBehindMirror;
+  if (!(rho > 0)) return Visibility::kOnAxis;
+  const Vec3<double>& c = m.camCentre();
+  double phi = std::atan2(pc.y(), pc.x());
+  const double tol = 64 * std::numeric_limits<double>::epsilon();
+  bool converged = false;
+  for (int it = 0; it < 30 && !converged; ++it) {
+    const Crossing r = crossTangentPlane(m, pc, c, phi);
+    if (!r.valid || r.df == 0) return Visibility::kNoSolution;
+    const double step = r.f / r.df;
+    phi -= step;
+    converged = std::abs(step) <= tol;
+  }
+  if (!converged) return Visibility::kNoSolution;
+  const Crossing r = crossTangentPlane(m, pc, c, phi);
+  if (!r.valid) return Visibility::kNoSolution;
+  if (!(r.x.z() > 0 && r.x.z() <= m.params().mirrorHeight)) return Visibility::kOffMirror;
+  if (!projectPinhole(m.params(), m.coneToCamera(r.x), px)) return Visibility::kBehindCamera;
+  *mirrorPoint = r.x;
+  return Visibility::kSeen;
+}
+
+// The pixel by the reference, so that the differences check the solve's Jacobian against an
+// independent implementation.
 Vec2<double> pixelOf(const SensorModel<double>& m, const Pose<double>& pose,
                      const Vec3<double>& pw) {
   Vec2<double> px;
-  EXPECT_EQ(projectExact(m, PoseTransform<double>(pose), pw, &px), Visibility::kSeen);
+  Vec3<double> mirror;
+  EXPECT_EQ(referenceProjectCone(m, PoseTransform<double>(pose).toCone(pw), &px, &mirror),
+            Visibility::kSeen);
   return px;
 }
 
@@ -92,9 +149,9 @@ TEST(ExactJacobians, MatchCentralDifferences) {
   }
 }
 
-// Property: the solve behind the Jacobian overload and the original tangent-plane solve agree
-// on every point: same visibility, pixels within 1e-9 px, mirror points within 1e-9 mm; over
-// 20,000 random world points around random poses (seen and unseen alike), for both sensors.
+// Property: the exact projection and the reference solve agree on every point: same
+// visibility, pixels within 1e-9 px, mirror points within 1e-9 mm; over 20,000 random world
+// points around random poses (seen and unseen alike), for both sensors.
 TEST(ExactJacobians, SolveAgreesWithTangentPlaneSolve) {
   for (const SensorParams<double>& sp : {test::paperSensor(), offAxisSensor()}) {
     const SensorModel<double> model(sp);
@@ -111,7 +168,7 @@ TEST(ExactJacobians, SolveAgreesWithTangentPlaneSolve) {
       Vec2<double> a, b;
       Vec3<double> ma, mb;
       Mat<double, 2, 3> j;
-      const Visibility va = projectExactCone(model, pc, &a, &ma);
+      const Visibility va = referenceProjectCone(model, pc, &a, &ma);
       const Visibility vb = projectExactCone<double>(model, pc, &b, &mb, &j);
       ASSERT_EQ(va, vb) << "point " << pc.transpose();
       if (va != Visibility::kSeen) continue;

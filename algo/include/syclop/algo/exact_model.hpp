@@ -27,16 +27,16 @@ bool backProject(const SensorModel<T>& m, const PoseTransform<T>& pose, const Ve
 // True forward projection of a cone-frame point: the mirror point obeying the reflection law,
 // found by a one-dimensional solve over its azimuth (the tangent plane at azimuth phi always
 // contains the apex, so mirroring the point in it and joining to the camera centre leaves one
-// unknown). mirrorPoint, if given, receives that point (cone frame, mm).
+// unknown), in a division-free form without trigonometric calls. mirrorPoint, if given,
+// receives that point (cone frame, mm).
 template <typename T>
 Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
                             Vec3<T>* mirrorPoint = nullptr);
 
 // The same projection, optionally with d(pixel)/d(P_C) (2x3, written only when the result is
-// Visibility::kSeen), for solvers: the azimuth equation is solved in a division-free form
-// without trigonometric calls (about twice as fast; same visibility, pixels within ~1e-12 px of
-// the overload above), and the Jacobian comes from implicit differentiation of that equation,
-// dphi/dP = -(dg/dP) / (dg/dphi), chained through the mirror point X(phi, P) and the pinhole.
+// Visibility::kSeen), for solvers: the Jacobian comes from implicit differentiation of the
+// azimuth equation, dphi/dP = -(dg/dP) / (dg/dphi), chained through the mirror point X(phi, P)
+// and the pinhole.
 template <typename T>
 Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
                             Vec3<T>* mirrorPoint, Mat<T, 2, 3>* jCone);
