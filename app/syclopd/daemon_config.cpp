@@ -2,14 +2,14 @@
 // key, line and value in every error, and a final pass that refuses unknown keys.
 #include "daemon_config.hpp"
 
-#include <toml++/toml.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <set>
 #include <sstream>
+
+#include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
 
@@ -152,27 +152,8 @@ class Reader {
     error_ = Error{where(n) + ": key '" + key + "' = " + show(n) + ": " + what};
   }
 
-  std::string where(const toml::node& n) const {
-    const auto line = n.source().begin.line;
-    return line > 0 ? name_ + ":" + std::to_string(line) : name_;
-  }
-
-  // The value as written on its line, so the message quotes the user's own text.
-  std::string show(const toml::node& n) const {
-    const toml::source_region& src = n.source();
-    if (src.begin.line > 0 && src.begin.line == src.end.line && src.end.column > src.begin.column) {
-      std::size_t pos = 0;
-      for (toml::source_index l = 1; l < src.begin.line && pos != std::string::npos; ++l) {
-        pos = text_.find('\n', pos);
-        if (pos != std::string::npos) ++pos;
-      }
-      if (pos != std::string::npos && pos + src.end.column - 1 <= text_.size())
-        return text_.substr(pos + src.begin.column - 1, src.end.column - src.begin.column);
-    }
-    std::ostringstream s;
-    n.visit([&s](const auto& v) { s << v; });
-    return s.str();
-  }
+  std::string where(const toml::node& n) const { return tomlWhere(name_, n); }
+  std::string show(const toml::node& n) const { return tomlSource(text_, n); }
 
   static std::string fmt(double v) {
     std::ostringstream s;
@@ -192,13 +173,9 @@ class Reader {
 }  // namespace
 
 Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    return Error{path + ":" + std::to_string(e.source().begin.line) +
-                 ": TOML syntax error: " + std::string(e.description())};
-  }
+  Result<toml::table> parsed = parseToml(text, path);
+  if (!parsed) return parsed.error();
+  const toml::table& root = *parsed;
   DaemonConfig c;
   c.path = path;
   Reader r(root, text, path);

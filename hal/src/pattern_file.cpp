@@ -1,28 +1,23 @@
 // Calibration pattern file reading (toml++), with errors that name file, line and key.
 #include "syclop/hal/pattern_file.hpp"
 
-#include <toml++/toml.h>
-
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include "syclop/hal/toml_text.hpp"
+
 namespace syclop {
 
 namespace {
-
-std::string where(const std::string& name, const toml::node& node) {
-  const auto line = node.source().begin.line;
-  return line > 0 ? name + ":" + std::to_string(line) : name;
-}
 
 // Refuses keys of `tbl` outside `allowed`.
 std::optional<Error> onlyKeys(const std::string& name, const std::string& section,
                               const toml::table& tbl, const std::set<std::string>& allowed) {
   for (const auto& [key, value] : tbl)
     if (!allowed.count(std::string(key.str())))
-      return Error{where(name, value) + ": unknown key '" + section + "." + std::string(key.str()) +
-                   "'"};
+      return Error{tomlWhere(name, value) + ": unknown key '" + section + "." +
+                   std::string(key.str()) + "'"};
   return std::nullopt;
 }
 
@@ -35,11 +30,11 @@ struct Reader {
   const toml::node* node(const char* key) {
     const toml::node* n = tbl.get(key);
     if (!n && !error)
-      error = Error{where(name, tbl) + ": missing key '" + section + "." + key + "'"};
+      error = Error{tomlWhere(name, tbl) + ": missing key '" + section + "." + key + "'"};
     return n;
   }
   void fail(const toml::node& n, const char* key, const std::string& why) {
-    if (!error) error = Error{where(name, n) + ": key '" + section + "." + key + "': " + why};
+    if (!error) error = Error{tomlWhere(name, n) + ": key '" + section + "." + key + "': " + why};
   }
   double number(const char* key) {
     const toml::node* n = node(key);
@@ -94,17 +89,13 @@ struct Reader {
 }  // namespace
 
 Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::string& name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    return Error{name + ":" + std::to_string(e.source().begin.line) +
-                 ": TOML syntax error: " + std::string(e.description())};
-  }
+  Result<toml::table> parsed = parseToml(text, name);
+  if (!parsed) return parsed.error();
+  toml::table& root = *parsed;
   for (const auto& [section, node] : root) {
     const std::string s(section.str());
     if (s != "pattern" && s != "face" && s != "reference")
-      return Error{where(name, node) + ": unknown section '" + s +
+      return Error{tomlWhere(name, node) + ": unknown section '" + s +
                    "' (expected [pattern], [[face]], [reference])"};
   }
 
@@ -124,7 +115,7 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
   if (!faces || faces->empty()) return Error{name + ": missing [[face]] sections"};
   for (const toml::node& fn : *faces) {
     const toml::table* ft = fn.as_table();
-    if (!ft) return Error{where(name, fn) + ": [[face]] must be a table"};
+    if (!ft) return Error{tomlWhere(name, fn) + ": [[face]] must be a table"};
     if (auto e = onlyKeys(name, "face", *ft,
                           {"name", "origin", "column_direction", "row_direction", "normal"}))
       return *e;
@@ -153,16 +144,16 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
   const std::string colour = rr.text("colour");
   if (rr.error) return *rr.error;
   if (shape != "disc")
-    return Error{where(name, *ref->get("shape")) + ": key 'reference.shape' = '" + shape +
+    return Error{tomlWhere(name, *ref->get("shape")) + ": key 'reference.shape' = '" + shape +
                  "': only \"disc\" is supported"};
   if (colour != "white")
-    return Error{where(name, *ref->get("colour")) + ": key 'reference.colour' = '" + colour +
+    return Error{tomlWhere(name, *ref->get("colour")) + ": key 'reference.colour' = '" + colour +
                  "': only \"white\" is supported"};
   p.referenceFace = -1;
   for (size_t k = 0; k < p.faces.size(); ++k)
     if (p.faces[k].name == face) p.referenceFace = int(k);
   if (p.referenceFace < 0)
-    return Error{where(name, *ref->get("face")) + ": key 'reference.face' = '" + face +
+    return Error{tomlWhere(name, *ref->get("face")) + ": key 'reference.face' = '" + face +
                  "': no [[face]] has that name"};
 
   if (const auto bad = validatePattern(p)) return Error{name + ": " + *bad};

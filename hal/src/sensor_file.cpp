@@ -1,14 +1,13 @@
 // Sensor file reading and writing (toml++), with errors that name file, line, key and value.
 #include "syclop/hal/sensor_file.hpp"
 
-#include <toml++/toml.h>
-
 #include <cstdio>
 #include <fstream>
 #include <functional>
 #include <sstream>
 
 #include "syclop/hal/atomic_file.hpp"
+#include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
 
@@ -44,39 +43,12 @@ const std::vector<Key>& sensorKeys() {
   return keys;
 }
 
-std::string where(const std::string& name, const toml::node& node) {
-  const auto line = node.source().begin.line;
-  return line > 0 ? name + ":" + std::to_string(line) : name;
-}
-
-// The value as written in the file (so the message quotes the user's own text), or as toml++
-// prints it where the source position is not usable.
-std::string show(const std::string& text, const toml::node& node) {
-  const toml::source_region& src = node.source();
-  if (src.begin.line > 0 && src.begin.line == src.end.line && src.end.column > src.begin.column) {
-    size_t pos = 0;  // start of the value's line
-    for (toml::source_index line = 1; line < src.begin.line && pos != std::string::npos; ++line) {
-      pos = text.find('\n', pos);
-      if (pos != std::string::npos) ++pos;
-    }
-    if (pos != std::string::npos && pos + src.end.column - 1 <= text.size())
-      return text.substr(pos + src.begin.column - 1, src.end.column - src.begin.column);
-  }
-  std::ostringstream s;
-  node.visit([&s](const auto& v) { s << v; });
-  return s.str();
-}
-
 }  // namespace
 
 Result<SensorParams<double>> parseSensorFile(const std::string& text, const std::string& name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    return Error{name + ":" + std::to_string(e.source().begin.line) +
-                 ": TOML syntax error: " + std::string(e.description())};
-  }
+  Result<toml::table> parsed = parseToml(text, name);
+  if (!parsed) return parsed.error();
+  const toml::table& root = *parsed;
 
   // Unknown sections and keys are refused: a misspelt key must not silently keep a default.
   for (const auto& [section, node] : root) {
@@ -84,13 +56,13 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
     bool known = false;
     for (const Key& k : sensorKeys()) known |= section.str() == k.section;
     if (!known || tbl == nullptr)
-      return Error{where(name, node) + ": unknown section '" + std::string(section.str()) +
+      return Error{tomlWhere(name, node) + ": unknown section '" + std::string(section.str()) +
                    "' (expected [camera], [extrinsics], [mirror])"};
     for (const auto& [key, value] : *tbl) {
       bool found = false;
       for (const Key& k : sensorKeys()) found |= section.str() == k.section && key.str() == k.name;
       if (!found)
-        return Error{where(name, value) + ": unknown key '" + std::string(section.str()) + "." +
+        return Error{tomlWhere(name, value) + ": unknown key '" + std::string(section.str()) + "." +
                      std::string(key.str()) + "'"};
     }
   }
@@ -103,20 +75,20 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
     double v = 0;
     if (k.kind == Kind::kInteger) {
       if (!node->is_integer())
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
-                     ": must be an integer"};
+        return Error{tomlWhere(name, *node) + ": key '" + dotted +
+                     "' = " + tomlSource(text, *node) + ": must be an integer"};
       v = double(node->as_integer()->get());
       if (v < 16 || v > 16384)
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
-                     ": must be 16..16384"};
+        return Error{tomlWhere(name, *node) + ": key '" + dotted +
+                     "' = " + tomlSource(text, *node) + ": must be 16..16384"};
     } else {
       if (!node->is_number())
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
-                     ": must be a number"};
+        return Error{tomlWhere(name, *node) + ": key '" + dotted +
+                     "' = " + tomlSource(text, *node) + ": must be a number"};
       v = node->value<double>().value();
       if (!std::isfinite(v))
-        return Error{where(name, *node) + ": key '" + dotted + "' = " + show(text, *node) +
-                     ": must be finite"};
+        return Error{tomlWhere(name, *node) + ": key '" + dotted +
+                     "' = " + tomlSource(text, *node) + ": must be finite"};
       if (k.kind == Kind::kAngle) v = degToRad(v);
     }
     k.set(p, v);
@@ -124,8 +96,8 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
 
   if (const auto bad = validateSensorParams(p)) {
     const toml::node* node = root.at_path(bad->key).node();
-    return Error{where(name, *node) + ": key '" + bad->key + "' = " + show(text, *node) + ": " +
-                 bad->reason};
+    return Error{tomlWhere(name, *node) + ": key '" + bad->key + "' = " + tomlSource(text, *node) +
+                 ": " + bad->reason};
   }
   return p;
 }
