@@ -174,6 +174,53 @@ inline float dot(const float a[3], const float b[3]) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
+// Depth-first traversal, nearer child first, for one ray or a packet. slab(node, &entry): whether
+// the ray(s) enter the node's box before their best hit, and where; leaf(node): tests its
+// triangles; cull(): the distance beyond which a pending node is hidden by the hits so far. The
+// farther child waits on a stack with its entry distance, so that a pop can skip a node that a
+// hit found since then already hides.
+template <class Nodes, class Slab, class Leaf, class Cull>
+void traverseNearFirst(const Nodes& nodes, Slab&& slab, Leaf&& leaf, Cull&& cull) {
+  std::uint32_t stack[64];
+  float stackT[64];
+  int top = 0;
+  std::uint32_t current = 0;
+  float entry;
+  if (!slab(nodes[0], &entry)) return;  // also the single-leaf tree's only test
+  for (;;) {
+    const auto& nd = nodes[current];
+    if (nd.count > 0) {
+      leaf(nd);
+    } else {
+      float ta, tb;
+      const bool ha = slab(nodes[nd.first], &ta), hb = slab(nodes[nd.first + 1], &tb);
+      if (ha && hb) {
+        // Nearer child first; the farther one is often culled by then.
+        const bool aFirst = ta <= tb;
+        stackT[top] = aFirst ? tb : ta;
+        stack[top++] = aFirst ? nd.first + 1 : nd.first;
+        current = aFirst ? nd.first : nd.first + 1;
+        continue;
+      }
+      if (ha || hb) {
+        current = ha ? nd.first : nd.first + 1;
+        continue;
+      }
+    }
+    // Pop, skipping nodes that the hits so far now hide.
+    const float hidden = cull();
+    bool found = false;
+    while (top > 0) {
+      --top;
+      if (stackT[top] <= hidden) {
+        current = stack[top], found = true;
+        break;
+      }
+    }
+    if (!found) return;
+  }
+}
+
 }  // namespace
 
 bool Bvh::intersect(const Vec3<float>& origin, const Vec3<float>& dir, float tMin, float tMax,
@@ -203,61 +250,26 @@ bool Bvh::intersect(const Vec3<float>& origin, const Vec3<float>& dir, float tMi
     return t0 <= t1;
   };
 
-  // Pending far children with their entry distance, so that a pop can skip a node the best hit
-  // found since then already hides.
-  std::uint32_t stack[64];
-  float stackT[64];
-  int top = 0;
-  std::uint32_t current = 0;
-  float tRoot;
-  if (!slab(nodes_[0], &tRoot)) return false;  // also the single-leaf tree's only test
-  for (;;) {
-    const Node& nd = nodes_[current];
-    if (nd.count > 0) {
-      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
-        const Tri& tr = tris_[i];
-        float p[3];
-        cross(d, tr.e2, p);
-        const float det = dot(tr.e1, p);
-        if (std::abs(det) < 1e-20f) continue;
-        const float invDet = 1.0f / det;
-        const float s[3] = {o[0] - tr.v0[0], o[1] - tr.v0[1], o[2] - tr.v0[2]};
-        const float u = dot(s, p) * invDet;
-        if (u < -kEdge || u > 1 + kEdge) continue;
-        float q[3];
-        cross(s, tr.e1, q);
-        const float v = dot(d, q) * invDet;
-        if (v < -kEdge || u + v > 1 + kEdge) continue;
-        const float t = dot(tr.e2, q) * invDet;
-        if (t > tMin && t < best) best = t, bestTri = i;
-      }
-    } else {
-      float ta, tb;
-      const bool ha = slab(nodes_[nd.first], &ta), hb = slab(nodes_[nd.first + 1], &tb);
-      if (ha && hb) {
-        // Nearer child first; the farther one is often culled by then.
-        const bool aFirst = ta <= tb;
-        stackT[top] = aFirst ? tb : ta;
-        stack[top++] = aFirst ? nd.first + 1 : nd.first;
-        current = aFirst ? nd.first : nd.first + 1;
-        continue;
-      }
-      if (ha || hb) {
-        current = ha ? nd.first : nd.first + 1;
-        continue;
-      }
+  const auto leaf = [&](const Node& nd) {
+    for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
+      const Tri& tr = tris_[i];
+      float p[3];
+      cross(d, tr.e2, p);
+      const float det = dot(tr.e1, p);
+      if (std::abs(det) < 1e-20f) continue;
+      const float invDet = 1.0f / det;
+      const float s[3] = {o[0] - tr.v0[0], o[1] - tr.v0[1], o[2] - tr.v0[2]};
+      const float u = dot(s, p) * invDet;
+      if (u < -kEdge || u > 1 + kEdge) continue;
+      float q[3];
+      cross(s, tr.e1, q);
+      const float v = dot(d, q) * invDet;
+      if (v < -kEdge || u + v > 1 + kEdge) continue;
+      const float t = dot(tr.e2, q) * invDet;
+      if (t > tMin && t < best) best = t, bestTri = i;
     }
-    // Pop, skipping nodes that the current best hit now hides.
-    bool found = false;
-    while (top > 0) {
-      --top;
-      if (stackT[top] <= best) {
-        current = stack[top], found = true;
-        break;
-      }
-    }
-    if (!found) break;
-  }
+  };
+  traverseNearFirst(nodes_, slab, leaf, [&] { return best; });
   if (bestTri == std::numeric_limits<std::uint32_t>::max()) return false;
   hit->t = best;
   hit->triangle = tris_[bestTri].index;
@@ -341,47 +353,14 @@ void Bvh::intersect(const RayPacket& pk, float tMin, PacketHits* hits, float* tH
     return m;
   };
 
-  std::uint32_t stack[64];
-  float stackT[64];
-  int top = 0;
-  std::uint32_t current = 0;
-  float entry;
-  if (!slab(nodes_[0], &entry)) return;
+  // A node is hidden only when every lane's best hit hides it.
   float worstBest = std::numeric_limits<float>::infinity();
-  for (;;) {
-    const Node& nd = nodes_[current];
-    if (nd.count > 0) {
-      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
-        const Tri& tr = tris_[i];
-        packetTriangle(pk, tr, i, tMin, best, bestTri);
-      }
-      worstBest = latestBest();
-    } else {
-      float ta, tb;
-      const bool ha = slab(nodes_[nd.first], &ta), hb = slab(nodes_[nd.first + 1], &tb);
-      if (ha && hb) {
-        const bool aFirst = ta <= tb;
-        stackT[top] = aFirst ? tb : ta;
-        stack[top++] = aFirst ? nd.first + 1 : nd.first;
-        current = aFirst ? nd.first : nd.first + 1;
-        continue;
-      }
-      if (ha || hb) {
-        current = ha ? nd.first : nd.first + 1;
-        continue;
-      }
-    }
-    // Pop, skipping nodes that every lane's best hit now hides.
-    bool found = false;
-    while (top > 0) {
-      --top;
-      if (stackT[top] <= worstBest) {
-        current = stack[top], found = true;
-        break;
-      }
-    }
-    if (!found) break;
-  }
+  const auto leaf = [&](const Node& nd) {
+    for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i)
+      packetTriangle(pk, tris_[i], i, tMin, best, bestTri);
+    worstBest = latestBest();
+  };
+  traverseNearFirst(nodes_, slab, leaf, [&] { return worstBest; });
   for (int k = 0; k < pk.count; ++k) {
     if (bestTri[k] == std::numeric_limits<std::uint32_t>::max()) continue;
     hits->albedo[k] = tris_[bestTri[k]].albedo;
