@@ -10,18 +10,6 @@ namespace {
 constexpr int kSamples = 1000;
 constexpr double kMaxRelError = 1e-6;
 
-// Relative error of an analytic Jacobian block against its numerical twin, column by column,
-// each column measured against the block's scale so that a column near zero is not amplified.
-template <int C>
-double relError(const Mat<double, 2, C>& analytic, const Mat<double, 2, C>& numeric) {
-  double worst = 0;
-  for (int c = 0; c < C; ++c) {
-    const double scale = std::max(numeric.col(c).norm(), 1e-9 * numeric.norm());
-    worst = std::max(worst, (analytic.col(c) - numeric.col(c)).norm() / scale);
-  }
-  return worst;
-}
-
 Vec2<double> pixelOf(const SensorModel<double>& m, const Pose<double>& pose,
                      const Vec3<double>& pw) {
   Vec2<double> px;
@@ -50,22 +38,11 @@ TEST(Jacobians, MatchCentralDifferences) {
       continue;  // seen by the exact model only, at the very edge of the mirror
     ++done;
 
-    Mat<double, 2, 3> nPoint;
-    for (int k = 0; k < 3; ++k) {
-      const double h = 1e-3;  // mm
-      Vec3<double> a = pw, b = pw;
-      a[k] += h, b[k] -= h;
-      nPoint.col(k) = (pixelOf(model, pose, a) - pixelOf(model, pose, b)) / (2 * h);
-    }
-    Mat<double, 2, 6> nPose;
-    for (int k = 0; k < 6; ++k) {
-      const double h = k < 3 ? 1e-3 : 1e-6;  // mm, rad
-      Mat<double, 6, 1> a = pose.toVector(), b = a;
-      a[k] += h, b[k] -= h;
-      nPose.col(k) = (pixelOf(model, Pose<double>::fromVector(a), pw) -
-                      pixelOf(model, Pose<double>::fromVector(b), pw)) /
-                     (2 * h);
-    }
+    const auto pixelAt = [&](const Pose<double>& p, const Vec3<double>& w) {
+      return pixelOf(model, p, w);
+    };
+    const Mat<double, 2, 3> nPoint = test::pointDifferences(pixelAt, pose, pw, 1e-3);
+    const Mat<double, 2, 6> nPose = test::poseDifferences(pixelAt, pose, pw, 1e-3, 1e-6);
     // The pixel is linear in k1, so its step can be large enough to stay clear of round-off.
     Mat<double, 2, kSensorParams> nSensor;
     const double steps[kSensorParams] = {1e-3, 1e-3, 1e-3, 1e-3, 1e-9,
@@ -79,9 +56,9 @@ TEST(Jacobians, MatchCentralDifferences) {
           (pixelOf(SensorModel<double>(a), pose, pw) - pixelOf(SensorModel<double>(b), pose, pw)) /
           (2 * steps[k]);
     }
-    worstPoint = std::max(worstPoint, relError(jPoint, nPoint));
-    worstPose = std::max(worstPose, relError(jPose, nPose));
-    worstSensor = std::max(worstSensor, relError(jSensor, nSensor));
+    worstPoint = std::max(worstPoint, test::relError(jPoint, nPoint));
+    worstPose = std::max(worstPose, test::relError(jPose, nPose));
+    worstSensor = std::max(worstSensor, test::relError(jSensor, nSensor));
   }
   std::printf("worst relative Jacobian error: point %.2e, pose %.2e, sensor %.2e\n", worstPoint,
               worstPose, worstSensor);

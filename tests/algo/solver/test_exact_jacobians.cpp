@@ -14,18 +14,6 @@ namespace {
 constexpr int kSamples = 1000;
 constexpr double kMaxRelError = 1e-6;
 
-// Worst column-wise relative error, each column against the block's scale so that a column near
-// zero is not amplified (as in tests/algo/test_jacobians.cpp).
-template <int C>
-double relError(const Mat<double, 2, C>& analytic, const Mat<double, 2, C>& numeric) {
-  double worst = 0;
-  for (int c = 0; c < C; ++c) {
-    const double scale = std::max(numeric.col(c).norm(), 1e-9 * numeric.norm());
-    worst = std::max(worst, (analytic.col(c) - numeric.col(c)).norm() / scale);
-  }
-  return worst;
-}
-
 // The reference: the reflection law solved as stated, with trigonometry. For the tangent plane
 // of azimuth phi (normal n, containing the apex and the generatrix), P' = P mirrored in it and X =
 // where the segment camera centre -> P' crosses it; the law holds iff X lies on the generatrix,
@@ -121,24 +109,13 @@ TEST(ExactJacobians, MatchCentralDifferences) {
 
       // Steps of 1e-2 mm: moving along the viewing ray changes the pixel by only ~0.005 px/mm,
       // so a smaller step lets the solve's round-off (~1e-12 px) dominate that column.
-      Mat<double, 2, 3> nPoint;
-      for (int k = 0; k < 3; ++k) {
-        const double h = 1e-2;  // mm
-        Vec3<double> a = pw, b = pw;
-        a[k] += h, b[k] -= h;
-        nPoint.col(k) = (pixelOf(model, pose, a) - pixelOf(model, pose, b)) / (2 * h);
-      }
-      Mat<double, 2, 6> nPose;
-      for (int k = 0; k < 6; ++k) {
-        const double h = k < 3 ? 1e-2 : 1e-6;  // mm, rad
-        Mat<double, 6, 1> a = pose.toVector(), b = a;
-        a[k] += h, b[k] -= h;
-        nPose.col(k) = (pixelOf(model, Pose<double>::fromVector(a), pw) -
-                        pixelOf(model, Pose<double>::fromVector(b), pw)) /
-                       (2 * h);
-      }
-      worstPoint = std::max(worstPoint, relError(jPoint, nPoint));
-      worstPose = std::max(worstPose, relError(jPose, nPose));
+      const auto pixelAt = [&](const Pose<double>& p, const Vec3<double>& w) {
+        return pixelOf(model, p, w);
+      };
+      const Mat<double, 2, 3> nPoint = test::pointDifferences(pixelAt, pose, pw, 1e-2);
+      const Mat<double, 2, 6> nPose = test::poseDifferences(pixelAt, pose, pw, 1e-2, 1e-6);
+      worstPoint = std::max(worstPoint, test::relError(jPoint, nPoint));
+      worstPose = std::max(worstPose, test::relError(jPose, nPose));
     }
     std::printf(
         "exact model, centre %.2f mm off axis: worst relative Jacobian error point %.2e, "
@@ -197,7 +174,7 @@ TEST(ExactJacobians, EqualVirtualJacobiansWhenCameraOnAxis) {
     Mat<double, 2, 6> ja, jb;
     if (projectVirtual<double>(model, tf, pw, &a, nullptr, &ja) != Visibility::kSeen) continue;
     ASSERT_EQ(projectExact<double>(model, tf, pw, &b, nullptr, &jb), Visibility::kSeen);
-    worst = std::max(worst, relError(jb, ja));
+    worst = std::max(worst, test::relError(jb, ja));
     ++done;
   }
   EXPECT_LT(worst, kMaxRelError);
