@@ -4,13 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <memory>
 
 #include "syclop/hal/map_file.hpp"
 #include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/hal/truth_file.hpp"
 
 namespace syclop::test {
 
@@ -38,31 +37,15 @@ SensorParams<double> paperSensorFile() {
 }
 
 std::vector<RecordedFrame> recordedFrames(const std::string& set) {
-  const std::string dir = SYCLOP_SOURCE_DIR "/tests/data/frames/" + set + "/";
-  std::ifstream in(dir + "truth.csv");
+  const std::string dir = SYCLOP_SOURCE_DIR "/tests/data/frames/" + set;
+  auto truth = loadTruth(dir);
+  if (!truth) {
+    ADD_FAILURE() << truth.error().message;
+    return {};
+  }
   std::vector<RecordedFrame> out;
-  std::string line;
-  if (!std::getline(in, line) || line != "frame,x,y,z,rx,ry,rz") {
-    ADD_FAILURE() << dir << "truth.csv: missing or bad header";
-    return out;
-  }
-  while (std::getline(in, line)) {
-    double v[7];
-    std::string reason;
-    if (!parseNumberList(line, ',', v, &reason)) {
-      ADD_FAILURE() << dir << "truth.csv: " << reason;
-      return {};
-    }
-    RecordedFrame f;
-    f.frame = int(v[0]);
-    f.pose.t << v[1], v[2], v[3];
-    f.pose.r << degToRad(v[4]), degToRad(v[5]), degToRad(v[6]);
-    char name[32];
-    std::snprintf(name, sizeof name, "frame_%02d.pgm", f.frame);
-    f.image = dir + name;
-    f.seed = std::uint64_t((set == "random" ? 100 : 0) + f.frame);
-    out.push_back(f);
-  }
+  for (const TruthPose& t : *truth)
+    out.push_back({t.frame, t.pose, t.image, std::uint64_t((set == "random" ? 100 : 0) + t.frame)});
   return out;
 }
 
