@@ -43,9 +43,9 @@ constexpr int kClimb = 3;
 constexpr int kPatchReach = kClimb + 2;
 constexpr int kPatchW = 16, kPatchH = 2 * kPatchReach + 1;  // i - 5 .. i + 10: one vector
 // Full-resolution pixels about a saddle maximum i that the tests and the fit read: refine()
-// reads from 6 px before to 7 px after floor(q), q within 2.5 px of the start (3 px once
-// floored), so i - 9 .. i + 10; the rings (4 px, interpolated) about the maximum and the fitted
-// point stay within that. One pixel spare.
+// reads from 6 px before to 7 px after floor(q), q within 2.5 px of the start, so i - 9 .. i + 9;
+// the rings (up to kMaxRingRadius, interpolated) about the maximum and the fitted point stay
+// within that. One pixel spare.
 constexpr int kReach = 10;
 constexpr int kWindowW = 32, kWindowH = 2 * kReach + 1;  // i - 16 .. i + 15: whole vectors
 constexpr int kWindowLeft = kWindowW / 2;
@@ -191,8 +191,14 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
       height_(sensor.params().height),
       halfWidth_(width_ / 2),
       halfHeight_(height_ / 2) {
-  // The rings about a fitted point (up to 3 px from its maximum) stay in the maximum's window.
-  config_.ringRadius = std::clamp(config_.ringRadius, 1.0f, float(kMaxRingRadius));
+  // Out-of-range (and NaN) settings are brought into range. The rings about a fitted point (up
+  // to 2.5 px from its maximum) stay in the maximum's window.
+  const auto within = [](float x, float lo, float hi) { return x >= lo ? std::min(x, hi) : lo; };
+  config_.minStrength = within(config_.minStrength, 0.0f, 1e6f);
+  config_.minContrast = within(config_.minContrast, 0.0f, 255.0f);
+  config_.ringRadius = within(config_.ringRadius, 1.0f, float(kMaxRingRadius));
+  config_.rimMargin = std::clamp(config_.rimMargin, 0, 1000);
+  config_.innerRadius = std::clamp(config_.innerRadius, 0, 10000);
   config_.maxCandidates = std::max(config_.maxCandidates, 1);
   // The mirror disc: pixels whose ray meets the mirror, eroded by the rim margin, minus a small
   // disc about the apex image.
@@ -205,7 +211,7 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   Vec2<double> apex;
   projectPinhole(sensor.params(), sensor.params().ct, &apex);
   apexU_ = float(apex.x()), apexV_ = float(apex.y());
-  const int m = std::max(config.rimMargin, 1);
+  const int m = std::max(config_.rimMargin, 1);
   const auto inDisc = [&](int i, int j) {
     return i >= 0 && j >= 0 && i < width_ && j < height_ && disc[size_t(j) * width_ + i];
   };
@@ -269,6 +275,7 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   candidates_.reserve(size_t(config_.maxCandidates));
   blockBlur_.assign(size_t(std::max(kWindowW * (kWindowH + 4), kPatchW * (kPatchH + 4))), 0);
   climbed_.reserve(size_t(config_.maxCandidates));
+  accepted_.reserve(size_t(config_.maxCandidates));
   smooth_.assign(size_t(width_) * height_, 0);
   for (int k = 0; k < kRingSamples; ++k) {
     const float a = float(k) * (2.0f * kPi<float> / kRingSamples);
@@ -451,6 +458,9 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
 // Local maxima of half row j above the threshold that pass the cheap ring test (most maxima on
 // edges, blobs and the mirror's rim stop there), the strongest maxCandidates kept, at
 // full-resolution coordinates.
+// The flags are read as little-endian words: byte k of a word is bit 8 k onwards.
+static_assert(std::endian::native == std::endian::little);
+
 void LandmarkExtractor::findCandidates(int j) {
   const Span s = halfSpans_[j];
   const std::int32_t* o = responseRow(j);
@@ -521,9 +531,8 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   // saddle maximum there, its strength and quick ring test, then the sector test, the
   // sub-pixel fit and the sector test again at the fitted point.
   climbed_.clear();
-  int n = 0;
+  accepted_.clear();
   for (const ImagePoint& c : candidates_) {
-    if (n == int(out.size())) break;
     int i = int(c.u), j = int(c.v);
     const std::int32_t r = climbToMaximum(frame, &i, &j);
     if (!(float(r) > config_.minStrength * kResponseScale) || !inRegion(float(i), float(j)))
@@ -532,17 +541,23 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
     if (std::find(climbed_.begin(), climbed_.end(), at) != climbed_.end()) continue;
     climbed_.push_back(at);
     float u = float(i), v = float(j);
-    if (!smoothWindow(frame, i, j) ||
-        !quickSymmetryTest(&smooth_[size_t(at)], width_, fullQuickR_, fullQuickD_,
-                           config_.minContrast) ||
-        !sectorTest(u, v) || !refine(&u, &v) || !sectorTest(u, v))
-      continue;
-    bool duplicate = false;  // two maxima of one saddle refine to the same point
-    for (int k = 0; k < n && !duplicate; ++k)
-      duplicate = std::abs(out[k].u - u) < 1.5f && std::abs(out[k].v - v) < 1.5f;
-    if (!duplicate) out[n++] = ImagePoint{u, v, float(r) / kResponseScale};
+    if (smoothWindow(frame, i, j) &&
+        quickSymmetryTest(&smooth_[size_t(at)], width_, fullQuickR_, fullQuickD_,
+                          config_.minContrast) &&
+        sectorTest(u, v) && refine(&u, &v) && sectorTest(u, v))
+      accepted_.push_back(ImagePoint{u, v, float(r) / kResponseScale});
   }
-  std::sort(out.begin(), out.begin() + n, weaker);
+  // The strongest first, by their full-resolution strength; of two maxima of one saddle, which
+  // refine to the same point, the stronger.
+  std::sort(accepted_.begin(), accepted_.end(), weaker);
+  int n = 0;
+  for (const ImagePoint& p : accepted_) {
+    if (n == int(out.size())) break;
+    bool duplicate = false;
+    for (int k = 0; k < n && !duplicate; ++k)
+      duplicate = std::abs(out[k].u - p.u) < 1.5f && std::abs(out[k].v - p.v) < 1.5f;
+    if (!duplicate) out[n++] = p;
+  }
   return n;
 }
 

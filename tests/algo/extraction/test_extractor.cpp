@@ -176,6 +176,26 @@ TEST(Extraction, BlurredNoisyCornersStaySubPixel) {
   EXPECT_LT(worst, 0.1);
 }
 
+// Property: with fewer output slots than corners, the points returned are the strongest ones,
+// strongest first: the same as the head of the full list.
+TEST(Extraction, FewerSlotsKeepTheStrongest) {
+  std::mt19937 rng(11);
+  const auto cs = randomCorners(rng, 16);
+  const Image img = render([&](double u, double v) { return shadeOf(cs, u, v); }, 0.7, 2.0, 7);
+  const auto all = extractAll(img);
+  ASSERT_EQ(all.size(), cs.size());
+  for (size_t k = 1; k < all.size(); ++k) EXPECT_GE(all[k - 1].strength, all[k].strength);
+  LandmarkExtractor ex(sensor(), ExtractorConfig{});
+  for (int slots : {1, 5, 15}) {
+    std::vector<ImagePoint> few(slots);
+    ASSERT_EQ(ex.extract(img.view(), few), slots);
+    for (int k = 0; k < slots; ++k) {
+      EXPECT_EQ(few[k].u, all[k].u) << slots << " slots, point " << k;
+      EXPECT_EQ(few[k].v, all[k].v) << slots << " slots, point " << k;
+    }
+  }
+}
+
 // Property: motifs that are not X-corners — discs, squares (L-corners), triangles, bars,
 // T-junctions, rings — give no point.
 TEST(Extraction, OtherMotifsAreRejected) {

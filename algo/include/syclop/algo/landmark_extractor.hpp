@@ -14,12 +14,13 @@ namespace syclop {
 // One extracted point: pixel coordinates (image frame, SPEC §2) and the saddle strength.
 struct ImagePoint {
   float u = 0, v = 0;
-  float strength = 0;  // -det(Hessian) of the smoothed image at the point, grey^2/px^4
+  float strength = 0;  // -det(Hessian) of the smoothed image at its saddle maximum, grey^2/px^4
 };
 
+// Values out of range are brought into it by the extractor.
 struct ExtractorConfig {
-  float minStrength = 300.0f;  // -det H of the smoothed image; a 200-grey corner gives ~1400
-  float minContrast = 40.0f;   // grey levels between the bright and dark sectors of the ring
+  float minStrength = 300.0f;  // -det H of the smoothed image (>= 0); a 200-grey corner: ~1400
+  float minContrast = 40.0f;   // grey levels between the bright and dark sectors (0 .. 255)
   float ringRadius = 4.0f;     // px, radius of the sector test around a candidate (1 .. 6)
   int rimMargin = 6;           // px kept clear of the mirror rim (housing edge makes T-junctions)
   int innerRadius = 12;        // px about the apex image left out (camera's own reflection)
@@ -92,6 +93,7 @@ class LandmarkExtractor {
   std::vector<std::uint16_t> blockBlur_;  // the block's rows smoothed along the row, 16 x grey
   std::vector<std::uint16_t> smooth_;     // smoothed frame, 16 x grey, valid about candidates
   std::vector<std::int32_t> climbed_;     // saddle maxima examined in this frame (j * width + i)
+  std::vector<ImagePoint> accepted_;      // points that passed every test, before the selection
   static constexpr int kRingSamples = 24;
   std::array<ImagePoint, kRingSamples> ring_;  // sample offsets of the sector test
 };
