@@ -156,8 +156,6 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   candidates_.resize(std::size_t(std::max(candidates, views)));
   views_.resize(std::size_t(views));
   entries_.resize(std::size_t(yaws));
-  const int sectors = std::clamp(config_.orientationSectors, 1, base_.grid.orientations);
-  scanEntries_.resize(std::size_t((base_.grid.orientations + sectors - 1) / sectors));
 }
 
 bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
@@ -335,7 +333,6 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
   const int cap = std::clamp(config_.windows, 1, kMaxWindows);
   const int perPosition = base_.grid.orientations;
   const int sectors = std::clamp(config_.orientationSectors, 1, perPosition);
-  const int stride = std::clamp(config_.scanStride, 1, perPosition);
   const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
   ScanParams sp;
   sp.modelRank = config_.modelRank;
@@ -345,19 +342,12 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
     for (int sector = 0; sector < sectors; ++sector) {
       const std::size_t begin = pos * perPosition + std::size_t(sector * perPosition / sectors);
       const std::size_t end = pos * perPosition + std::size_t((sector + 1) * perPosition / sectors);
-      // Every stride-th orientation (gathered for the kernel when not every one).
-      std::span<const BaseEntry16> entries = base_.entries.subspan(begin, end - begin);
-      if (stride > 1) {
-        std::size_t count = 0;
-        for (std::size_t e = begin; e < end; e += std::size_t(stride))
-          scanEntries_[count++] = base_.entries[e];
-        entries = {scanEntries_.data(), count};
-      }
+      const std::span<const BaseEntry16> entries = base_.entries.subspan(begin, end - begin);
       // Once the list is full, only entries that would get in are worth scoring.
       sp.maxScoreSq = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
       const ScanResult scan = kernel_->scan(entries, image_.view(), sp);
       if (scan.count == 0) continue;
-      const Pose<double> p = base_.grid.pose(begin + std::size_t(scan.best[0].entry) * stride);
+      const Pose<double> p = base_.grid.pose(begin + std::size_t(scan.best[0].entry));
       const Hypothesis w{p.t.x(), p.t.y(), p.r.z(), scan.best[0].scoreSq};
       // A minimum at a sector boundary shows in both sectors: keep the better one only.
       int same = 0;

@@ -41,10 +41,6 @@ struct LocalizerConfig {
   // The base scan keeps the best orientation of each position in each of this many sectors,
   // so that a wrong orientation scoring well cannot hide the right one of the same position.
   int orientationSectors = 8;
-  // ... scoring every scanStride-th orientation: the fine search covers the orientations about
-  // a window's, so 2 finds nearly the same windows with a ~25 % faster scan (measured: 2834
-  // instead of 2835 of 2835 draws of the hidden-landmark test valid).
-  int scanStride = 1;
   int windows = 16;  // best base entries searched finely (<= kMaxWindows)
   int verify = 6;    // best fine-search hypotheses refined and solved, at most
   // About each window: the window plus a margin into its neighbours, and the orientations a
@@ -187,7 +183,6 @@ class Localizer {
   std::vector<Candidate> candidates_;
   std::vector<ModelView> views_;  // the refinement's positions
   std::vector<BaseEntry16> entries_;
-  std::vector<BaseEntry16> scanEntries_;  // one sector's orientations of a base position
   std::array<ImagePoint, kMaxSetPoints> points_{};
   int nPoints_ = 0;
   ImagePoints image_;
