@@ -576,7 +576,9 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       if (!tried && !best.valid) best = trial;  // keep the first failure's reason
       tried = true;
     }
-    if (best.valid || nHyps == 0) break;
+    // The unlimited pass can only add hypotheses scoring worse than ratio x the best, and a
+    // full list already had `verify` of them within it: those again, all tried.
+    if (best.valid || nHyps == 0 || nHyps == std::clamp(config_.verify, 1, kMaxWindows)) break;
     triedSq = scaledSq(hyps[0].scoreSq, ratio);
   }
   best.extractUs = r.extractUs, best.searchUs = r.searchUs, best.scanUs = r.scanUs;
