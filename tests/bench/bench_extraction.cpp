@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <random>
 
 #include "frame_timing.hpp"
@@ -33,16 +32,6 @@ Image syntheticFrame() {
   return img;
 }
 
-void BM_CopyFrame(benchmark::State& state) {
-  const Image src = syntheticFrame();
-  Image dst(768, 576);
-  for (auto _ : state) {
-    std::memcpy(dst.data(), src.data(), size_t(768) * 576);
-    benchmark::DoNotOptimize(dst.data());
-    benchmark::ClobberMemory();
-  }
-}
-
 // Per frame: p50 and p99 (microseconds) and as multiples of a copy of the frame measured in the
 // same run.
 void BM_ExtractLandmarks(benchmark::State& state) {
@@ -67,7 +56,6 @@ void BM_ExtractLandmarks(benchmark::State& state) {
   bench::reportAgainstCopy(state, perFrame, copyUs);
 }
 
-BENCHMARK(BM_CopyFrame);
 BENCHMARK(BM_ExtractLandmarks)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

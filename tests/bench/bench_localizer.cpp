@@ -3,7 +3,6 @@
 // the same run. Run on one core, e.g. `taskset -c 1 bench_localizer`.
 #include <benchmark/benchmark.h>
 
-#include <cstring>
 #include <vector>
 
 #include "frame_timing.hpp"
@@ -36,16 +35,6 @@ const Data& data() {
   return d;
 }
 
-void BM_CopyFrame(benchmark::State& state) {
-  const Image& src = data().frames.at(0);
-  Image dst(src.width(), src.height());
-  for (auto _ : state) {
-    std::memcpy(dst.data(), src.data(), size_t(src.width()) * src.height());
-    benchmark::DoNotOptimize(dst.data());
-    benchmark::ClobberMemory();
-  }
-}
-
 // The frames in the order they are located: 0, 1, ..., n - 1, n - 2, ..., 1, 0, 1, ... (back and
 // forth along the trajectory, so that tracking always has the previous position's pose).
 std::size_t sequenceFrame(std::size_t k, std::size_t n) {
@@ -55,8 +44,8 @@ std::size_t sequenceFrame(std::size_t k, std::size_t n) {
 }
 
 // mode 0: global search; 1: tracking from the previous frame's pose. Per frame, end to end and
-// by stage: p50 and p99 (microseconds), and extraction against a copy of the frame. "search"
-// is the base scan ("scan") and the fine search.
+// by stage: p50 and p99 (microseconds), and extraction against a copy of the frame measured in
+// the same run. "search" is the base scan ("scan") and the fine search.
 void BM_Locate(benchmark::State& state) {
   const Data& d = data();
   Localizer& loc = *d.engine->localizer;
@@ -72,8 +61,8 @@ void BM_Locate(benchmark::State& state) {
     const auto t0 = bench::Clock::now();
     const LocalizeResult r = loc.locate(d.frames[i].view(), tracking ? &prior : nullptr);
     total.add(bench::microsSince(t0));
-    extract.add(r.extractUs), scan.add(r.scanUs), search.add(r.searchUs);
-    refine.add(r.refineUs), solve.add(r.solveUs);
+    extract.add(r.extractUs), solve.add(r.solveUs);
+    if (!r.tracked) scan.add(r.scanUs), search.add(r.searchUs), refine.add(r.refineUs);
     if (r.valid) prior = r.pose;
     valid += r.valid, tracked += r.tracked, points += r.extracted, ++n;
   }
@@ -81,15 +70,17 @@ void BM_Locate(benchmark::State& state) {
   state.counters["tracked"] = double(tracked) / n;
   state.counters["points"] = points / n;  // extracted per frame
   total.report(state, "total");
-  scan.report(state, "scan");
-  search.report(state, "search");
-  refine.report(state, "refine");
+  // The global search's stages, over the frames that ran it (none when every frame tracked).
+  if (!scan.empty()) {
+    scan.report(state, "scan");
+    search.report(state, "search");
+    refine.report(state, "refine");
+  }
   solve.report(state, "solve");
   bench::reportAgainstCopy(state, extract, copyUs);
   extract.report(state, "extract");
 }
 
-BENCHMARK(BM_CopyFrame);
 BENCHMARK(BM_Locate)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -24,9 +24,11 @@ inline double microsSince(Clock::time_point t0) {
 class Samples {
  public:
   Samples() { v_.reserve(1 << 20); }
+  // Past 2^20 samples the rest are not kept (a run that long is not what these are for).
   void add(double x) {
     if (v_.size() < v_.capacity()) v_.push_back(x);
   }
+  bool empty() const { return v_.empty(); }
   // Sorts in place; p in [0, 1].
   double percentile(double p) {
     if (v_.empty()) return 0;
