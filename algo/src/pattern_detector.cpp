@@ -83,6 +83,14 @@ bool fitCircle(const std::vector<Vec2<double>>& pts, Vec2<double>* centre, doubl
   return true;
 }
 
+// The points within 1 px of a fitted curve: the ones a fit keeps.
+std::vector<Vec2<double>> nearConic(const Conic& c, const std::vector<Vec2<double>>& pts) {
+  std::vector<Vec2<double>> near;
+  for (const Vec2<double>& p : pts)
+    if (c.distance(p) < 1.0) near.push_back(p);
+  return near;
+}
+
 }  // namespace
 
 // What the nominal sensor predicts for a box yaw: per vertical edge g its image direction (the
@@ -475,10 +483,7 @@ struct PatternDetector::Work {
         auto robustFit = [&](ConicKind kind) -> std::optional<Conic> {
           auto c = fitConic(pts, kind, out.centre);
           if (!c) return c;
-          std::vector<Vec2<double>> in;
-          for (const Vec2<double>& p : pts)
-            if (c->distance(p) < 1.0) in.push_back(p);
-          return fitConic(in, kind, out.centre);
+          return fitConic(nearConic(*c, pts), kind, out.centre);
         };
         const auto el = robustFit(ConicKind::kAxisAlignedEllipse);
         const auto ge = robustFit(ConicKind::kGeneral);
@@ -495,9 +500,7 @@ struct PatternDetector::Work {
                           (choice == ConicChoice::kBetterFit && arc.generalRms < arc.ellipseRms);
         arc.points = int(pts.size());
         // Extent and mean radius of the points the kept fit keeps.
-        std::vector<Vec2<double>> kept;
-        for (const Vec2<double>& p : pts)
-          if (arc.kept().distance(p) < 1.0) kept.push_back(p);
+        const std::vector<Vec2<double>> kept = nearConic(arc.kept(), pts);
         if (kept.empty()) continue;
         const double ref = angleOf(kept[0]);
         double lo = 0, hi = 0;
