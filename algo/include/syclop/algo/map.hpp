@@ -11,6 +11,10 @@ namespace syclop {
 struct Landmark {
   int id = 0;
   Vec3<double> position = Vec3<double>::Zero();  // mm, world frame
+  // One square of its 2x2 checker target, width along the wall and height (mm); 0 when the map
+  // does not say (landmarks.csv without the optional square_w,square_h columns).
+  double squareWidthMm = 0;
+  double squareHeightMm = 0;
 };
 
 struct Map {
