@@ -1,8 +1,7 @@
-// Levenberg-Marquardt over the sensor and the box poses. The damping and stopping rules are
-// those of the pose solver (pose_solver.cpp: Marquardt's scaling D = running max of diag(A),
-// Nielsen's update of mu from the gain ratio), on a dense system of 10 + 6 N unknowns: small
-// enough (40 for five images) that forming A = J^T W J and a Cholesky factorisation per step
-// costs nothing next to the projections.
+// Levenberg-Marquardt (levenberg_marquardt.hpp, the pose solver's minimizer) over the sensor and
+// the box poses, on a dense system of 10 + 6 N unknowns: small enough (40 for five images) that
+// forming A = J^T W J and a Cholesky factorisation per step costs nothing next to the
+// projections.
 #include "syclop/algo/calibrator.hpp"
 
 #include <Eigen/Cholesky>
@@ -13,6 +12,7 @@
 
 #include "syclop/algo/camera.hpp"
 #include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/levenberg_marquardt.hpp"
 #include "syclop/algo/virtual_model.hpp"
 
 namespace syclop {
@@ -23,7 +23,6 @@ using MatX = Eigen::MatrixXd;
 using Mat23 = Mat<double, 2, 3>;
 using Mat2S = Mat<double, 2, kSensorParams>;
 
-constexpr double kMaxDamping = 1e32;
 constexpr int kPerImage = kPoseParams;
 
 struct Problem {
@@ -126,64 +125,38 @@ void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* e
   }
 }
 
-struct Run {
-  Termination termination = Termination::kMaxIterations;
-  int iterations = 0;
+// The minimizer's view of the calibration problem: the full vector of unknowns moves only in
+// its free columns, and a step into an impossible sensor is refused.
+struct CalibrationLmProblem {
+  using Point = VecX;
+  const Problem& problem;
+
+  void linearize(const VecX& x, Evaluation* out) const { evaluate(problem, x, true, out); }
+  VecX moved(const VecX& x, const VecX& h) const {
+    VecX next = x;
+    for (size_t k = 0; k < problem.column.size(); ++k)
+      if (problem.column[k] >= 0) next[Eigen::Index(k)] += h[problem.column[k]];
+    return next;
+  }
+  bool admissible(const VecX& x) const { return !validateSensorParams(sensorOf(problem, x)); }
+  double toleranceCost(const Evaluation& ev) const { return ev.cost; }
 };
 
 // Levenberg-Marquardt from *x over the free unknowns of pb.
-Run runLm(const Problem& pb, VecX* x) {
+LmRun runLm(const Problem& pb, VecX* x) {
   const CalibratorOptions& opt = pb.opt;
-  Run run;
-  Evaluation cur, trial;
-  evaluate(pb, *x, true, &cur);
-  if (cur.seen * 2 < pb.freeCount) return {Termination::kTooFewObservations, 0};
-  VecX scale = cur.normal.diagonal();
-  double mu = opt.initialDamping, nu = 2;
-  while (run.iterations < opt.maxIterations) {
-    const double floor = 1e-12 * std::max(scale.maxCoeff(), 1e-300);
-    scale = scale.cwiseMax(floor);
-    if ((cur.gradient.array() / scale.array().sqrt()).abs().maxCoeff() <= opt.gradientTolerance)
-      return {Termination::kGradient, run.iterations};
-    MatX damped = cur.normal;
-    damped.diagonal() += mu * scale;
-    const Eigen::LLT<MatX> llt(damped);
-    if (llt.info() != Eigen::Success) {
-      ++run.iterations;
-      mu *= nu, nu *= 2;
-      if (!(mu < kMaxDamping)) return {Termination::kSingular, run.iterations};
-      continue;
-    }
-    const VecX h = llt.solve(-cur.gradient);
-    if (!h.allFinite()) return {Termination::kSingular, run.iterations};
-    const double predictedChange = std::sqrt(std::max(0.0, h.dot(cur.normal * h)));
-    if (predictedChange <= opt.stepTolerancePx) return {Termination::kStep, run.iterations};
-    const double predicted = 0.5 * h.dot(mu * scale.cwiseProduct(h) - cur.gradient);
-    if (predicted <= opt.costTolerance * cur.cost) return {Termination::kCost, run.iterations};
-    ++run.iterations;
-    VecX next = *x;
-    for (size_t k = 0; k < pb.column.size(); ++k)
-      if (pb.column[k] >= 0) next[Eigen::Index(k)] += h[pb.column[k]];
-    if (validateSensorParams(sensorOf(pb, next))) {  // a step into an impossible sensor
-      mu *= nu, nu *= 2;
-      if (!(mu < kMaxDamping)) return {Termination::kNoProgress, run.iterations};
-      continue;
-    }
-    evaluate(pb, next, false, &trial);
-    const double gain = (cur.cost - trial.cost) / predicted;
-    if (std::isfinite(trial.cost) && predicted > 0 && gain > 0) {
-      *x = next;
-      evaluate(pb, *x, true, &cur);
-      scale = scale.cwiseMax(cur.normal.diagonal());
-      const double g = 2 * gain - 1;
-      mu *= std::max(1.0 / 3.0, 1 - g * g * g);
-      nu = 2;
-    } else {
-      mu *= nu, nu *= 2;
-      if (!(mu < kMaxDamping)) return {Termination::kNoProgress, run.iterations};
-    }
-  }
-  return run;
+  Evaluation first, second;
+  Evaluation* cur = &first;
+  Evaluation* spare = &second;
+  evaluate(pb, *x, true, cur);
+  if (cur->seen * 2 < pb.freeCount) return {Termination::kTooFewObservations, 0};
+  LmSettings settings;
+  settings.maxIterations = opt.maxIterations;
+  settings.initialDamping = opt.initialDamping;
+  settings.gradientTolerance = opt.gradientTolerance;
+  settings.stepTolerance = opt.stepTolerancePx;
+  settings.costTolerance = opt.costTolerance;
+  return minimizeLm(CalibrationLmProblem{pb}, settings, x, &cur, &spare);
 }
 
 // Which unknowns move: the sensor's unless fixed (or `posesOnly`), every pose parameter.
@@ -261,7 +234,7 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
   // The box poses first with the nominal sensor, so that the full solve starts near its basin;
   // then everything, robustly; then on the inliers with the squared loss until they settle.
   setFree(&pb, true);
-  Run run = runLm(pb, &x);
+  LmRun run = runLm(pb, &x);
   out.iterations += run.iterations;
   setFree(&pb, false);
   run = runLm(pb, &x);

@@ -1,12 +1,7 @@
 // Robust Levenberg-Marquardt over the six pose parameters (SPEC §7 "Spatial localization").
 //
-// Cost F(x) = 1/2 sum_i rho(|r_i(x)|^2), r_i = project(x, P_i) - observed_i (pixels). Each
-// iteration linearizes with the IRLS weights w_i = rho'(|r_i|^2): gradient g = J^T W r (exact for
-// F) and Hessian approximation A = J^T W J (the rho'' term dropped, which keeps A positive
-// semi-definite). The step solves (A + mu D) h = -g with D = diag(A), kept at its running maximum
-// (Marquardt's scaling, Moré 1978), and mu follows Nielsen's rule on the gain ratio
-//   gain = (F(x) - F(x + h)) / (L(0) - L(h)),  L(0) - L(h) = 1/2 h^T (mu D h - g)
-// (Madsen, Nielsen & Tingleff, "Methods for non-linear least squares problems", 2004, §3.2).
+// Cost F(x) = 1/2 sum_i rho(|r_i(x)|^2), r_i = project(x, P_i) - observed_i (pixels), minimized
+// by the shared minimizer (levenberg_marquardt.hpp) on fixed-size matrices.
 #include "syclop/algo/pose_solver.hpp"
 
 #include <Eigen/Cholesky>
@@ -15,6 +10,7 @@
 #include <limits>
 
 #include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/levenberg_marquardt.hpp"
 #include "syclop/algo/virtual_model.hpp"
 
 namespace syclop {
@@ -26,7 +22,6 @@ using Mat26 = Mat<double, 2, 6>;
 using Mask = std::array<bool, kMaxCorrespondences>;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kMaxDamping = 1e32;
 constexpr int kMaxRefits = 3;
 
 struct LossValue {
@@ -111,9 +106,21 @@ void evaluate(const Problem& pb, const Mask& active, const Pose<double>& x, Line
   }
 }
 
-struct LmRun {
-  Termination termination;
-  int iterations;
+// The minimizer's view of a solve over the active matches.
+struct PoseLmProblem {
+  using Point = Pose<double>;
+  const Problem& problem;
+  const Mask& active;
+
+  void linearize(const Pose<double>& x, Linearization* out) const {
+    evaluate(problem, active, x, out);
+  }
+  Pose<double> moved(const Pose<double>& x, const Vec6& h) const {
+    return Pose<double>::fromVector(x.toVector() + h);
+  }
+  bool admissible(const Pose<double>&) const { return true; }
+  // Landmarks out of sight add a constant to F that no step can reduce.
+  double toleranceCost(const Linearization& lin) const { return lin.cost - lin.unseenCost; }
 };
 
 // Levenberg-Marquardt from *x over the active matches; *cur must hold the evaluation at *x and
@@ -123,61 +130,13 @@ LmRun runLm(const Problem& pb, const Mask& active, Pose<double>* x, Linearizatio
   const PoseSolverOptions& opt = pb.opt;
   // Six unknowns need three seen points.
   if ((*cur)->seenCount < 3) return {Termination::kTooFewObservations, 0};
-  Vec6 scale = (*cur)->normal.diagonal();
-  double mu = opt.initialDamping, nu = 2;
-  int it = 0;
-  while (it < opt.maxIterations) {
-    const Linearization& c = **cur;
-    // A parameter no seen point depends on keeps a zero column; the floor lets the damping still
-    // make the system solvable, and the conditioning check reports the geometry.
-    const double floor = 1e-12 * std::max(scale.maxCoeff(), 1e-300);
-    scale = scale.cwiseMax(floor);
-    const Vec6 sqrtScale = scale.cwiseSqrt();
-    if (c.gradient.cwiseQuotient(sqrtScale).lpNorm<Eigen::Infinity>() <= opt.gradientTolerancePx)
-      return {Termination::kGradient, it};
-
-    Mat6 damped = c.normal;
-    damped.diagonal() += mu * scale;
-    const Eigen::LLT<Mat6> llt(damped);
-    if (llt.info() != Eigen::Success) {
-      // A is positive semi-definite, so only round-off gets here; more damping cures it.
-      ++it;
-      mu *= nu, nu *= 2;
-      if (!(mu < kMaxDamping)) return {Termination::kSingular, it};
-      continue;
-    }
-    const Vec6 h = llt.solve(-c.gradient);
-    const double predictedChange = std::sqrt(std::max(0.0, h.dot(c.normal * h)));  // |W^½ J h|
-    if (!h.allFinite()) return {Termination::kSingular, it};
-    if (predictedChange <= opt.stepTolerancePx) return {Termination::kStep, it};
-
-    // L(0) - L(h): what the weighted linear model promises. Near a minimum with residuals left
-    // (noise, model error) Gauss-Newton converges only linearly; once the promise is a negligible
-    // part of the cost, further steps move the pose by nothing that matters (and soon fall into
-    // round-off, where the gain ratio is noise). A zero-residual problem never stops here: there
-    // L(0) - L(h) ~ F, and the gradient test ends it at full precision.
-    const double predicted = 0.5 * h.dot(mu * scale.cwiseProduct(h) - c.gradient);
-    if (predicted <= opt.costTolerance * (c.cost - c.unseenCost)) return {Termination::kCost, it};
-
-    ++it;
-    const Pose<double> trialPose = Pose<double>::fromVector(x->toVector() + h);
-    evaluate(pb, active, trialPose, *spare);
-    const Linearization& t = **spare;
-    const double actual = c.cost - t.cost;
-    const double gain = actual / predicted;
-    if (std::isfinite(t.cost) && predicted > 0 && gain > 0) {
-      *x = trialPose;
-      std::swap(*cur, *spare);
-      scale = scale.cwiseMax((*cur)->normal.diagonal());
-      const double g = 2 * gain - 1;
-      mu *= std::max(1.0 / 3.0, 1 - g * g * g);
-      nu = 2;
-    } else {
-      mu *= nu, nu *= 2;
-      if (!(mu < kMaxDamping)) return {Termination::kNoProgress, it};
-    }
-  }
-  return {Termination::kMaxIterations, it};
+  LmSettings settings;
+  settings.maxIterations = opt.maxIterations;
+  settings.initialDamping = opt.initialDamping;
+  settings.gradientTolerance = opt.gradientTolerancePx;
+  settings.stepTolerance = opt.stepTolerancePx;
+  settings.costTolerance = opt.costTolerance;
+  return minimizeLm(PoseLmProblem{pb, active}, settings, x, cur, spare);
 }
 
 }  // namespace
