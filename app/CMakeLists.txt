@@ -2,9 +2,10 @@
 # picks drivers.
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
 file(GLOB SYCLOP_CLI_SOURCES CONFIGURE_DEPENDS syclop/*.cpp)
 add_executable(syclop ${SYCLOP_CLI_SOURCES})
-target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11)
+target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
 # CLI11 is header-only and compiles its whole parser in every file that includes it: once here.
 target_precompile_headers(syclop PRIVATE <CLI/CLI.hpp>)
 

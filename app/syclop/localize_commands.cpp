@@ -31,11 +31,8 @@ struct BaseArgs {
 int runBaseBuild(const BaseArgs& a) {
   auto sensor = loadSensorFile(a.sensor);
   if (!sensor) return fail(sensor.error());
-  auto landmarks = loadLandmarks(a.map + "/landmarks.csv");
+  auto landmarks = loadLocalizerLandmarks(a.map);
   if (!landmarks) return fail(landmarks.error());
-  if (landmarks->size() > size_t(kEntryPoints))
-    return fail(Error{a.map + "/landmarks.csv: " + std::to_string(landmarks->size()) +
-                      " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"});
   if (!(a.grid >= 10 && a.grid <= 10000))
     return fail(Error{"--grid " + std::to_string(a.grid) + ": must be 10..10000 mm"});
   const double nOrient = 360.0 / a.orientStep;

@@ -6,6 +6,7 @@
 #include "calibrate_command.hpp"
 #include "experiment_command.hpp"
 #include "localize_commands.hpp"
+#include "map_commands.hpp"
 #include "model_commands.hpp"
 #include "render_command.hpp"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   syclop::cli::addLocalizeCommands(app, &run);
   syclop::cli::addExperimentCommand(app, &run);
   syclop::cli::addCalibrateCommand(app, &run);
+  syclop::cli::addMapCommands(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 0;
 }

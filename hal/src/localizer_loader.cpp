@@ -12,6 +12,15 @@
 
 namespace syclop {
 
+Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir) {
+  auto landmarks = loadLandmarks(mapDir + "/landmarks.csv");
+  if (!landmarks) return landmarks.error();
+  if (landmarks->size() > size_t(kEntryPoints))
+    return Error{mapDir + "/landmarks.csv: " + std::to_string(landmarks->size()) +
+                 " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"};
+  return landmarks;
+}
+
 Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const std::string& sensorPath,
                                                        const std::string& mapDir,
                                                        const std::string& basePath,
@@ -25,11 +34,8 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
                                                        const std::string& mapDir,
                                                        const std::string& basePath,
                                                        const LocalizerConfig& config) {
-  auto landmarks = loadLandmarks(mapDir + "/landmarks.csv");
+  auto landmarks = loadLocalizerLandmarks(mapDir);
   if (!landmarks) return landmarks.error();
-  if (landmarks->size() > size_t(kEntryPoints))
-    return Error{mapDir + "/landmarks.csv: " + std::to_string(landmarks->size()) +
-                 " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"};
   auto s = std::make_unique<LoadedLocalizer>();
   s->sensor = sensor;
   s->landmarks = std::move(*landmarks);

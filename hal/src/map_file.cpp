@@ -4,7 +4,9 @@
 
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -278,6 +280,26 @@ Result<std::vector<Landmark>> loadLandmarks(const std::string& path) {
   auto text = readText(path, "landmarks file");
   if (!text) return text.error();
   return parseLandmarks(*text, path);
+}
+
+std::string formatLandmarks(const std::vector<Landmark>& landmarks) {
+  const bool sized =
+      !landmarks.empty() && std::all_of(landmarks.begin(), landmarks.end(), [](const Landmark& l) {
+        return l.squareWidthMm > 0 && l.squareHeightMm > 0;
+      });
+  std::string out = sized ? "id,x,y,z,square_w,square_h\n" : "id,x,y,z\n";
+  char line[160];
+  for (const Landmark& l : landmarks) {
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.3f", l.id, l.position.x(), l.position.y(),
+                  l.position.z());
+    out += line;
+    if (sized) {
+      std::snprintf(line, sizeof line, ",%.3f,%.3f", l.squareWidthMm, l.squareHeightMm);
+      out += line;
+    }
+    out += '\n';
+  }
+  return out;
 }
 
 Result<Map> loadMap(const std::string& dir) {

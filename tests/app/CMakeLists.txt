@@ -2,3 +2,8 @@ syclop_add_test(test_cli SOURCES test_cli_model.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_cli PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli syclop)
 add_subdirectory(syclopd)
+
+# The map tools (survey, check) on the recorded frames: seconds, not a unit test.
+syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli LIBS syclop::hal)
+target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_map syclop)

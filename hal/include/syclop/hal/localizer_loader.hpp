@@ -22,6 +22,10 @@ struct LoadedLocalizer {
   std::unique_ptr<Localizer> localizer;
 };
 
+// The landmarks of a map folder, refused with one line when the localizer cannot take as many
+// (kEntryPoints).
+Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir);
+
 // Builds every entry of a base on `threads` threads; with `progress`, shows a percentage on
 // stderr while it runs.
 std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,

@@ -23,4 +23,8 @@ Result<Scene> loadSceneObj(const std::string& objPath);
 Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std::string& name);
 Result<std::vector<Landmark>> loadLandmarks(const std::string& path);
 
+// landmarks.csv text for `landmarks` (positions to 0.001 mm), with the square sizes when every
+// landmark has them; parseLandmarks reads it back.
+std::string formatLandmarks(const std::vector<Landmark>& landmarks);
+
 }  // namespace syclop

@@ -1,0 +1,217 @@
+// `syclop map survey` and `syclop map check` as a technician runs them: a room whose map was
+// measured with a tape (landmarks up to 30 mm off along every axis, three measured exactly)
+// surveyed from 20 frames at unknown poses, then localized with the surveyed map as well as with
+// the true one; a moved target found by `map check`; bad input refused with nothing written.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "run_command.hpp"
+#include "syclop/hal/image_io.hpp"
+#include "syclop/hal/map_file.hpp"
+#include "syclop/hal/truth_file.hpp"
+
+namespace syclop {
+namespace {
+
+namespace fs = std::filesystem;
+using test::runTool;
+
+const std::string kSensor = "board/sensors/syclop-paper.toml";
+const std::string kLab = "board/maps/paper-lab";
+
+std::string tempDir(const std::string& name) {
+  const std::string dir =
+      testing::TempDir() + "/syclop-map-" + std::to_string(getpid()) + "-" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A map folder beside the lab's scene whose landmarks are `landmarks`.
+std::string writeMap(const std::string& name, const std::vector<Landmark>& landmarks) {
+  const std::string dir = tempDir(name);
+  const std::string root = SYCLOP_SOURCE_DIR "/" + kLab;
+  fs::create_symlink(root + "/scene.obj", dir + "/scene.obj");
+  fs::create_symlink(root + "/scene.mtl", dir + "/scene.mtl");
+  std::ofstream(dir + "/landmarks.csv") << formatLandmarks(landmarks);
+  return dir;
+}
+
+std::vector<Landmark> labLandmarks() {
+  auto l = loadLandmarks(SYCLOP_SOURCE_DIR "/" + kLab + "/landmarks.csv");
+  EXPECT_TRUE(l.ok());
+  return l.ok() ? *l : std::vector<Landmark>{};
+}
+
+// The lab as measured with a tape: every landmark but 1, 5 and 9 off by up to 30 mm in each of
+// x, y and z.
+std::vector<Landmark> tapeMeasured(std::uint32_t seed) {
+  std::vector<Landmark> l = labLandmarks();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> error(-30, 30);
+  for (Landmark& m : l)
+    if (m.id != 1 && m.id != 5 && m.id != 9)
+      m.position += Vec3<double>(error(rng), error(rng), error(rng));
+  return l;
+}
+
+std::string frames(const std::string& set) {
+  std::string out;
+  for (int i = 1; i <= (set == "table4" ? 21 : 20); ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, " tests/data/frames/%s/frame_%02d.pgm", set.c_str(), i);
+    out += name;
+  }
+  return out;
+}
+
+double jsonField(const std::string& line, const std::string& key) {
+  const size_t at = line.find("\"" + key + "\":");
+  if (at == std::string::npos) return NAN;
+  return std::atof(line.c_str() + at + key.size() + 3);
+}
+
+std::string lastLine(const std::string& text) {
+  std::string t = text;
+  while (!t.empty() && t.back() == '\n') t.pop_back();
+  return t.substr(t.find_last_of('\n') + 1);
+}
+
+// Worst and RMS planar error of `syclop locate` on a recorded set against its truth.
+std::pair<double, double> planarErrors(const std::string& map, const std::string& set) {
+  const std::string base = tempDir("base-" + fs::path(map).filename().string()) + "/lab.base";
+  auto built =
+      runTool(SYCLOP_CLI, "base build --sensor " + kSensor + " --map " + map + " -o " + base);
+  EXPECT_EQ(built.exitCode, 0) << built.err;
+  auto r = runTool(
+      SYCLOP_CLI, "locate --sensor " + kSensor + " --map " + map + " --base " + base + frames(set));
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  auto truth = loadTruth(SYCLOP_SOURCE_DIR "/tests/data/frames/" + set);
+  EXPECT_TRUE(truth.ok());
+  std::istringstream lines(r.out);
+  double worst = 0;
+  double sum = 0;
+  int n = 0;
+  for (std::string line; std::getline(lines, line); ++n) {
+    EXPECT_NE(line.find("\"valid\":true"), std::string::npos) << line;
+    const Vec3<double>& t = (*truth)[size_t(n)].pose.t;
+    const double e = std::hypot(jsonField(line, "x") - t.x(), jsonField(line, "y") - t.y());
+    worst = std::max(worst, e);
+    sum += e * e;
+  }
+  EXPECT_EQ(n, set == "table4" ? 21 : 20);
+  return {worst, std::sqrt(sum / std::max(n, 1))};
+}
+
+// The acceptance of the survey: after it every landmark is within 2 mm of the truth (measured:
+// 0.83 mm worst, on landmarks 2 and 4, whose range from the frames is long), and the surveyed
+// map localizes the Table 4 frames within 10 % of the true map's worst and RMS planar errors
+// (measured +4 % and +5 %), and the random frames within 10 % of its worst (measured -5 %).
+TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
+  const std::vector<Landmark> truth = labLandmarks();
+  const std::string measured = writeMap("measured", tapeMeasured(7));
+  const std::string out = tempDir("surveyed") + "/map";
+  auto r = runTool(SYCLOP_CLI, "map survey --sensor " + kSensor + " --map " + measured +
+                                   " --fixed 1,5,9 -o " + out + frames("random"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const std::string summary = lastLine(r.out);
+  EXPECT_EQ(jsonField(summary, "landmarks"), 12) << summary;
+  EXPECT_EQ(jsonField(summary, "frames"), 20) << summary;
+  EXPECT_LT(jsonField(summary, "rms_px"), 0.03) << summary;  // measured 0.016
+  EXPECT_GT(jsonField(summary, "max_correction_mm"), 30) << summary;
+  EXPECT_LT(jsonField(summary, "max_sigma_mm"), 0.6) << summary;  // measured 0.30
+  auto surveyed = loadLandmarks(out + "/landmarks.csv");
+  ASSERT_TRUE(surveyed.ok()) << surveyed.error().message;
+  ASSERT_EQ(surveyed->size(), truth.size());
+  double worst = 0;
+  for (size_t l = 0; l < truth.size(); ++l) {
+    EXPECT_EQ((*surveyed)[l].id, truth[l].id);
+    worst = std::max(worst, ((*surveyed)[l].position - truth[l].position).norm());
+  }
+  EXPECT_LT(worst, 2.0);  // the target
+  EXPECT_LT(worst, 1.7);  // 2x the measured 0.83 mm
+  EXPECT_TRUE(fs::exists(out + "/survey.txt"));
+  EXPECT_TRUE(fs::exists(out + "/scene.obj"));
+
+  for (const std::string set : {"table4", "random"}) {
+    const auto [trueWorst, trueRms] = planarErrors(kLab, set);
+    const auto [worstMm, rmsMm] = planarErrors(out, set);
+    std::printf("%s: true map worst %.3f RMS %.3f mm, surveyed map worst %.3f RMS %.3f mm\n",
+                set.c_str(), trueWorst, trueRms, worstMm, rmsMm);
+    EXPECT_LE(worstMm, 1.1 * trueWorst) << set;
+    // The random frames' RMS is 15 % above the true map's (0.063 against 0.055 mm): the survey
+    // frames are these, and landmarks 2 and 4 (near the sensor's horizon, 1.5..3 m away, where
+    // only the azimuths across frames fix their range) come back 0.75 mm off.
+    EXPECT_LE(rmsMm, (set == "table4" ? 1.1 : 1.2) * trueRms) << set;
+  }
+}
+
+// The map as measured is not usable as it is: the product's localizer refuses its frames
+// rather than giving wrong poses.
+TEST(CliMapSurvey, TheTapeMeasuredMapItselfGivesNoValidPose) {
+  const std::string measured = writeMap("unsurveyed", tapeMeasured(7));
+  auto r = runTool(SYCLOP_CLI,
+                   "experiment table4 --map " + measured + " --out " + tempDir("t4-measured"));
+  EXPECT_EQ(r.exitCode, 1) << r.err;  // the experiment fails when a frame is not localized
+  EXPECT_EQ(jsonField(lastLine(r.out), "valid"), 0) << lastLine(r.out);
+}
+
+// A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it.
+TEST(CliMapCheck, AMovedTargetStandsOut) {
+  std::vector<Landmark> moved = labLandmarks();
+  moved[6].position += Vec3<double>(25, 0, -10);  // landmark 7
+  const std::string map = writeMap("moved", moved);
+  auto r =
+      runTool(SYCLOP_CLI, "map check --sensor " + kSensor + " --map " + map + frames("table4"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const std::string summary = lastLine(r.out);
+  EXPECT_NE(summary.find("\"flagged\":[7]"), std::string::npos) << r.out;
+  EXPECT_EQ(jsonField(summary, "localized"), 21) << summary;
+  EXPECT_NE(r.out.find("stands out"), std::string::npos);
+
+  auto clean =
+      runTool(SYCLOP_CLI, "map check --sensor " + kSensor + " --map " + kLab + frames("table4"));
+  ASSERT_EQ(clean.exitCode, 0) << clean.err;
+  EXPECT_NE(lastLine(clean.out).find("\"flagged\":[]"), std::string::npos) << clean.out;
+  EXPECT_LT(jsonField(lastLine(clean.out), "rms_px"), 0.04) << clean.out;  // measured 0.018
+}
+
+// Each bad input: exit 1, one line on stderr naming what is wrong, nothing written.
+TEST(CliMapSurvey, BadInputIsOneClearLineAndNothingWritten) {
+  const std::string measured = writeMap("bad", tapeMeasured(3));
+  const std::string dir = tempDir("bad-out");
+  const std::string out = dir + "/map";
+  const std::string small = dir + "/small.pgm";
+  ASSERT_TRUE(writeImage(small, Image(320, 240)).ok());
+  const std::string black = dir + "/black.pgm";
+  ASSERT_TRUE(writeImage(black, Image(768, 576)).ok());
+  const std::string head = "map survey --sensor " + kSensor + " --map " + measured;
+  const std::string some =
+      " tests/data/frames/random/frame_01.pgm tests/data/frames/random/frame_02.pgm";
+  const struct {
+    std::string args, says;
+  } cases[] = {
+      {head + " --fixed 1,5,42 -o " + out + some, "landmark 42 is not in"},
+      {head + " --fixed 1,5 -o " + out + some, "at least three landmarks"},
+      {head + " --fixed 1,2,3 -o " + out + some, "nearly on one line"},
+      {head + " --fixed 1,5,x -o " + out + some, "'x' is not a landmark id"},
+      {head + " --fixed 1,5,9 -o " + out + " " + small, "320 x 240 px, the sensor's frames"},
+      {head + " --fixed 1,5,9 -o " + out + " " + black + " " + black, "no landmark"},
+      {head + " --fixed 1,5,9 -o " + out + " " + dir + "/missing.pgm", "missing.pgm"},
+  };
+  for (const auto& c : cases) {
+    auto r = runTool(SYCLOP_CLI, c.args);
+    EXPECT_EQ(r.exitCode, 1) << c.args;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.out, "") << c.args;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace syclop
