@@ -24,7 +24,8 @@ field() { dpkg-deb --field "$deb" "$1"; }
 [ "$(field Architecture)" = arm64 ] || die "Architecture is '$(field Architecture)'"
 depends=$(field Depends)
 depNames=$(sed 's/ *([^)]*)//g; s/, */\n/g' <<<"$depends")
-for lib in libc6 libstdc++6 libgpiod3 libsystemd0 libpng16-16 libtomlplusplus3 adduser; do
+# libcairo2: the packaged `syclop` draws the printable targets (`syclop targets`) with it.
+for lib in libc6 libstdc++6 libgpiod3 libsystemd0 libpng16-16 libtomlplusplus3 libcairo2 adduser; do
   grep -qxF "$lib" <<<"$depNames" || die "Depends lacks $lib: $depends"
 done
 
