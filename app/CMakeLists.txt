@@ -2,9 +2,12 @@
 # picks drivers.
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
+# cairo's PDF surface draws the printable targets (`syclop targets`): the host tool only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf)
 file(GLOB SYCLOP_CLI_SOURCES CONFIGURE_DEPENDS syclop/*.cpp)
 add_executable(syclop ${SYCLOP_CLI_SOURCES})
-target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11)
+target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11 PkgConfig::CAIRO)
 # CLI11 is header-only and compiles its whole parser in every file that includes it: once here.
 target_precompile_headers(syclop PRIVATE <CLI/CLI.hpp>)
 
