@@ -8,9 +8,10 @@
 #include "localize_commands.hpp"
 #include "model_commands.hpp"
 #include "render_command.hpp"
+#include "targets_command.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"SYCLOP host tools: sensor model, simulation, image base, calibration"};
+  CLI::App app{"SYCLOP host tools: sensor model, simulation, image base, calibration, targets"};
   app.require_subcommand(1);
   std::function<int()> run;
   syclop::cli::addModelCommands(app, &run);
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   syclop::cli::addLocalizeCommands(app, &run);
   syclop::cli::addExperimentCommand(app, &run);
   syclop::cli::addCalibrateCommand(app, &run);
+  syclop::cli::addTargetsCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 0;
 }
