@@ -1,4 +1,10 @@
 syclop_add_test(test_cli SOURCES test_cli_model.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_cli PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli syclop)
+# `syclop targets`: reads the PDF back (zlib for its content streams) and asks pdfinfo.
+find_package(ZLIB REQUIRED)
+syclop_add_test(test_cli_targets SOURCES test_cli_targets.cpp pdf_pages.cpp LABEL cli
+                LIBS ZLIB::ZLIB)
+target_compile_definitions(test_cli_targets PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_targets syclop)
 add_subdirectory(syclopd)
