@@ -5,6 +5,7 @@
 #include "targets_command.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -57,7 +58,9 @@ Result<std::vector<TargetSpec>> targetSpecs(const Map& map, const TargetsArgs& a
     std::snprintf(rule, sizeof rule,
                   "size from the range rule: >= %g px at %g mm, sensor %g mm above the floor",
                   kMinSquarePx, a.rule.maxRangeMm, a.rule.sensorHeightMm);
-    spec.sizeSource = std::string(rule) + " (" + a.sensor + ")";
+    // The file's name only: the line has to fit across a portrait page.
+    spec.sizeSource =
+        std::string(rule) + " (" + std::filesystem::path(a.sensor).filename().string() + ")";
     specs.push_back(spec);
   }
   return specs;
