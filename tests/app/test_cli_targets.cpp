@@ -54,9 +54,10 @@ std::string landmarksCsv(double w = 0, double h = 0) {
   out << (w > 0 ? "id,x,y,z,square_w,square_h\n" : "id,x,y,z\n");
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    size_t end = 0;
-    for (int field = 0; field < 4 && end != std::string::npos; ++field)
-      end = line.find(',', end == 0 ? 0 : end + 1);
+    // The first four fields: up to the fourth comma, if the file has more columns.
+    size_t end = line.find(',');
+    for (int comma = 1; comma < 4 && end != std::string::npos; ++comma)
+      end = line.find(',', end + 1);
     out << line.substr(0, end);
     if (w > 0) out << "," << w << "," << h;
     out << "\n";
