@@ -19,7 +19,8 @@ other. Twelve landmarks, four on each of three blocks, are the centres of 2x2 bl
 targets kept clear of motifs: an X-junction stays an X-junction under any smooth mapping, so its
 image is exactly the projection of the landmark point, and the only X-junctions in the scene are
 the twelve landmarks. Motifs and targets lie 1 mm in front of their face (a ray tracer cannot
-order coplanar surfaces); landmarks.csv gives the target centres on that front plane.
+order coplanar surfaces); landmarks.csv gives the target centres on that front plane and the
+size of the targets' squares.
 
 calib-box (SPEC §6): the calibration box in the cone frame (origin at the mirror apex, z up the
 axis). Its four inner faces carry a checkerboard whose band of rows is computed here from the
@@ -302,10 +303,12 @@ def paper_lab(out_dir):
               "paper-lab: the paper's environment (SPEC §7): 3.5 x 2 m floor, five blocks.")
     write_mtl(os.path.join(out_dir, "scene.mtl"), ALBEDO, "paper-lab materials")
     with open(os.path.join(out_dir, "landmarks.csv"), "w", newline="\n") as f:
-        f.write("id,x,y,z\n")
+        # With each target's square size, so that its printed target can be made from the map.
+        f.write("id,x,y,z,square_w,square_h\n")
         for lm in LANDMARKS:
             p = landmark_point(lm)
-            f.write("%d,%s,%s,%s\n" % (lm[0], fmt(p[0]), fmt(p[1]), fmt(p[2])))
+            f.write("%d,%s,%s,%s,%s,%s\n" % (lm[0], fmt(p[0]), fmt(p[1]), fmt(p[2]),
+                                             fmt(TARGET_SQUARE_W), fmt(TARGET_SQUARE_H)))
     return mesh, report
 
 

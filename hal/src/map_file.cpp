@@ -7,6 +7,7 @@
 #include <charconv>
 #include <fstream>
 #include <map>
+#include <span>
 #include <sstream>
 
 #include "syclop/hal/text_parse.hpp"
@@ -14,6 +15,9 @@
 namespace syclop {
 
 namespace {
+
+constexpr const char* kLandmarksHeader = "id,x,y,z";
+constexpr const char* kLandmarksSizedHeader = "id,x,y,z,square_w,square_h";
 
 Result<std::string> readText(const std::string& path, const char* what) {
   std::ifstream in(path, std::ios::binary);
@@ -185,6 +189,12 @@ Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
 
 }  // namespace
 
+std::optional<std::string> checkSquareSize(double mm) {
+  if (mm >= kMinSquareMm && mm <= kMaxSquareMm) return std::nullopt;
+  return "a target square must be " + formatNumber(kMinSquareMm) + ".." +
+         formatNumber(kMaxSquareMm) + " mm";
+}
+
 Result<Scene> loadSceneObj(const std::string& objPath) {
   auto text = readText(objPath, "scene file");
   if (!text) return text.error();
@@ -240,14 +250,18 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
   std::map<int, int> seen;  // id -> line
   std::istringstream in(text);
   int n = 0;
-  bool header = false;
+  size_t columns = 0;  // 4, or 6 with the target's square size; 0 before the header
   for (std::string line; std::getline(in, line);) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (!header) {
-      if (line != "id,x,y,z")
-        return Error{name + ":" + std::to_string(n) + ": header must be 'id,x,y,z'"};
-      header = true;
+    if (columns == 0) {
+      if (line == kLandmarksHeader)
+        columns = 4;
+      else if (line == kLandmarksSizedHeader)
+        columns = 6;
+      else
+        return Error{name + ":" + std::to_string(n) + ": header must be '" + kLandmarksHeader +
+                     "' or '" + kLandmarksSizedHeader + "'"};
       continue;
     }
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
@@ -259,17 +273,31 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
     const std::optional<long> id = parseInt(idText);
     if (comma == std::string::npos || !id || *id < 0 || *id > 1000000)
       return Error{where + "landmark id '" + idText + "' must be an integer 0..1000000"};
-    double xyz[3];
+    double values[5];
     std::string reason;
-    if (!parseNumberList(std::string_view(line).substr(comma + 1), ',', xyz, &reason))
-      return Error{where + "landmark " + idText + ": " + reason + " (expected id,x,y,z in mm)"};
+    if (!parseNumberList(std::string_view(line).substr(comma + 1), ',',
+                         std::span<double>(values, columns - 1), &reason))
+      return Error{where + "landmark " + idText + ": " + reason + " (expected " +
+                   (columns == 4 ? kLandmarksHeader : kLandmarksSizedHeader) + " in mm)"};
     if (const auto it = seen.find(int(*id)); it != seen.end())
       return Error{where + "duplicate landmark id " + idText + " (first on line " +
                    std::to_string(it->second) + ")"};
+    Landmark l{int(*id), Vec3<double>(values[0], values[1], values[2])};
+    if (columns == 6) {
+      const char* keys[2] = {"square_w", "square_h"};
+      for (int k = 0; k < 2; ++k)
+        if (const auto bad = checkSquareSize(values[3 + k]))
+          return Error{where + "landmark " + idText + ": " + keys[k] + " = " +
+                       formatNumber(values[3 + k]) + ": " + *bad};
+      l.squareWidthMm = values[3];
+      l.squareHeightMm = values[4];
+    }
     seen[int(*id)] = n;
-    out.push_back({int(*id), Vec3<double>(xyz[0], xyz[1], xyz[2])});
+    out.push_back(l);
   }
-  if (!header) return Error{name + ": empty file (expected the header 'id,x,y,z')"};
+  if (columns == 0)
+    return Error{name + ": empty file (expected the header '" + kLandmarksHeader + "' or '" +
+                 kLandmarksSizedHeader + "')"};
   if (out.empty()) return Error{name + ": no landmarks"};
   return out;
 }

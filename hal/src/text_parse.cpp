@@ -68,4 +68,10 @@ bool parseNumberList(std::string_view text, char sep, std::span<double> out, std
   return true;
 }
 
+std::string formatNumber(double v) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : std::string("?");
+}
+
 }  // namespace syclop

@@ -36,5 +36,13 @@ TEST(TextParse, Lists) {
   EXPECT_EQ(why, "expected 3 numbers, got 0");
 }
 
+// Property: a number is quoted in its shortest form, which reads back exactly.
+TEST(TextParse, FormatsNumbersShortest) {
+  EXPECT_EQ(formatNumber(130), "130");
+  EXPECT_EQ(formatNumber(-4.5), "-4.5");
+  EXPECT_EQ(formatNumber(0.1), "0.1");
+  EXPECT_EQ(parseFinite(formatNumber(1.0 / 3)), 1.0 / 3);
+}
+
 }  // namespace
 }  // namespace syclop

@@ -73,6 +73,26 @@ TEST(MapFile, LoadsAGoodMap) {
   EXPECT_EQ(m->landmarks[1].position, Vec3<double>(500.5, 0, -3));
 }
 
+// Property: with the 4-column header a landmark's target size is unknown (0); with the 6-column
+// header it is read, in mm; both bounds of the range are accepted; CRLF line ends are fine.
+TEST(MapFile, LandmarksWithAndWithoutTargetSize) {
+  const auto plain = parseLandmarks("id,x,y,z\n3,1,2,3\n", "a.csv");
+  ASSERT_TRUE(plain) << plain.error().message;
+  ASSERT_EQ(plain->size(), 1u);
+  EXPECT_EQ((*plain)[0].squareWidthMm, 0);
+  EXPECT_EQ((*plain)[0].squareHeightMm, 0);
+  const auto sized = parseLandmarks(
+      "id,x,y,z,square_w,square_h\r\n3,1,2,3,130,60\r\n4, 5, 6, 7, 5, 2000\r\n", "b.csv");
+  ASSERT_TRUE(sized) << sized.error().message;
+  ASSERT_EQ(sized->size(), 2u);
+  EXPECT_EQ((*sized)[0].position, Vec3<double>(1, 2, 3));
+  EXPECT_EQ((*sized)[0].squareWidthMm, 130);
+  EXPECT_EQ((*sized)[0].squareHeightMm, 60);
+  EXPECT_EQ((*sized)[1].id, 4);
+  EXPECT_EQ((*sized)[1].squareWidthMm, 5);
+  EXPECT_EQ((*sized)[1].squareHeightMm, 2000);
+}
+
 // Property: each broken map is refused with exactly this line.
 TEST(MapFile, RefusesBrokenMapsNamingFileAndLine) {
   struct Case {
@@ -102,7 +122,7 @@ TEST(MapFile, RefusesBrokenMapsNamingFileAndLine) {
        "scene.mtl:1: material 'white' has no Kd"},
       {"no_landmarks", kObj, kMtl, "id,x,y,z\n", "landmarks.csv: no landmarks"},
       {"bad_header", kObj, kMtl, "id;x;y;z\n1,0,0,0\n",
-       "landmarks.csv:1: header must be 'id,x,y,z'"},
+       "landmarks.csv:1: header must be 'id,x,y,z' or 'id,x,y,z,square_w,square_h'"},
       {"duplicate_id", kObj, kMtl, "id,x,y,z\n1,0,0,0\n2,1,1,1\n1,2,2,2\n",
        "landmarks.csv:4: duplicate landmark id 1 (first on line 2)"},
       {"bad_number", kObj, kMtl, "id,x,y,z\n1,0,abc,0\n",
@@ -111,6 +131,20 @@ TEST(MapFile, RefusesBrokenMapsNamingFileAndLine) {
        "landmarks.csv:2: landmark 1: 'nan' is not a finite number (expected id,x,y,z in mm)"},
       {"bad_id", kObj, kMtl, "id,x,y,z\nA,0,0,0\n",
        "landmarks.csv:2: landmark id 'A' must be an integer 0..1000000"},
+      {"sizes_without_header", kObj, kMtl, "id,x,y,z\n1,0,0,0,130,60\n",
+       "landmarks.csv:2: landmark 1: expected 3 numbers, got 5 (expected id,x,y,z in mm)"},
+      {"sizes_missing", kObj, kMtl, "id,x,y,z,square_w,square_h\n1,0,0,0\n",
+       "landmarks.csv:2: landmark 1: expected 5 numbers, got 3 (expected "
+       "id,x,y,z,square_w,square_h in mm)"},
+      {"size_not_a_number", kObj, kMtl, "id,x,y,z,square_w,square_h\n7,0,0,0,130,inf\n",
+       "landmarks.csv:2: landmark 7: 'inf' is not a finite number (expected "
+       "id,x,y,z,square_w,square_h in mm)"},
+      {"size_too_small", kObj, kMtl, "id,x,y,z,square_w,square_h\n7,0,0,0,130,60\n8,1,1,1,4.5,60\n",
+       "landmarks.csv:3: landmark 8: square_w = 4.5: a target square must be 5..2000 mm"},
+      {"size_too_large", kObj, kMtl, "id,x,y,z,square_w,square_h\n7,0,0,0,130,2500\n",
+       "landmarks.csv:2: landmark 7: square_h = 2500: a target square must be 5..2000 mm"},
+      {"size_negative", kObj, kMtl, "id,x,y,z,square_w,square_h\n7,0,0,0,-130,60\n",
+       "landmarks.csv:2: landmark 7: square_w = -130: a target square must be 5..2000 mm"},
   };
   for (const Case& c : cases) {
     const MapDir d(c.name, c.obj, c.mtl, c.landmarks);
@@ -132,6 +166,8 @@ TEST(MapFile, CommittedMapsLoad) {
     EXPECT_TRUE(x == 3499 || y == 1999 || y == 1) << "landmark " << l.id;
     EXPECT_GT(l.position.z(), 400);
     EXPECT_LT(l.position.z(), 700);
+    EXPECT_EQ(l.squareWidthMm, 130) << "landmark " << l.id;
+    EXPECT_EQ(l.squareHeightMm, 60) << "landmark " << l.id;
   }
   const auto box = loadMap(SYCLOP_SOURCE_DIR "/board/maps/calib-box");
   ASSERT_TRUE(box) << box.error().message;

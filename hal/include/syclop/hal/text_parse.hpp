@@ -16,4 +16,8 @@ std::optional<double> parseFinite(std::string_view text);
 // "'abc' is not a finite number").
 bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason);
 
+// The shortest decimal text that reads back as `v` ("130", "0.5", "1e+300"), for messages that
+// quote a number.
+std::string formatNumber(double v);
+
 }  // namespace syclop
