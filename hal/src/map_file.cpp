@@ -5,11 +5,11 @@
 #include <tiny_obj_loader.h>
 
 #include <charconv>
-#include <fstream>
 #include <map>
 #include <span>
 #include <sstream>
 
+#include "syclop/hal/text_file.hpp"
 #include "syclop/hal/text_parse.hpp"
 
 namespace syclop {
@@ -19,57 +19,9 @@ namespace {
 constexpr const char* kLandmarksHeader = "id,x,y,z";
 constexpr const char* kLandmarksSizedHeader = "id,x,y,z,square_w,square_h";
 
-Result<std::string> readText(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open " + what};
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  return text.str();
-}
-
 std::string dirOf(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
-}
-
-// The whitespace-separated tokens of a line, comments (#...) dropped.
-std::vector<std::string_view> tokens(std::string_view line) {
-  const size_t hash = line.find('#');
-  if (hash != std::string_view::npos) line = line.substr(0, hash);
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
-
-std::string joined(const std::vector<std::string_view>& t) {
-  std::string s;
-  for (size_t i = 0; i < t.size(); ++i) {
-    if (i > 0) s += ' ';
-    s += t[i];
-  }
-  return s;
-}
-
-// Calls f(lineNumber, tokens) for every non-empty line.
-template <typename F>
-std::optional<Error> forEachLine(const std::string& text, F&& f) {
-  std::istringstream in(text);
-  int n = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++n;
-    const std::vector<std::string_view> t = tokens(line);
-    if (t.empty()) continue;
-    if (std::optional<Error> e = f(n, t)) return e;
-  }
-  return std::nullopt;
 }
 
 std::optional<long> parseInt(std::string_view s) {
@@ -84,7 +36,7 @@ struct MtlInfo {
 };
 
 Result<MtlInfo> scanMtl(const std::string& path) {
-  auto text = readText(path, "material file");
+  auto text = readTextFile(path, "material file");
   if (!text) return text.error();
   MtlInfo info;
   std::map<std::string, int> defined;  // name -> line
@@ -92,33 +44,35 @@ Result<MtlInfo> scanMtl(const std::string& path) {
   int currentLine = 0;
   bool currentHasKd = true;
   const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
-  std::optional<Error> e = forEachLine(*text, [&](int line, const auto& t) -> std::optional<Error> {
-    if (t[0] == "newmtl") {
-      if (!currentHasKd) return Error{where(currentLine) + "material '" + current + "' has no Kd"};
-      if (t.size() != 2) return Error{where(line) + "expected 'newmtl NAME'"};
-      current = std::string(t[1]);
-      if (defined.count(current))
-        return Error{where(line) + "material '" + current + "' defined twice (first on line " +
-                     std::to_string(defined[current]) + ")"};
-      defined[current] = line;
-      currentLine = line, currentHasKd = false;
-    } else if (t[0] == "Kd") {
-      if (current.empty()) return Error{where(line) + "Kd before any newmtl"};
-      double kd[3];
-      bool good = t.size() == 4;
-      for (size_t k = 0; good && k < 3; ++k) {
-        const std::optional<double> v = parseFinite(t[k + 1]);
-        good = v && *v >= 0 && *v <= 1;
-        if (good) kd[k] = *v;
-      }
-      if (!good)
-        return Error{where(line) + "Kd of material '" + current +
-                     "' must be three numbers in 0..1, got '" + joined(t) + "'"};
-      info.albedo[current] = float((kd[0] + kd[1] + kd[2]) / 3);
-      currentHasKd = true;
-    }
-    return std::nullopt;
-  });
+  std::optional<Error> e =
+      forEachWordLine(*text, [&](int line, const auto& t) -> std::optional<Error> {
+        if (t[0] == "newmtl") {
+          if (!currentHasKd)
+            return Error{where(currentLine) + "material '" + current + "' has no Kd"};
+          if (t.size() != 2) return Error{where(line) + "expected 'newmtl NAME'"};
+          current = std::string(t[1]);
+          if (defined.count(current))
+            return Error{where(line) + "material '" + current + "' defined twice (first on line " +
+                         std::to_string(defined[current]) + ")"};
+          defined[current] = line;
+          currentLine = line, currentHasKd = false;
+        } else if (t[0] == "Kd") {
+          if (current.empty()) return Error{where(line) + "Kd before any newmtl"};
+          double kd[3];
+          bool good = t.size() == 4;
+          for (size_t k = 0; good && k < 3; ++k) {
+            const std::optional<double> v = parseFinite(t[k + 1]);
+            good = v && *v >= 0 && *v <= 1;
+            if (good) kd[k] = *v;
+          }
+          if (!good)
+            return Error{where(line) + "Kd of material '" + current +
+                         "' must be three numbers in 0..1, got '" + joinWords(t) + "'"};
+          info.albedo[current] = float((kd[0] + kd[1] + kd[2]) / 3);
+          currentHasKd = true;
+        }
+        return std::nullopt;
+      });
   if (e) return *e;
   if (!currentHasKd) return Error{where(currentLine) + "material '" + current + "' has no Kd"};
   if (info.albedo.empty()) return Error{path + ": no materials"};
@@ -138,49 +92,50 @@ Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
   long nv = 0, nvt = 0, nvn = 0;
   bool haveMaterial = false;
   const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
-  std::optional<Error> e = forEachLine(text, [&](int line, const auto& t) -> std::optional<Error> {
-    if (t[0] == "v") {
-      bool good = t.size() == 4 || t.size() == 5 || t.size() == 7;
-      for (size_t k = 1; good && k < t.size(); ++k) good = parseFinite(t[k]).has_value();
-      if (!good)
-        return Error{where(line) + "vertex must be three finite coordinates, got '" + joined(t) +
-                     "'"};
-      ++nv;
-    } else if (t[0] == "vt") {
-      ++nvt;
-    } else if (t[0] == "vn") {
-      ++nvn;
-    } else if (t[0] == "f") {
-      if (!haveMaterial) return Error{where(line) + "face before any 'usemtl'"};
-      if (t.size() < 4) return Error{where(line) + "face needs at least 3 vertices"};
-      for (size_t k = 1; k < t.size(); ++k) {
-        // v, v/vt, v//vn or v/vt/vn; each index 1..count so far, or negative from the end.
-        const long counts[3] = {nv, nvt, nvn};
-        std::string_view rest = t[k];
-        for (int part = 0; part < 3 && !rest.empty(); ++part) {
-          const size_t slash = rest.find('/');
-          const std::string_view field = rest.substr(0, slash);
-          rest = slash == std::string_view::npos ? std::string_view() : rest.substr(slash + 1);
-          if (field.empty() && part > 0) continue;
-          const std::optional<long> idx = parseInt(field);
-          if (!idx || *idx == 0 || *idx > counts[part] || *idx < -counts[part])
-            return Error{where(line) + "face index '" + std::string(t[k]) + "' out of range (" +
-                         std::to_string(nv) + " vertices so far)"};
+  std::optional<Error> e =
+      forEachWordLine(text, [&](int line, const auto& t) -> std::optional<Error> {
+        if (t[0] == "v") {
+          bool good = t.size() == 4 || t.size() == 5 || t.size() == 7;
+          for (size_t k = 1; good && k < t.size(); ++k) good = parseFinite(t[k]).has_value();
+          if (!good)
+            return Error{where(line) + "vertex must be three finite coordinates, got '" +
+                         joinWords(t) + "'"};
+          ++nv;
+        } else if (t[0] == "vt") {
+          ++nvt;
+        } else if (t[0] == "vn") {
+          ++nvn;
+        } else if (t[0] == "f") {
+          if (!haveMaterial) return Error{where(line) + "face before any 'usemtl'"};
+          if (t.size() < 4) return Error{where(line) + "face needs at least 3 vertices"};
+          for (size_t k = 1; k < t.size(); ++k) {
+            // v, v/vt, v//vn or v/vt/vn; each index 1..count so far, or negative from the end.
+            const long counts[3] = {nv, nvt, nvn};
+            std::string_view rest = t[k];
+            for (int part = 0; part < 3 && !rest.empty(); ++part) {
+              const size_t slash = rest.find('/');
+              const std::string_view field = rest.substr(0, slash);
+              rest = slash == std::string_view::npos ? std::string_view() : rest.substr(slash + 1);
+              if (field.empty() && part > 0) continue;
+              const std::optional<long> idx = parseInt(field);
+              if (!idx || *idx == 0 || *idx > counts[part] || *idx < -counts[part])
+                return Error{where(line) + "face index '" + std::string(t[k]) + "' out of range (" +
+                             std::to_string(nv) + " vertices so far)"};
+            }
+          }
+          ++info.faces;
+        } else if (t[0] == "usemtl") {
+          if (t.size() != 2) return Error{where(line) + "expected 'usemtl NAME'"};
+          info.usemtl.emplace_back(std::string(t[1]), line);
+          haveMaterial = true;
+        } else if (t[0] == "mtllib") {
+          if (t.size() != 2) return Error{where(line) + "expected 'mtllib FILE' (one file)"};
+          if (!info.mtllib.empty()) return Error{where(line) + "second 'mtllib'"};
+          info.mtllib = std::string(t[1]);
+          info.mtllibLine = line;
         }
-      }
-      ++info.faces;
-    } else if (t[0] == "usemtl") {
-      if (t.size() != 2) return Error{where(line) + "expected 'usemtl NAME'"};
-      info.usemtl.emplace_back(std::string(t[1]), line);
-      haveMaterial = true;
-    } else if (t[0] == "mtllib") {
-      if (t.size() != 2) return Error{where(line) + "expected 'mtllib FILE' (one file)"};
-      if (!info.mtllib.empty()) return Error{where(line) + "second 'mtllib'"};
-      info.mtllib = std::string(t[1]);
-      info.mtllibLine = line;
-    }
-    return std::nullopt;
-  });
+        return std::nullopt;
+      });
   if (e) return *e;
   if (info.mtllib.empty()) return Error{path + ": no 'mtllib' line"};
   if (info.faces == 0) return Error{path + ": no faces"};
@@ -196,7 +151,7 @@ std::optional<std::string> checkSquareSize(double mm) {
 }
 
 Result<Scene> loadSceneObj(const std::string& objPath) {
-  auto text = readText(objPath, "scene file");
+  auto text = readTextFile(objPath, "scene file");
   if (!text) return text.error();
   auto obj = scanObj(*text, objPath);
   if (!obj) return obj.error();
@@ -303,7 +258,7 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
 }
 
 Result<std::vector<Landmark>> loadLandmarks(const std::string& path) {
-  auto text = readText(path, "landmarks file");
+  auto text = readTextFile(path, "landmarks file");
   if (!text) return text.error();
   return parseLandmarks(*text, path);
 }

@@ -1,10 +1,9 @@
 // Calibration pattern file reading (toml++), with errors that name file, line and key.
 #include "syclop/hal/pattern_file.hpp"
 
-#include <fstream>
 #include <set>
-#include <sstream>
 
+#include "syclop/hal/text_file.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -161,12 +160,9 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
 }
 
 Result<CalibrationPattern> loadPatternFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open pattern file"};
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  return parsePatternFile(text.str(), path);
+  auto text = readTextFile(path, "pattern file");
+  if (!text) return text.error();
+  return parsePatternFile(*text, path);
 }
 
 }  // namespace syclop

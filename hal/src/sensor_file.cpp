@@ -2,11 +2,11 @@
 #include "syclop/hal/sensor_file.hpp"
 
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <sstream>
 
 #include "syclop/hal/atomic_file.hpp"
+#include "syclop/hal/text_file.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -103,12 +103,9 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
 }
 
 Result<SensorParams<double>> loadSensorFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open sensor file"};
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  return parseSensorFile(text.str(), path);
+  auto text = readTextFile(path, "sensor file");
+  if (!text) return text.error();
+  return parseSensorFile(*text, path);
 }
 
 std::string formatSensorFile(const SensorParams<double>& p, const std::string& comment) {

@@ -23,7 +23,9 @@ bool isBlank(char c) {
   return c == ' ' || c == '\t' || c == '\r';
 }
 
-std::vector<std::string_view> split(std::string_view text, char sep) {
+}  // namespace
+
+std::vector<std::string_view> splitFields(std::string_view text, char sep) {
   std::vector<std::string_view> fields;
   if (sep == ' ') {
     size_t i = 0;
@@ -48,10 +50,8 @@ std::vector<std::string_view> split(std::string_view text, char sep) {
   }
 }
 
-}  // namespace
-
 bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason) {
-  const std::vector<std::string_view> fields = split(text, sep);
+  const std::vector<std::string_view> fields = splitFields(text, sep);
   if (fields.size() != out.size()) {
     *reason =
         "expected " + std::to_string(out.size()) + " numbers, got " + std::to_string(fields.size());

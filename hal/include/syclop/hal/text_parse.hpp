@@ -5,11 +5,16 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace syclop {
 
 // One finite decimal number making up the whole of `text` (no blanks, no nan/inf).
 std::optional<double> parseFinite(std::string_view text);
+
+// The fields of `text` split on `sep`, each trimmed of blanks (empty fields kept); with
+// sep == ' ' the words between runs of blanks, tabs and CRs (no empty ones).
+std::vector<std::string_view> splitFields(std::string_view text, char sep);
 
 // Splits `text` on `sep` (on runs of blanks and tabs when sep == ' ') into exactly out.size()
 // finite numbers. On failure returns false and sets `reason` (e.g. "expected 3 numbers, got 2",
