@@ -31,11 +31,11 @@ struct BaseArgs {
 int runBaseBuild(const BaseArgs& a) {
   auto sensor = loadSensorFile(a.sensor);
   if (!sensor) return fail(sensor.error());
-  auto landmarks = loadLandmarks(a.map + "/landmarks.csv");
+  auto landmarks = loadMapLandmarks(a.map);
   if (!landmarks) return fail(landmarks.error());
   if (landmarks->size() > size_t(kEntryPoints))
-    return fail(Error{a.map + "/landmarks.csv: " + std::to_string(landmarks->size()) +
-                      " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"});
+    return fail(Error{a.map + ": " + std::to_string(landmarks->size()) + " landmarks, at most " +
+                      std::to_string(kEntryPoints) + " are supported"});
   if (!(a.grid >= 10 && a.grid <= 10000))
     return fail(Error{"--grid " + std::to_string(a.grid) + ": must be 10..10000 mm"});
   const double nOrient = 360.0 / a.orientStep;
@@ -110,7 +110,7 @@ void addLocalizeCommands(CLI::App& app, std::function<int()>* run) {
   CLI::App* build = base->add_subcommand(
       "build", "Build the image base for a sensor and a map (exact model), to flash to the robot");
   build->add_option("--sensor", b->sensor, "Sensor file (TOML)")->required();
-  build->add_option("--map", b->map, "Map folder (its landmarks.csv is used)")->required();
+  build->add_option("--map", b->map, "Map folder (its landmarks are used)")->required();
   build->add_option("-o,--output", b->output, "Base file to write")->required();
   build->add_option("--grid", b->grid, "Window size of the position grid, mm")
       ->capture_default_str();
@@ -127,7 +127,7 @@ void addLocalizeCommands(CLI::App& app, std::function<int()>* run) {
   CLI::App* locate =
       app.add_subcommand("locate", "Localize frames: one JSON line per frame (mm, degrees)");
   locate->add_option("--sensor", l->sensor, "Sensor file (TOML)")->required();
-  locate->add_option("--map", l->map, "Map folder (landmarks.csv)")->required();
+  locate->add_option("--map", l->map, "Map folder (its landmarks)")->required();
   locate->add_option("--base", l->base, "Image base file (syclop base build)")->required();
   locate->add_option("frames", l->frames, "Frames (PGM or PNG)")->required();
   locate->add_flag("--track", l->track,

@@ -46,7 +46,9 @@ void addRenderCommand(CLI::App& app, std::function<int()>* run) {
   CLI::App* cmd = app.add_subcommand(
       "render", "Render a synthetic frame of a map (exact reflection, SPEC §4) to PGM or PNG");
   cmd->add_option("--sensor", a->sensor, "Sensor file (TOML)")->required();
-  cmd->add_option("--map", a->map, "Map folder (scene.obj, scene.mtl, landmarks.csv)")->required();
+  cmd->add_option("--map", a->map,
+                  "Map folder (floorplan.txt, or scene.obj, scene.mtl, landmarks.csv)")
+      ->required();
   cmd->add_option("--pose", a->pose, "Sensor pose X,Y,Z,RX,RY,RZ (mm, degrees; cone in world)")
       ->required();
   cmd->add_option("-o,--output", a->output, "Output image, .pgm (P5) or .png")->required();

@@ -25,11 +25,11 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
                                                        const std::string& mapDir,
                                                        const std::string& basePath,
                                                        const LocalizerConfig& config) {
-  auto landmarks = loadLandmarks(mapDir + "/landmarks.csv");
+  auto landmarks = loadMapLandmarks(mapDir);
   if (!landmarks) return landmarks.error();
   if (landmarks->size() > size_t(kEntryPoints))
-    return Error{mapDir + "/landmarks.csv: " + std::to_string(landmarks->size()) +
-                 " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"};
+    return Error{mapDir + ": " + std::to_string(landmarks->size()) + " landmarks, at most " +
+                 std::to_string(kEntryPoints) + " are supported"};
   auto s = std::make_unique<LoadedLocalizer>();
   s->sensor = sensor;
   s->landmarks = std::move(*landmarks);

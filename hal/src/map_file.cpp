@@ -4,11 +4,12 @@
 
 #include <tiny_obj_loader.h>
 
-#include <charconv>
+#include <filesystem>
 #include <map>
 #include <span>
 #include <sstream>
 
+#include "syclop/hal/floorplan_file.hpp"
 #include "syclop/hal/text_file.hpp"
 #include "syclop/hal/text_parse.hpp"
 
@@ -22,13 +23,6 @@ constexpr const char* kLandmarksSizedHeader = "id,x,y,z,square_w,square_h";
 std::string dirOf(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
-}
-
-std::optional<long> parseInt(std::string_view s) {
-  long v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
-  return v;
 }
 
 struct MtlInfo {
@@ -117,7 +111,7 @@ Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
               const std::string_view field = rest.substr(0, slash);
               rest = slash == std::string_view::npos ? std::string_view() : rest.substr(slash + 1);
               if (field.empty() && part > 0) continue;
-              const std::optional<long> idx = parseInt(field);
+              const std::optional<long> idx = parseInteger(field);
               if (!idx || *idx == 0 || *idx > counts[part] || *idx < -counts[part])
                 return Error{where(line) + "face index '" + std::string(t[k]) + "' out of range (" +
                              std::to_string(nv) + " vertices so far)"};
@@ -225,9 +219,10 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
     std::string idText = line.substr(0, comma);
     while (!idText.empty() && (idText.back() == ' ' || idText.back() == '\t')) idText.pop_back();
     while (!idText.empty() && (idText.front() == ' ' || idText.front() == '\t')) idText.erase(0, 1);
-    const std::optional<long> id = parseInt(idText);
-    if (comma == std::string::npos || !id || *id < 0 || *id > 1000000)
-      return Error{where + "landmark id '" + idText + "' must be an integer 0..1000000"};
+    const std::optional<long> id = parseInteger(idText);
+    if (comma == std::string::npos || !id || *id < 0 || *id > kMaxLandmarkId)
+      return Error{where + "landmark id '" + idText + "' must be an integer 0.." +
+                   std::to_string(kMaxLandmarkId)};
     double values[5];
     std::string reason;
     if (!parseNumberList(std::string_view(line).substr(comma + 1), ',',
@@ -263,13 +258,51 @@ Result<std::vector<Landmark>> loadLandmarks(const std::string& path) {
   return parseLandmarks(*text, path);
 }
 
+namespace {
+
+std::string withSlash(const std::string& dir) {
+  return dir.empty() || dir.back() == '/' ? dir : dir + "/";
+}
+
+bool exists(const std::string& path) {
+  std::error_code ignored;
+  return std::filesystem::exists(path, ignored);
+}
+
+// The floor plan's path when the folder is a floor-plan map, "" when it is an OBJ map; an
+// error when it holds both kinds.
+Result<std::string> floorPlanOf(const std::string& base) {
+  const std::string plan = base + kFloorPlanFile;
+  if (!exists(plan)) return std::string();
+  for (const char* other : {"scene.obj", "landmarks.csv"})
+    if (exists(base + other))
+      return Error{plan + ": the folder also has " + other +
+                   "; a map is either a floor plan or scene.obj + landmarks.csv"};
+  return plan;
+}
+
+}  // namespace
+
 Result<Map> loadMap(const std::string& dir) {
-  const std::string base = dir.empty() || dir.back() == '/' ? dir : dir + "/";
+  const std::string base = withSlash(dir);
+  auto plan = floorPlanOf(base);
+  if (!plan) return plan.error();
+  if (!plan->empty()) return loadFloorPlan(*plan);
   auto scene = loadSceneObj(base + "scene.obj");
   if (!scene) return scene.error();
   auto landmarks = loadLandmarks(base + "landmarks.csv");
   if (!landmarks) return landmarks.error();
   return Map{std::move(*scene), std::move(*landmarks)};
+}
+
+Result<std::vector<Landmark>> loadMapLandmarks(const std::string& dir) {
+  const std::string base = withSlash(dir);
+  auto plan = floorPlanOf(base);
+  if (!plan) return plan.error();
+  if (plan->empty()) return loadLandmarks(base + "landmarks.csv");
+  auto map = loadFloorPlan(*plan);
+  if (!map) return map.error();
+  return std::move(map->landmarks);
 }
 
 }  // namespace syclop

@@ -17,6 +17,13 @@ std::optional<double> parseFinite(std::string_view text) {
   return v;
 }
 
+std::optional<long> parseInteger(std::string_view text) {
+  long v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
 namespace {
 
 bool isBlank(char c) {
@@ -70,6 +77,8 @@ bool parseNumberList(std::string_view text, char sep, std::span<double> out, std
 
 std::string formatNumber(double v) {
   char buf[32];
+  // Whole numbers in plain digits (to_chars' shortest form of 100000 is 1e+05).
+  if (std::abs(v) < 1e15 && v == std::trunc(v)) return std::to_string(static_cast<long long>(v));
   const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
   return ec == std::errc() ? std::string(buf, end) : std::string("?");
 }

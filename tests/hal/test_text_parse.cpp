@@ -39,6 +39,9 @@ TEST(TextParse, Lists) {
 // Property: a number is quoted in its shortest form, which reads back exactly.
 TEST(TextParse, FormatsNumbersShortest) {
   EXPECT_EQ(formatNumber(130), "130");
+  EXPECT_EQ(formatNumber(100000), "100000");
+  EXPECT_EQ(formatNumber(-0.0), "0");
+  EXPECT_EQ(formatNumber(1e300), "1e+300");
   EXPECT_EQ(formatNumber(-4.5), "-4.5");
   EXPECT_EQ(formatNumber(0.1), "0.1");
   EXPECT_EQ(parseFinite(formatNumber(1.0 / 3)), 1.0 / 3);

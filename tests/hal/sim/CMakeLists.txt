@@ -3,6 +3,8 @@ find_package(tomlplusplus REQUIRED)
 syclop_add_test(test_hal_sim SOURCES test_map_file.cpp test_image_io.cpp LIBS syclop::hal)
 syclop_add_test(test_sim_maps SOURCES sim_fixtures.cpp test_paper_lab.cpp test_calib_box.cpp
   LIBS syclop::hal tomlplusplus::tomlplusplus)
+# Floor-plan maps: the format's checks, the scene it builds, its targets rendered, tape-room.
+syclop_add_test(test_floorplan SOURCES sim_fixtures.cpp test_floorplan_file.cpp LIBS syclop::hal)
 # Re-renders all 41 committed frames (about 15 s of one core in Release): not in the ASan run.
 syclop_add_test(test_sim_frames SOURCES sim_fixtures.cpp test_recorded_frames.cpp LABEL frames
   LIBS syclop::hal)

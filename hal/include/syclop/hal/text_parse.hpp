@@ -16,13 +16,16 @@ std::optional<double> parseFinite(std::string_view text);
 // sep == ' ' the words between runs of blanks, tabs and CRs (no empty ones).
 std::vector<std::string_view> splitFields(std::string_view text, char sep);
 
+// One decimal integer making up the whole of `text` (an optional '-', no blanks).
+std::optional<long> parseInteger(std::string_view text);
+
 // Splits `text` on `sep` (on runs of blanks and tabs when sep == ' ') into exactly out.size()
 // finite numbers. On failure returns false and sets `reason` (e.g. "expected 3 numbers, got 2",
 // "'abc' is not a finite number").
 bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason);
 
-// The shortest decimal text that reads back as `v` ("130", "0.5", "1e+300"), for messages that
-// quote a number.
+// The shortest decimal text that reads back as `v`, whole numbers below 1e15 in plain digits
+// ("130", "100000", "0.5", "1e+300"), for messages that quote a number.
 std::string formatNumber(double v);
 
 }  // namespace syclop
