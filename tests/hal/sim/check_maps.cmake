@@ -1,4 +1,5 @@
-# Fails when the committed board/maps/*/ differ from what board/maps/generate.py makes now.
+# Fails when the generated maps, board/maps/{paper-lab,calib-box}/, differ from what
+# board/maps/generate.py makes now (board/maps/tape-room/ is written by hand).
 set(out ${BINARY_DIR}/generated-maps)
 file(REMOVE_RECURSE ${out})
 execute_process(COMMAND ${PYTHON} -B ${SOURCE_DIR}/board/maps/generate.py ${out}

@@ -207,5 +207,43 @@ TEST(FloorPlan, LandmarkTargetsRenderAtTheirExactProjection) {
   std::printf("floor-plan targets vs exact projection: worst %.4f px\n", worst);
 }
 
+// Property: the committed tape-room (board/maps/tape-room/floorplan.txt) loads as 16 landmarks
+// on four walls, and from points of its central floor, at the sensor's height and a few
+// headings, at least 10 of them are seen (exact model), 80..245 px from the image centre and at
+// least 25 px from each other, so that none is confused with another.
+TEST(FloorPlan, TapeRoomLandmarksAreSeenFromTheCentralFloor) {
+  const Map& map = test::committedMap("tape-room");
+  ASSERT_EQ(map.landmarks.size(), 16u);
+  const SensorModel<double> model(test::paperSensorFile());
+  const double u0 = model.params().u0;
+  const double v0 = model.params().v0;
+  int fewest = 16;
+  double sepMin = 1e9;
+  for (const auto& [x, y] : {std::pair{2000.0, 1500.0},
+                             {1200.0, 1000.0},
+                             {2800.0, 1000.0},
+                             {1200.0, 2000.0},
+                             {2800.0, 2000.0}})
+    for (const double rz : {0.0, 1.3, -2.4}) {
+      const PoseTransform<double> pose(
+          Pose<double>{Vec3<double>(x, y, 511.5), Vec3<double>(0, 0, rz)});
+      std::vector<Vec2<double>> seen;
+      for (const Landmark& l : map.landmarks) {
+        Vec2<double> p;
+        if (projectExact(model, pose, l.position, &p) != Visibility::kSeen) continue;
+        const double r = std::hypot(p.x() - u0, p.y() - v0);
+        EXPECT_GE(r, 80) << "landmark " << l.id << " from " << x << ", " << y;
+        EXPECT_LE(r, 245) << "landmark " << l.id << " from " << x << ", " << y;
+        for (const Vec2<double>& q : seen) sepMin = std::min(sepMin, (q - p).norm());
+        seen.push_back(p);
+      }
+      EXPECT_GE(seen.size(), 10u) << "from " << x << ", " << y << " heading " << rz;
+      fewest = std::min(fewest, int(seen.size()));
+    }
+  std::printf("tape-room: at least %d of 16 landmarks seen, at least %.1f px apart\n", fewest,
+              sepMin);
+  EXPECT_GE(sepMin, 25);
+}
+
 }  // namespace
 }  // namespace syclop
