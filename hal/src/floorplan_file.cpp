@@ -250,7 +250,8 @@ void addTarget(SceneBuilder& s, std::uint32_t black, std::uint32_t white, const 
     }
 }
 
-Result<Map> buildMap(const FloorPlan& plan, const std::string& name) {
+// Every landmark's face and place on it, in file order; two targets on one face must not overlap.
+Result<std::vector<Placement>> placeLandmarks(const FloorPlan& plan, const std::string& name) {
   std::vector<Placement> placements;
   for (size_t i = 0; i < plan.landmarks.size(); ++i) {
     auto p = place(plan.landmarks[i], plan.walls, name);
@@ -269,10 +270,14 @@ Result<Map> buildMap(const FloorPlan& plan, const std::string& name) {
     }
     placements.push_back(*p);
   }
+  return placements;
+}
 
+// The wall boxes, the targets, and the floor and enclosure around them.
+Scene buildScene(const FloorPlan& plan, const std::vector<Placement>& placements) {
   SceneBuilder s;
   const std::uint32_t floor = s.material("floor", kFloorPlanFloorAlbedo);
-  const std::uint32_t wallMaterial = s.material("wall", kFloorPlanWallAlbedo);
+  const std::uint32_t wall = s.material("wall", kFloorPlanWallAlbedo);
   const std::uint32_t black = s.material("target_black", kFloorPlanBlackAlbedo);
   const std::uint32_t white = s.material("target_white", kFloorPlanWhiteAlbedo);
   const std::uint32_t enclosure = s.material("enclosure", kFloorPlanEnclosureAlbedo);
@@ -285,29 +290,27 @@ Result<Map> buildMap(const FloorPlan& plan, const std::string& name) {
     const std::array<Vec2<double>, 4> footprint = {
         front.origin, back.origin + back.width * back.along, back.origin,
         front.origin + front.width * front.along};
-    s.prism(wallMaterial, footprint, 0, w.height);
-    for (const Vec2<double>& c : footprint) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+    s.prism(wall, footprint, 0, w.height);
+    for (const Vec2<double>& c : footprint) {
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
     top = std::max(top, w.height);
   }
-  std::vector<Landmark> landmarks;
   for (size_t i = 0; i < placements.size(); ++i) {
-    Landmark l = plan.landmarks[i].landmark;
+    const Landmark& l = plan.landmarks[i].landmark;
     addTarget(s, black, white, placements[i], l.squareWidthMm, l.squareHeightMm);
-    l.position =
-        onFace(placements[i].face, placements[i].u, placements[i].z, kFloorPlanTargetFrontMm);
-    landmarks.push_back(l);
   }
 
-  // The enclosure: 1 m outside the walls, 1 m above the highest, a closed box.
-  constexpr double kMargin = 1000;
-  lo -= Vec2<double>::Constant(kMargin);
-  hi += Vec2<double>::Constant(kMargin);
+  const double margin = kFloorPlanEnclosureMarginMm;
+  lo -= Vec2<double>::Constant(margin);
+  hi += Vec2<double>::Constant(margin);
   const std::array<Vec2<double>, 4> outline = {lo, Vec2<double>(hi.x(), lo.y()), hi,
                                                Vec2<double>(lo.x(), hi.y())};
   s.quad(floor, Vec3<double>(lo.x(), lo.y(), 0), Vec3<double>(hi.x(), lo.y(), 0),
          Vec3<double>(hi.x(), hi.y(), 0), Vec3<double>(lo.x(), hi.y(), 0));
-  s.prism(enclosure, outline, 0, top + kMargin);
-  return Map{s.take(), std::move(landmarks)};
+  s.prism(enclosure, outline, 0, top + margin);
+  return s.take();
 }
 
 }  // namespace
@@ -315,7 +318,16 @@ Result<Map> buildMap(const FloorPlan& plan, const std::string& name) {
 Result<Map> parseFloorPlan(const std::string& text, const std::string& name) {
   auto plan = parsePlanLines(text, name);
   if (!plan) return plan.error();
-  return buildMap(*plan, name);
+  auto placements = placeLandmarks(*plan, name);
+  if (!placements) return placements.error();
+  Map map{buildScene(*plan, *placements), {}};
+  for (size_t i = 0; i < placements->size(); ++i) {
+    const Placement& p = (*placements)[i];
+    Landmark l = plan->landmarks[i].landmark;
+    l.position = onFace(p.face, p.u, p.z, kFloorPlanTargetFrontMm);
+    map.landmarks.push_back(l);
+  }
+  return map;
 }
 
 Result<Map> loadFloorPlan(const std::string& path) {

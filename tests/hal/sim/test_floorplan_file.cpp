@@ -41,7 +41,10 @@ TEST(FloorPlan, SmallRoomScene) {
   EXPECT_EQ(m->scene.triangles.size(), 2u + 5u * 10u + 3u * 8u + 10u);
   Vec3<double> lo = m->scene.vertices[0];
   Vec3<double> hi = lo;
-  for (const Vec3<double>& v : m->scene.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  for (const Vec3<double>& v : m->scene.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
   EXPECT_EQ(lo, Vec3<double>(-1100, -1100, 0));
   EXPECT_EQ(hi, Vec3<double>(4100, 3150, 3000));  // the north wall is 150 mm thick
   std::vector<std::string> names;

@@ -24,19 +24,23 @@
 
 namespace syclop {
 
-inline constexpr double kFloorPlanMaxCoordinateMm = 100000;  // |x|, |y|, |z|, height
+// The ranges and defaults of the format (mm).
+inline constexpr double kFloorPlanMaxCoordinateMm = 100000;  // |x|, |y|, |z|, wall height
 inline constexpr double kFloorPlanMinWallLengthMm = 10;
 inline constexpr double kFloorPlanMaxThicknessMm = 10000;
 inline constexpr double kFloorPlanDefaultThicknessMm = 100;
 inline constexpr double kFloorPlanDefaultSquareWidthMm = 130;
 inline constexpr double kFloorPlanDefaultSquareHeightMm = 60;
-inline constexpr double kFloorPlanOnWallToleranceMm =
-    20;                                               // landmark to wall face, along its normal
-inline constexpr double kFloorPlanTargetFrontMm = 1;  // target in front of its face
+// The most a measured landmark may be off its wall face, along the face's normal.
+inline constexpr double kFloorPlanOnWallToleranceMm = 20;
+// What the scene is built with: targets in front of their faces, the enclosure beyond the
+// walls' extent and above the highest wall.
+inline constexpr double kFloorPlanTargetFrontMm = 1;
+inline constexpr double kFloorPlanEnclosureMarginMm = 1000;
 
 // The scene's materials (grey albedo): the floor, the walls, the targets' squares, and the
-// enclosure, a closed box 1 m outside everything (walls and a ceiling) so that no ray leaves
-// the scene.
+// enclosure, a closed box (walls and a ceiling) kFloorPlanEnclosureMarginMm outside the walls'
+// extent and above the highest, so that no ray leaves the scene.
 inline constexpr float kFloorPlanFloorAlbedo = 0.35f;
 inline constexpr float kFloorPlanWallAlbedo = 0.8f;
 inline constexpr float kFloorPlanBlackAlbedo = 0.06f;
