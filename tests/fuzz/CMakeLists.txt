@@ -5,10 +5,15 @@
 # inputs as an ordinary test, so the targets are exercised in every test run.
 option(SYCLOP_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
-set(SYCLOP_FUZZ_TARGETS candump can_decode)
+set(SYCLOP_FUZZ_TARGETS candump can_decode floorplan)
 # The code under test is compiled into each libFuzzer binary so it carries coverage counters.
-set(SYCLOP_FUZZ_HAL_SOURCES ${PROJECT_SOURCE_DIR}/hal/src/can_protocol.cpp
+set(SYCLOP_FUZZ_CAN_SOURCES ${PROJECT_SOURCE_DIR}/hal/src/can_protocol.cpp
                             ${PROJECT_SOURCE_DIR}/hal/src/candump_log.cpp)
+set(SYCLOP_FUZZ_SOURCES_candump ${SYCLOP_FUZZ_CAN_SOURCES})
+set(SYCLOP_FUZZ_SOURCES_can_decode ${SYCLOP_FUZZ_CAN_SOURCES})
+set(SYCLOP_FUZZ_SOURCES_floorplan ${PROJECT_SOURCE_DIR}/hal/src/floorplan_file.cpp
+                                  ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
+                                  ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
 
 foreach(target ${SYCLOP_FUZZ_TARGETS})
   add_executable(fuzz_replay_${target} fuzz_${target}.cpp replay_main.cpp)
@@ -21,8 +26,10 @@ foreach(target ${SYCLOP_FUZZ_TARGETS})
     if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
       message(FATAL_ERROR "SYCLOP_BUILD_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++)")
     endif()
-    add_executable(fuzz_${target} fuzz_${target}.cpp ${SYCLOP_FUZZ_HAL_SOURCES})
+    add_executable(fuzz_${target} fuzz_${target}.cpp ${SYCLOP_FUZZ_SOURCES_${target}})
+    # algo for its headers (the map and scene types, Eigen); its code carries no counters.
     target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/hal/include)
+    target_link_libraries(fuzz_${target} PRIVATE syclop::algo)
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
   endif()
