@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include "sim_fixtures.hpp"
 #include "syclop/algo/renderer.hpp"
@@ -60,6 +61,28 @@ TEST(FloorPlan, SmallRoomScene) {
   EXPECT_EQ(m->landmarks[2].position, Vec3<double>(500, 1, 500));
   EXPECT_EQ(m->landmarks[2].squareWidthMm, 150);
   EXPECT_EQ(m->landmarks[2].squareHeightMm, 70);
+}
+
+// Property: the enclosure closes the scene: from points inside the room, in its door and far
+// outside the walls (but inside the enclosure), rays in 2000 directions spread over the whole
+// sphere all hit a triangle, so no sample of a render is black for want of a surface.
+TEST(FloorPlan, NoRayLeavesTheScene) {
+  const auto m = parseFloorPlan(kRoom, "plan.txt");
+  ASSERT_TRUE(m) << m.error().message;
+  const Bvh bvh(m->scene);
+  constexpr int kDirections = 2000;
+  const double golden = std::numbers::pi * (3 - std::sqrt(5.0));  // Fibonacci sphere
+  for (const Vec3<float>& o : {Vec3<float>(1500, 1000, 511.5f), Vec3<float>(1400, 0, 800),
+                               Vec3<float>(-900, 3000, 2900), Vec3<float>(3900, -1000, 10)})
+    for (int k = 0; k < kDirections; ++k) {
+      const double z = 1 - (2 * k + 1) / double(kDirections);
+      const double r = std::sqrt(1 - z * z);
+      const Vec3<float> d(float(r * std::cos(golden * k)), float(r * std::sin(golden * k)),
+                          float(z));
+      RayHit hit;
+      ASSERT_TRUE(bvh.intersect(o, d, 0.01f, 1e7f, &hit))
+          << "from " << o.transpose() << " towards " << d.transpose();
+    }
 }
 
 // Property: a landmark on the back face of a wall (here a free-standing partition) gets that
