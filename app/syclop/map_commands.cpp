@@ -21,11 +21,11 @@
 #include "syclop/algo/exact_model.hpp"
 #include "syclop/algo/survey.hpp"
 #include "syclop/hal/atomic_file.hpp"
-#include "syclop/hal/file_read.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/localizer_loader.hpp"
 #include "syclop/hal/map_file.hpp"
 #include "syclop/hal/sensor_file.hpp"
+#include "syclop/hal/text_file.hpp"
 
 namespace syclop::cli {
 
@@ -73,7 +73,7 @@ Result<std::vector<bool>> parseFixed(const std::string& text,
     const auto it = std::find_if(landmarks.begin(), landmarks.end(),
                                  [id](const Landmark& l) { return l.id == id; });
     if (it == landmarks.end())
-      return Error{"--fixed: landmark " + item + " is not in " + mapDir + "/landmarks.csv"};
+      return Error{"--fixed: landmark " + item + " is not in the map " + mapDir};
     const size_t index = size_t(it - landmarks.begin());
     if (fixed[index]) return Error{"--fixed: landmark " + item + " is named twice"};
     fixed[index] = true;
@@ -199,12 +199,11 @@ Status makeDirectory(const std::string& dir) {
 
 // The map's scene files, copied into the new map folder so that it is complete.
 Status copySceneFiles(const std::string& from, const std::string& to) {
-  constexpr std::size_t kMaxSceneBytes = std::size_t(256) << 20;
   for (const char* name : {"scene.obj", "scene.mtl", "floorplan.txt"}) {
     const std::string source = from + "/" + name;
     struct stat st {};
     if (stat(source.c_str(), &st) != 0) continue;
-    auto bytes = readWholeFile(source, "scene file", kMaxSceneBytes);
+    auto bytes = readTextFile(source, "scene file");
     if (!bytes) return bytes.error();
     const Status written = writeFileAtomically(to + "/" + name, *bytes);
     if (!written) return written;

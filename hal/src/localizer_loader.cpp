@@ -13,11 +13,11 @@
 namespace syclop {
 
 Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir) {
-  auto landmarks = loadLandmarks(mapDir + "/landmarks.csv");
+  auto landmarks = loadMapLandmarks(mapDir);
   if (!landmarks) return landmarks.error();
   if (landmarks->size() > size_t(kEntryPoints))
-    return Error{mapDir + "/landmarks.csv: " + std::to_string(landmarks->size()) +
-                 " landmarks, at most " + std::to_string(kEntryPoints) + " are supported"};
+    return Error{mapDir + ": " + std::to_string(landmarks->size()) + " landmarks, at most " +
+                 std::to_string(kEntryPoints) + " are supported"};
   return landmarks;
 }
 

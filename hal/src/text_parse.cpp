@@ -17,13 +17,22 @@ std::optional<double> parseFinite(std::string_view text) {
   return v;
 }
 
+std::optional<long> parseInteger(std::string_view text) {
+  long v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
 namespace {
 
 bool isBlank(char c) {
   return c == ' ' || c == '\t' || c == '\r';
 }
 
-std::vector<std::string_view> split(std::string_view text, char sep) {
+}  // namespace
+
+std::vector<std::string_view> splitFields(std::string_view text, char sep) {
   std::vector<std::string_view> fields;
   if (sep == ' ') {
     size_t i = 0;
@@ -48,10 +57,8 @@ std::vector<std::string_view> split(std::string_view text, char sep) {
   }
 }
 
-}  // namespace
-
 bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason) {
-  const std::vector<std::string_view> fields = split(text, sep);
+  const std::vector<std::string_view> fields = splitFields(text, sep);
   if (fields.size() != out.size()) {
     *reason =
         "expected " + std::to_string(out.size()) + " numbers, got " + std::to_string(fields.size());
@@ -66,6 +73,14 @@ bool parseNumberList(std::string_view text, char sep, std::span<double> out, std
     out[i] = *v;
   }
   return true;
+}
+
+std::string formatNumber(double v) {
+  char buf[32];
+  // Whole numbers in plain digits (to_chars' shortest form of 100000 is 1e+05).
+  if (std::abs(v) < 1e15 && v == std::trunc(v)) return std::to_string(static_cast<long long>(v));
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : std::string("?");
 }
 
 }  // namespace syclop

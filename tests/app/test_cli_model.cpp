@@ -97,7 +97,7 @@ TEST(CliProject, BadInputIsRefused) {
        "syclop: --pose '1,2,3,4,5,x': 'x' is not a finite number (expected X,Y,Z,RX,RY,RZ in mm "
        "and degrees)\n"},
       {"project --sensor /nonexistent.toml " + kPose, "1 2 3\n",
-       "syclop: /nonexistent.toml: cannot open sensor file\n"},
+       "syclop: /nonexistent.toml: cannot open sensor file (No such file or directory)\n"},
       {"project --sensor tests/data/sensors/broken.toml " + kPose, "1 2 3\n",
        "syclop: tests/data/sensors/broken.toml:3: TOML syntax error: Error while parsing key-value "
        "pair: expected value, saw '\\n'\n"},

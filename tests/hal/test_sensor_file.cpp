@@ -103,7 +103,8 @@ TEST(SensorFile, BadFilesAreRefusedWithAClearError) {
 TEST(SensorFile, MissingFile) {
   const auto r = loadSensorFile("/nonexistent/s.toml");
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().message, "/nonexistent/s.toml: cannot open sensor file");
+  EXPECT_EQ(r.error().message,
+            "/nonexistent/s.toml: cannot open sensor file (No such file or directory)");
 }
 
 // Property: writing over an existing file replaces it whole, and a failed write (directory not

@@ -79,7 +79,8 @@ TEST(CliRender, RefusesBadInputWithOneLine) {
   const std::string base = "render --sensor " + kSensor + " --pose " + kPose + " -o " + out;
   CliResult r = run(base + " --map /nonexistent");
   EXPECT_EQ(r.exit, 1);
-  EXPECT_EQ(r.err, "syclop: /nonexistent/scene.obj: cannot open scene file\n");
+  EXPECT_EQ(r.err,
+            "syclop: /nonexistent/scene.obj: cannot open scene file (No such file or directory)\n");
   r = run(base + " --map " + kMap + " --supersample 0");
   EXPECT_EQ(r.exit, 1);
   EXPECT_EQ(r.err, "syclop: --supersample: must be 1..16\n");

@@ -1,5 +1,5 @@
-// Reading a whole, regular, bounded file.
-#include "syclop/hal/file_read.hpp"
+// Whole-file reads and word lines for the start-up text formats.
+#include "syclop/hal/text_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -10,7 +10,8 @@
 
 namespace syclop {
 
-Result<std::string> readWholeFile(const std::string& path, const char* what, std::size_t maxBytes) {
+Result<std::string> readTextFile(const std::string& path, const char* what, std::size_t maxBytes) {
+  // Non-blocking, so that a FIFO named by mistake is refused below rather than waited on.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return Error{path + ": cannot open " + what + " (" + std::strerror(errno) + ")"};
   struct stat st {};
@@ -19,7 +20,7 @@ Result<std::string> readWholeFile(const std::string& path, const char* what, std
   if (::fstat(fd, &st) != 0) {
     failure = std::string("cannot stat it (") + std::strerror(errno) + ")";
   } else if (!S_ISREG(st.st_mode)) {
-    failure = std::string("not a regular file (the ") + what + " must be one)";
+    failure = std::string("not a regular file (a ") + what + " must be one)";
   } else if (std::size_t(st.st_size) > maxBytes) {
     failure = std::to_string(st.st_size) + " bytes, more than the " + std::to_string(maxBytes) +
               " a " + what + " may have";
@@ -30,7 +31,7 @@ Result<std::string> readWholeFile(const std::string& path, const char* what, std
       const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) {
-        failure = n == 0 ? "shorter than its size (changed while read)"
+        failure = n == 0 ? "read error (shorter than its size: changed while read)"
                          : std::string("read error (") + std::strerror(errno) + ")";
         break;
       }
@@ -40,6 +41,15 @@ Result<std::string> readWholeFile(const std::string& path, const char* what, std
   ::close(fd);
   if (!failure.empty()) return Error{path + ": " + failure};
   return bytes;
+}
+
+std::string joinWords(const std::vector<std::string_view>& words) {
+  std::string s;
+  for (size_t i = 0; i < words.size(); ++i) {
+    if (i > 0) s += ' ';
+    s += words[i];
+  }
+  return s;
 }
 
 }  // namespace syclop
