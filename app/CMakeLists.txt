@@ -5,7 +5,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 # cairo's PDF surface draws the printable targets (`syclop targets`): the host tool only.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf cairo-svg cairo-png)
 file(GLOB SYCLOP_CLI_SOURCES CONFIGURE_DEPENDS syclop/*.cpp)
 add_executable(syclop ${SYCLOP_CLI_SOURCES})
 target_link_libraries(syclop PRIVATE syclop::drivers CLI11::CLI11 nlohmann_json::nlohmann_json

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "plot.hpp"
 #include "syclop/algo/exact_model.hpp"
 #include "syclop/algo/survey.hpp"
 #include "syclop/hal/atomic_file.hpp"
@@ -186,6 +187,86 @@ std::string surveyReport(const SurveyArgs& a, const std::vector<Landmark>& landm
   return out;
 }
 
+// Every observation of the last association: where it was seen, its residual at the solution,
+// whether it counted, and how far the landmark was from the frame's sensor.
+std::string residualsCsv(const SurveyArgs& a, const std::vector<Landmark>& landmarks,
+                         const SurveyResult& r) {
+  std::string out = "frame,landmark,u,v,du,dv,inlier,distance_mm\n";
+  char buf[256];
+  for (size_t k = 0; k < r.observations.size(); ++k) {
+    const SurveyObservation& o = r.observations[k];
+    const Vec3<double> position = r.landmarks[size_t(o.landmark)].position;
+    const double distance = (position - r.poses[size_t(o.frame)].t).head<2>().norm();
+    std::snprintf(buf, sizeof buf, "%s,%d,%.4f,%.4f,%.4f,%.4f,%d,%.0f\n",
+                  a.frames[size_t(o.frame)].c_str(), landmarks[size_t(o.landmark)].id, o.pixel.x(),
+                  o.pixel.y(), r.residualPx[k].x(), r.residualPx[k].y(), r.inlier[k] ? 1 : 0,
+                  distance);
+    out += buf;
+  }
+  return out;
+}
+
+// The walls as a floor plan: where the scene's triangles cross the plane z = height (mm).
+std::vector<std::pair<Vec2<double>, Vec2<double>>> sliceScene(const Scene& scene, double height) {
+  std::vector<std::pair<Vec2<double>, Vec2<double>>> out;
+  for (const SceneTriangle& t : scene.triangles) {
+    std::vector<Vec2<double>> crossings;
+    for (int e = 0; e < 3; ++e) {
+      const Vec3<double>& a = scene.vertices[t.v[size_t(e)]];
+      const Vec3<double>& b = scene.vertices[t.v[size_t((e + 1) % 3)]];
+      if ((a.z() - height) * (b.z() - height) >= 0 || a.z() == b.z()) continue;
+      const double f = (height - a.z()) / (b.z() - a.z());
+      crossings.push_back((a + f * (b - a)).head<2>());
+    }
+    if (crossings.size() == 2) out.emplace_back(crossings[0], crossings[1]);
+  }
+  return out;
+}
+
+// The corrections on the floor plan, as `stem`.png and .svg.
+Status plotCorrections(const std::string& stem, const Map& map, const SurveyResult& r) {
+  double height = 0;
+  double largest = 0;
+  for (size_t l = 0; l < map.landmarks.size(); ++l) {
+    height += map.landmarks[l].position.z() / double(map.landmarks.size());
+    largest = std::max(largest, r.landmarks[l].correction.head<2>().norm());
+  }
+  // Arrows scaled so that the largest is about 300 mm long on the plan.
+  const double scale = largest > 0 ? std::max(1.0, std::round(300 / largest)) : 1;
+  char title[160];
+  std::snprintf(title, sizeof title, "Landmark survey: corrections x %.0f on the floor plan",
+                scale);
+  Plot plot(title, "x (mm)", "y (mm)");
+  plot.setEqualAspect(true);
+  char wallLabel[64];
+  std::snprintf(wallLabel, sizeof wallLabel, "scene at z = %.0f mm", height);
+  plot.addSegments(sliceScene(map.scene, height), kPlotGrey, 1, wallLabel);
+  std::vector<Vec2<double>> frames;
+  for (size_t f = 0; f < r.poses.size(); ++f)
+    if (r.frameUsed[f]) frames.push_back(r.poses[f].t.head<2>());
+  plot.addPoints(frames, kPlotOrange, Marker::kCircle, 7, "frame poses (solved)");
+  std::vector<Vec2<double>> fixed;
+  std::vector<Vec2<double>> moved;
+  std::vector<std::pair<Vec2<double>, Vec2<double>>> arrows;
+  for (size_t l = 0; l < map.landmarks.size(); ++l) {
+    const Vec2<double> at = map.landmarks[l].position.head<2>();
+    plot.addText(at, std::to_string(map.landmarks[l].id));
+    if (r.landmarks[l].fixed) {
+      fixed.push_back(at);
+      continue;
+    }
+    moved.push_back(at);
+    arrows.emplace_back(at, at + scale * r.landmarks[l].correction.head<2>());
+  }
+  plot.addPoints(fixed, kPlotBlack, Marker::kSquare, 8, "fixed landmark");
+  plot.addPoints(moved, kPlotBlue, Marker::kDot, 7, "landmark as measured");
+  char arrowLabel[64];
+  std::snprintf(arrowLabel, sizeof arrowLabel, "correction x %.0f (plan)", scale);
+  plot.addArrows(arrows, kPlotRed, arrowLabel);
+  plot.setNote("height corrections are in survey.txt; sigma of each position there too");
+  return plot.write(stem);
+}
+
 Status makeDirectory(const std::string& dir) {
   struct stat st {};
   if (stat(dir.c_str(), &st) == 0) {
@@ -216,6 +297,8 @@ int runSurvey(const SurveyArgs& a) {
   if (!sensor) return fail(sensor.error());
   auto landmarks = loadLocalizerLandmarks(a.map);
   if (!landmarks) return fail(landmarks.error());
+  auto map = loadMap(a.map);
+  if (!map) return fail(map.error());
   auto fixed = parseFixed(a.fixed, *landmarks, a.map);
   if (!fixed) return fail(fixed.error());
   auto frames = loadFrames(a.frames, *sensor);
@@ -266,6 +349,10 @@ int runSurvey(const SurveyArgs& a) {
   if (done) done = copySceneFiles(a.map, a.output);
   if (done) done = writeFileAtomically(a.output + "/landmarks.csv", formatLandmarks(surveyed));
   if (done) done = writeFileAtomically(a.output + "/survey.txt", report);
+  if (done)
+    done = writeFileAtomically(a.output + "/survey-residuals.csv",
+                               residualsCsv(a, *landmarks, result));
+  if (done) done = plotCorrections(a.output + "/survey", *map, result);
   if (!done) return fail(done.error());
   std::fputs(report.c_str(), stdout);
   nlohmann::json summary;
@@ -389,7 +476,7 @@ void addMapCommands(CLI::App& app, std::function<int()>* run) {
   CLI::App* survey = map->add_subcommand(
       "survey",
       "Refine the landmark positions of a map from frames taken anywhere in the room (bundle "
-      "adjustment); writes a new map folder with landmarks.csv and survey.txt");
+      "adjustment); writes a new map folder with landmarks.csv, survey.txt and survey.png/.svg");
   survey->add_option("--sensor", s->sensor, "Sensor file (TOML)")->required();
   survey->add_option("--map", s->map, "Map folder, landmarks as measured")->required();
   survey

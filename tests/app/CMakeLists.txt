@@ -13,3 +13,8 @@ add_subdirectory(syclopd)
 syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_map syclop)
+
+# The README's walkthrough end to end on the tape-room (renders 30 frames: about a minute).
+syclop_add_test(test_walkthrough SOURCES test_walkthrough.cpp LABEL cli LIBS syclop::hal)
+target_compile_definitions(test_walkthrough PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_walkthrough syclop)

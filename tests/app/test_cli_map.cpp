@@ -135,6 +135,8 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
   EXPECT_LT(worst, 2.0);  // the target
   EXPECT_LT(worst, 1.7);  // 2x the measured 0.83 mm
   EXPECT_TRUE(fs::exists(out + "/survey.txt"));
+  EXPECT_GT(fs::file_size(out + "/survey.png"), 10000u);  // the corrections on the floor plan
+  EXPECT_NE(test::slurp(out + "/survey.svg").find("<svg"), std::string::npos);
   EXPECT_TRUE(fs::exists(out + "/scene.obj"));
 
   for (const std::string set : {"table4", "random"}) {
