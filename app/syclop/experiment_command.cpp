@@ -13,7 +13,8 @@
 
 #include "cli_common.hpp"
 #include "locate_json.hpp"
-#include "syclop/hal/canvas.hpp"
+#include "plot.hpp"
+#include "syclop/hal/atomic_file.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/localizer_loader.hpp"
 #include "syclop/hal/text_parse.hpp"
@@ -64,54 +65,31 @@ struct Row {
   const PaperRow* paper;
 };
 
-// Trajectory plot in the style of the paper's Figure 14: x, y of truth, paper and ours.
-Status plot(const std::vector<Row>& rows, const std::string& path) {
-  const int w = 1000, h = 640, ml = 90, mr = 30, mt = 50, mb = 70;
-  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+// Trajectory plot in the style of the paper's Figure 14: x, y of truth, paper and ours, as
+// `stem`.png and `stem`.svg.
+Status plot(const std::vector<Row>& rows, const std::string& stem) {
+  std::vector<Vec2<double>> truth;
+  std::vector<Vec2<double>> paper;
+  std::vector<Vec2<double>> ours;
+  double worst = 0;
   for (const Row& r : rows) {
-    for (double x : {r.truth.t.x(), r.ours.pose.t.x()})
-      xmin = std::min(xmin, x), xmax = std::max(xmax, x);
-    for (double y : {r.truth.t.y(), r.ours.pose.t.y()})
-      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
-    if (r.paper) {
-      xmin = std::min(xmin, r.paper->x), xmax = std::max(xmax, r.paper->x);
-      ymin = std::min(ymin, r.paper->y), ymax = std::max(ymax, r.paper->y);
-    }
+    truth.push_back(r.truth.t.head<2>());
+    if (r.paper) paper.emplace_back(r.paper->x, r.paper->y);
+    if (!r.ours.valid) continue;
+    ours.push_back(r.ours.pose.t.head<2>());
+    worst = std::max(worst, (r.ours.pose.t - r.truth.t).head<2>().norm());
   }
-  xmin = std::floor(xmin / 100) * 100 - 50, xmax = std::ceil(xmax / 100) * 100 + 50;
-  ymin = std::floor(ymin / 100) * 100 - 50, ymax = std::ceil(ymax / 100) * 100 + 50;
-  // One scale for both axes, so the trajectory keeps its shape.
-  const double s = std::min((w - ml - mr) / (xmax - xmin), (h - mt - mb) / (ymax - ymin));
-  const auto px = [&](double x) { return ml + (x - xmin) * s; };
-  const auto py = [&](double y) { return h - mb - (y - ymin) * s; };
-  Canvas c(w, h);
-  const Rgb black{0, 0, 0}, grey{200, 200, 200}, green{0, 150, 0}, red{210, 30, 30},
-      blue{20, 60, 220};
-  for (double x = std::ceil(xmin / 100) * 100; x <= xmax; x += 100) {
-    c.line(px(x), py(ymin), px(x), py(ymax), grey);
-    if (int(x) % 200 == 0) c.text(int(px(x)) - 20, h - mb + 10, std::to_string(int(x)), black);
-  }
-  for (double y = std::ceil(ymin / 100) * 100; y <= ymax; y += 100) {
-    c.line(px(xmin), py(y), px(xmax), py(y), grey);
-    c.text(ml - 60, int(py(y)) - 7, std::to_string(int(y)), black);
-  }
-  c.line(px(xmin), py(ymin), px(xmax), py(ymin), black, 2);
-  c.line(px(xmin), py(ymin), px(xmin), py(ymax), black, 2);
-  c.text(w / 2 - 40, h - 30, "x (mm)", black);
-  c.text(10, mt - 35, "y (mm)", black);
-  for (size_t k = 0; k + 1 < rows.size(); ++k)
-    c.line(px(rows[k].truth.t.x()), py(rows[k].truth.t.y()), px(rows[k + 1].truth.t.x()),
-           py(rows[k + 1].truth.t.y()), green, 2);
-  for (const Row& r : rows) {
-    if (r.paper) c.cross(px(r.paper->x), py(r.paper->y), 5, red);
-    if (r.ours.valid) c.circle(px(r.ours.pose.t.x()), py(r.ours.pose.t.y()), 5, blue);
-    c.disc(px(r.truth.t.x()), py(r.truth.t.y()), 2.5, green);
-  }
-  int lx = w - mr - 330, ly = mt - 40;
-  c.disc(lx + 8, ly + 7, 3, green), c.text(lx + 20, ly, "truth", green);
-  c.cross(lx + 108, ly + 7, 5, red), c.text(lx + 120, ly, "paper", red);
-  c.circle(lx + 218, ly + 7, 5, blue), c.text(lx + 230, ly, "ours", blue);
-  return c.writePng(path);
+  Plot chart("Table 4 trajectory: truth, the paper's result, ours", "x (mm)", "y (mm)");
+  chart.setEqualAspect(true);
+  chart.addLine(truth, kPlotGreen, 2, "");
+  chart.addPoints(truth, kPlotGreen, Marker::kDot, 5, "truth");
+  chart.addPoints(paper, kPlotRed, Marker::kCross, 9, "paper (computed)");
+  chart.addPoints(ours, kPlotBlue, Marker::kCircle, 10, "ours (valid poses)");
+  char note[120];
+  std::snprintf(note, sizeof note, "ours: %zu of %zu frames valid, worst planar error %.3f mm",
+                ours.size(), rows.size(), worst);
+  chart.setNote(note);
+  return chart.write(stem, 1000, 640);
 }
 
 int runTable4(const ExperimentArgs& a) {
@@ -137,11 +115,10 @@ int runTable4(const ExperimentArgs& a) {
   }
 
   mkdir(a.out.c_str(), 0755);  // an existing folder is fine; a failure shows when writing
-  std::ofstream csv(a.out + "/table4.csv");
-  if (!csv) return fail(Error{a.out + "/table4.csv: cannot create file"});
-  csv << "n,theory_x_mm,theory_y_mm,truth_z_mm,truth_rz_deg,paper_x_mm,paper_y_mm,paper_rz_deg,"
-         "paper_planar_err_mm,ours_valid,ours_x_mm,ours_y_mm,ours_z_mm,ours_rx_deg,ours_ry_deg,"
-         "ours_rz_deg,ours_planar_err_mm,ours_rz_err_deg,ours_rms_px,ours_inliers,ours_ms\n";
+  std::string csv =
+      "n,theory_x_mm,theory_y_mm,truth_z_mm,truth_rz_deg,paper_x_mm,paper_y_mm,paper_rz_deg,"
+      "paper_planar_err_mm,ours_valid,ours_x_mm,ours_y_mm,ours_z_mm,ours_rx_deg,ours_ry_deg,"
+      "ours_rz_deg,ours_planar_err_mm,ours_rz_err_deg,ours_rms_px,ours_inliers,ours_ms\n";
   std::printf(
       "  N | theoretical       | paper (computed)            | ours                                "
       "                   | error ours        | error paper\n"
@@ -183,18 +160,18 @@ int runTable4(const ExperimentArgs& a) {
         r.paper ? r.paper->x : NAN, r.paper ? r.paper->y : NAN, r.paper ? r.paper->rz : NAN,
         pPlanar, r.ours.valid ? 1 : 0, o.t.x(), o.t.y(), o.t.z(), radToDeg(o.r.x()),
         radToDeg(o.r.y()), rzDeg, planar, rzErr, r.ours.rmsPx, r.ours.inliers, r.ms);
-    csv << line;
+    csv += line;
   }
-  csv.close();
-  if (!csv) return fail(Error{a.out + "/table4.csv: write error"});
-  const Status plotted = plot(rows, a.out + "/table4.png");
+  const Status written = writeFileAtomically(a.out + "/table4.csv", csv);
+  if (!written) return fail(written.error());
+  const Status plotted = plot(rows, a.out + "/table4");
   if (!plotted) return fail(plotted.error());
   const double n = std::max(1, valid);
   std::printf(
       "paper: max planar %.1f mm, RMS %.1f mm; ours: max planar %.2f mm, RMS %.2f mm, "
-      "max rz %.3f deg, %d/%zu valid; wrote %s/table4.csv, %s/table4.png\n",
+      "max rz %.3f deg, %d/%zu valid; wrote %s/table4.csv, table4.png and table4.svg\n",
       paperMax, std::sqrt(paperSum2 / double(rows.size())), maxPlanar, std::sqrt(sum2 / n), maxRz,
-      valid, rows.size(), a.out.c_str(), a.out.c_str());
+      valid, rows.size(), a.out.c_str());
   std::printf(
       "{\"max_planar_mm\":%.3f, \"rms_planar_mm\":%.3f, \"max_rz_deg\":%.4f, \"valid\":%d}\n",
       maxPlanar, std::sqrt(sum2 / n), maxRz, valid);
@@ -209,7 +186,8 @@ void addExperimentCommand(CLI::App& app, std::function<int()>* run) {
   auto a = std::make_shared<ExperimentArgs>();
   CLI::App* t4 = exp->add_subcommand(
       "table4", "The Table 4 trajectory: localize its 21 recorded frames, compare with the paper");
-  t4->add_option("--out", a->out, "Folder for table4.csv and table4.png")->capture_default_str();
+  t4->add_option("--out", a->out, "Folder for table4.csv, table4.png and table4.svg")
+      ->capture_default_str();
   t4->add_option("--sensor", a->sensor, "Sensor file")->capture_default_str();
   t4->add_option("--map", a->map, "Map folder")->capture_default_str();
   t4->add_option("--frames", a->frames, "Recorded frames with truth.csv")->capture_default_str();

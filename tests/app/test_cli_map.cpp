@@ -162,6 +162,23 @@ TEST(CliMapSurvey, TheTapeMeasuredMapItselfGivesNoValidPose) {
   EXPECT_EQ(jsonField(lastLine(r.out), "valid"), 0) << lastLine(r.out);
 }
 
+// The experiment on the true map: its summary, its CSV (22 lines) and the trajectory drawn with
+// cairo as PNG and SVG.
+TEST(CliExperiment, Table4WritesItsTableAndItsPlots) {
+  const std::string out = tempDir("t4-true");
+  auto r = runTool(SYCLOP_CLI, "experiment table4 --out " + out);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const std::string summary = lastLine(r.out);
+  EXPECT_EQ(jsonField(summary, "valid"), 21) << summary;
+  EXPECT_LT(jsonField(summary, "max_planar_mm"), 0.37) << summary;  // 2x the measured 0.183
+  const std::string csv = test::slurp(out + "/table4.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 22);
+  EXPECT_EQ(test::slurp(out + "/table4.png").substr(1, 3), "PNG");
+  const std::string svg = test::slurp(out + "/table4.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out + "/table4.csv.tmp"));
+}
+
 // A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it.
 TEST(CliMapCheck, AMovedTargetStandsOut) {
   std::vector<Landmark> moved = labLandmarks();
