@@ -2,28 +2,35 @@
 #include "locate_json.hpp"
 
 #include <cmath>
-#include <cstdio>
 
 namespace syclop::cli {
 
+nlohmann::ordered_json jsonNumber(double v, int decimals) {
+  if (!std::isfinite(v)) return nullptr;
+  const double scale = std::pow(10.0, decimals);
+  return std::round(v * scale) / scale;
+}
+
 std::string locateJson(const std::string& frame, const LocalizeResult& r, double ms) {
-  std::string name;
-  for (char c : frame) {  // JSON string escaping for the path
-    if (c == '"' || c == '\\') name += '\\';
-    name += c;
-  }
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "{\"frame\":\"%s\", \"valid\":%s, \"x\":%.3f, \"y\":%.3f, \"z\":%.3f, "
-                "\"rx\":%.4f, \"ry\":%.4f, \"rz\":%.4f, \"rms_px\":%.4f, \"inliers\":%d, "
-                "\"ms\":%.3f, \"status\":\"%s\", \"tracked\":%s}",
-                name.c_str(), r.valid ? "true" : "false", r.pose.t.x(), r.pose.t.y(), r.pose.t.z(),
-                radToDeg(r.pose.r.x()), radToDeg(r.pose.r.y()),
-                radToDeg(std::remainder(r.pose.r.z(), 2 * kPi<double>)) < 0
-                    ? radToDeg(std::remainder(r.pose.r.z(), 2 * kPi<double>)) + 360
-                    : radToDeg(std::remainder(r.pose.r.z(), 2 * kPi<double>)),
-                r.rmsPx, r.inliers, ms, localizeStatusName(r.status), r.tracked ? "true" : "false");
-  return buf;
+  double rz = radToDeg(std::remainder(r.pose.r.z(), 2 * kPi<double>));
+  if (rz < 0) rz += 360;
+  nlohmann::ordered_json j;
+  j["frame"] = frame;
+  j["valid"] = r.valid;
+  j["x"] = jsonNumber(r.pose.t.x(), 3);
+  j["y"] = jsonNumber(r.pose.t.y(), 3);
+  j["z"] = jsonNumber(r.pose.t.z(), 3);
+  j["rx"] = jsonNumber(radToDeg(r.pose.r.x()));
+  j["ry"] = jsonNumber(radToDeg(r.pose.r.y()));
+  j["rz"] = jsonNumber(rz);
+  j["rms_px"] = jsonNumber(r.rmsPx);
+  j["inliers"] = r.inliers;
+  j["extracted"] = r.extracted;
+  j["ms"] = jsonNumber(ms, 3);
+  j["status"] = localizeStatusName(r.status);
+  j["tracked"] = r.tracked;
+  // Invalid UTF-8 in a file name is replaced rather than thrown on.
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace syclop::cli

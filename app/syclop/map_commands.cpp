@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "locate_json.hpp"
 #include "plot.hpp"
 #include "syclop/algo/exact_model.hpp"
 #include "syclop/algo/survey.hpp"
@@ -31,17 +32,6 @@
 namespace syclop::cli {
 
 namespace {
-
-// A number for a JSON line: null when not finite, which JSON cannot say.
-nlohmann::json jsonNumber(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
-}
-
-// Rounded for reading: 4 decimals of a millimetre or pixel are plenty (divided, not multiplied
-// by 1e-4, so that the double is the nearest to the decimal and prints as it).
-double rounded(double v) {
-  return std::isfinite(v) ? std::round(v * 1e4) / 1e4 : v;
-}
 
 // Every frame, read and checked against the sensor's size before any work is done.
 Result<std::vector<Image>> loadFrames(const std::vector<std::string>& paths,
@@ -355,12 +345,12 @@ int runSurvey(const SurveyArgs& a) {
   if (done) done = plotCorrections(a.output + "/survey", *map, result);
   if (!done) return fail(done.error());
   std::fputs(report.c_str(), stdout);
-  nlohmann::json summary;
+  nlohmann::ordered_json summary;
   summary["landmarks"] = int(surveyed.size());
   summary["frames"] = int(std::count(result.frameUsed.begin(), result.frameUsed.end(), true));
-  summary["rms_px"] = jsonNumber(rounded(result.rmsPx));
-  summary["max_correction_mm"] = jsonNumber(rounded(maxCorrection));
-  summary["max_sigma_mm"] = jsonNumber(rounded(maxSigma));
+  summary["rms_px"] = jsonNumber(result.rmsPx);
+  summary["max_correction_mm"] = jsonNumber(maxCorrection);
+  summary["max_sigma_mm"] = jsonNumber(maxSigma);
   std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
@@ -436,8 +426,8 @@ int runCheck(const CheckArgs& a) {
   }
   std::printf(
       "\n  id  frames  mean residual px (du, dv)   |mean|   rms |  seen offset mm (dx, dy, dz)\n");
-  nlohmann::json flagged = nlohmann::json::array();
-  nlohmann::json unseen = nlohmann::json::array();
+  nlohmann::ordered_json flagged = nlohmann::ordered_json::array();
+  nlohmann::ordered_json unseen = nlohmann::ordered_json::array();
   for (size_t l = 0; l < landmarks.size(); ++l) {
     const Tally& t = tally[l];
     if (t.frames == 0) {
@@ -455,11 +445,11 @@ int runCheck(const CheckArgs& a) {
                 std::sqrt(t.squaredSum / t.frames), offset.x(), offset.y(), offset.z(),
                 off ? "   <- stands out: moved or misplaced?" : "");
   }
-  nlohmann::json summary;
+  nlohmann::ordered_json summary;
   summary["frames"] = int(frames->size());
   summary["localized"] = localized;
   summary["landmarks"] = int(landmarks.size());
-  summary["rms_px"] = jsonNumber(rounded(all ? std::sqrt(allSquared / all) : NAN));
+  summary["rms_px"] = jsonNumber(all ? std::sqrt(allSquared / all) : NAN);
   summary["flagged"] = flagged;
   summary["unseen"] = unseen;
   std::printf("%s\n", summary.dump().c_str());
