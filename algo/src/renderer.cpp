@@ -1,7 +1,8 @@
 // Frame rendering: per-sample exact (or virtual-point) reflection traced through the BVH, rows
-// spread over threads, then camera effects applied deterministically.
+// spread over threads, sub-poses averaged over the exposure, then the optics.
 #include "syclop/algo/renderer.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -9,19 +10,48 @@
 #include <thread>
 
 #include "syclop/algo/camera.hpp"
+#include "syclop/algo/sensor_response.hpp"
 
 namespace syclop {
 
+namespace {
+
+bool within(double v, double lo, double hi) {
+  return std::isfinite(v) && v >= lo && v <= hi;
+}
+
+bool componentsWithin(const Vec3<double>& v, double limit) {
+  return within(v.x(), -limit, limit) && within(v.y(), -limit, limit) &&
+         within(v.z(), -limit, limit);
+}
+
+}  // namespace
+
+// The ranges are those of the command line and the camera file (board/cameras/README.md).
 std::optional<RenderOptionError> validateRenderOptions(const RenderOptions& o) {
-  if (o.supersample < 1 || o.supersample > 16)
-    return RenderOptionError{"--supersample", "must be 1..16"};
-  if (!std::isfinite(o.blurSigma) || o.blurSigma < 0 || o.blurSigma > 10)
-    return RenderOptionError{"--blur", "must be 0..10 pixels"};
-  if (!std::isfinite(o.vignetting) || o.vignetting < 0 || o.vignetting > 1)
-    return RenderOptionError{"--vignetting", "must be 0..1"};
-  if (!std::isfinite(o.noiseSigma) || o.noiseSigma < 0 || o.noiseSigma > 100)
-    return RenderOptionError{"--noise", "must be 0..100 grey levels"};
-  if (o.threads < 1 || o.threads > 256) return RenderOptionError{"--threads", "must be 1..256"};
+  using E = RenderOptionError;
+  const MotionOptions& m = o.motion;
+  if (o.supersample < 1 || o.supersample > 16) return E{"--supersample", "must be 1..16"};
+  if (!componentsWithin(m.velocity, 5000))
+    return E{"--velocity", "each component must be -5000..5000 mm/s"};
+  if (!componentsWithin(m.angularVelocity, degToRad(720.0)))
+    return E{"--angular-velocity", "each component must be -720..720 deg/s"};
+  if (!within(m.exposureMs, 0, 100)) return E{"--exposure", "must be 0..100 ms"};
+  if (m.subposes < 1 || m.subposes > 32) return E{"--subposes", "must be 1..32"};
+  if (!within(m.fieldPeriodMs, 1, 100)) return E{"--field-period", "must be 1..100 ms"};
+  if (!within(o.blurSigma, 0, 10)) return E{"--blur", "must be 0..10 pixels"};
+  if (!within(o.vignetting, 0, 1)) return E{"--vignetting", "must be 0..1"};
+  if (!within(o.vignettingRim, 0.05, 1)) return E{"--vignetting-rim", "must be 0.05..1"};
+  if (o.vignetting > 0 && o.vignettingRim < 1)
+    return E{"--vignetting-rim", "give --vignetting or --vignetting-rim, not both"};
+  if (!within(o.gain, 0.01, 10)) return E{"--gain", "must be 0.01..10"};
+  if (!(o.shotNoise == 0 || within(o.shotNoise, 0.1, 10000)))
+    return E{"--shot-noise", "must be 0 (none) or 0.1..10000 electrons per grey level"};
+  if (!within(o.noiseSigma, 0, 100)) return E{"--noise", "must be 0..100 grey levels"};
+  if (!within(o.blackLevel, 0, 100)) return E{"--black-level", "must be 0..100 grey levels"};
+  if (!within(o.whiteLevel, 1, 255)) return E{"--white-level", "must be 1..255 grey levels"};
+  if (!within(o.gamma, 0.2, 5)) return E{"--gamma", "must be 0.2..5"};
+  if (o.threads < 1 || o.threads > 256) return E{"--threads", "must be 1..256"};
   return std::nullopt;
 }
 
@@ -39,11 +69,19 @@ Renderer::Renderer(const SensorParams<double>& sensor, const Bvh& scene)
     if (projectPinhole(p, model_.coneToCamera(xc), &px)) rim.push_back(px);
   }
   rowSpans_.assign(size_t(p.height), {0, -1});
+  double cos4 = 0;
+  for (const Vec2<double>& px : rim) {
+    Vec3<double> ray;
+    if (!unprojectPinhole(p, px, &ray)) continue;
+    const double cos2 = 1.0 / ray.squaredNorm();
+    cos4 += cos2 * cos2 / double(kRimPoints);
+  }
   if (rim.size() != size_t(kRimPoints)) {
     // A rim partly behind the camera is not a SYCLOP; trace everything rather than guess.
     rowSpans_.assign(size_t(p.height), {0, p.width - 1});
     return;
   }
+  rimCos4_ = cos4;
   // Every edge of the rim polygon widens the span of the rows it passes near; 2 px of margin
   // covers the samples' half-pixel reach and the polygon's chords.
   constexpr double kMargin = 2.0;
@@ -232,8 +270,8 @@ void Renderer::traceVirtual(const PoseTransform<double>& pose, Workspace& ws) co
   }
 }
 
-void Renderer::traceRows(const PoseTransform<double>& pose, const RenderOptions& o, int j0, int j1,
-                         Workspace& ws, float* out) const {
+void Renderer::traceRows(const PoseTransform<double>& pose, const RenderOptions& o, int rowParity,
+                         int j0, int j1, Workspace& ws, float* out) const {
   const SensorParams<double>& p = model_.params();
   const int n = o.supersample;
 
@@ -241,6 +279,7 @@ void Renderer::traceRows(const PoseTransform<double>& pose, const RenderOptions&
   const auto span = [&](int j) -> std::pair<int, int> {
     auto [i0, i1] = rowSpans_[size_t(j)];
     const PixelWindow& w = o.window;
+    if (rowParity >= 0 && (j & 1) != rowParity) return {0, -1};
     if (w.empty()) return {i0, i1};
     if (j < w.j0 || j > w.j1) return {0, -1};
     return {std::max(i0, w.i0), std::min(i1, w.i1)};
@@ -333,7 +372,8 @@ bool Renderer::sampleRay(const Vec2<double>& px, bool exactSamples, Ray<double>*
   return true;
 }
 
-GreyImage Renderer::trace(const Pose<double>& poseIn, const RenderOptions& o) const {
+GreyImage Renderer::traceRowsOf(const Pose<double>& poseIn, const RenderOptions& o,
+                                int rowParity) const {
   const SensorParams<double>& p = model_.params();
   const PoseTransform<double> pose(poseIn);
   GreyImage out{p.width, p.height, std::vector<float>(size_t(p.width) * size_t(p.height), 0.0f)};
@@ -343,7 +383,7 @@ GreyImage Renderer::trace(const Pose<double>& poseIn, const RenderOptions& o) co
   const auto work = [&] {
     Workspace ws;
     for (int b; (b = nextBand.fetch_add(1)) < bands;)
-      traceRows(pose, o, b * kBandRows, std::min(p.height, (b + 1) * kBandRows), ws,
+      traceRows(pose, o, rowParity, b * kBandRows, std::min(p.height, (b + 1) * kBandRows), ws,
                 out.pixels.data());
   };
   const int threads = std::clamp(o.threads, 1, bands);
@@ -355,24 +395,6 @@ GreyImage Renderer::trace(const Pose<double>& poseIn, const RenderOptions& o) co
 }
 
 namespace {
-
-// splitmix64 (Steele, Lea, Flood 2014): a bijective 64-bit mixer; hashing a counter gives
-// independent-looking streams with no state to share between threads.
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-// A standard normal deviate for pixel `index` (Box-Muller on two uniforms of the hash).
-double gaussianAt(std::uint64_t seed, std::uint64_t index) {
-  const std::uint64_t h1 = splitmix64(splitmix64(seed) ^ index);
-  const std::uint64_t h2 = splitmix64(h1);
-  const double u1 = (double(h1 >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]: log is finite
-  const double u2 = double(h2 >> 11) * 0x1.0p-53;
-  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi<double> * u2);
-}
 
 // One pass of a separable Gaussian along rows (dx = 1) or columns (dx = width), edges clamped.
 void blurPass(const std::vector<float>& in, std::vector<float>& out, int width, int height,
@@ -392,21 +414,49 @@ void blurPass(const std::vector<float>& in, std::vector<float>& out, int width, 
 
 }  // namespace
 
+Pose<double> Renderer::poseAt(const Pose<double>& pose, const MotionOptions& m, double tMs) {
+  const double t = tMs / 1000;
+  Pose<double> out{pose.t + t * m.velocity, pose.r};
+  const Vec3<double> turn = t * m.angularVelocity;
+  const double angle = turn.norm();
+  if (angle > 0) {
+    const Mat3<double> r = Eigen::AngleAxisd(angle, turn / angle).toRotationMatrix() *
+                           rotationXYZ(pose.r.x(), pose.r.y(), pose.r.z());
+    out.r = anglesXYZ(r);
+  }
+  return out;
+}
+
+void Renderer::exposeRows(const Pose<double>& pose, const RenderOptions& o, double tcMs,
+                          int rowParity, GreyImage& out) const {
+  const MotionOptions& m = o.motion;
+  const int n = m.exposureMs > 0 ? m.subposes : 1;
+  for (int k = 0; k < n; ++k) {
+    const double t = tcMs + m.exposureMs * ((k + 0.5) / n - 0.5);
+    const GreyImage sub = traceRowsOf(poseAt(pose, m, t), o, rowParity);
+    for (size_t q = 0; q < out.pixels.size(); ++q) out.pixels[q] += sub.pixels[q] / float(n);
+  }
+}
+
+GreyImage Renderer::expose(const Pose<double>& pose, const RenderOptions& o) const {
+  const MotionOptions& m = o.motion;
+  // A still sensor sees the same image at every instant, whatever the exposure or fields.
+  if (!m.moving() || (!m.interlaced && (m.exposureMs == 0 || m.subposes == 1)))
+    return trace(pose, o);
+  const SensorParams<double>& p = model_.params();
+  GreyImage out{p.width, p.height, std::vector<float>(size_t(p.width) * size_t(p.height), 0.0f)};
+  if (!m.interlaced) {
+    exposeRows(pose, o, 0, -1, out);
+  } else {
+    exposeRows(pose, o, -m.fieldPeriodMs / 2, 0, out);
+    exposeRows(pose, o, m.fieldPeriodMs / 2, 1, out);
+  }
+  return out;
+}
+
 Image Renderer::finish(const GreyImage& grey, const RenderOptions& o) const {
   const int w = grey.width, h = grey.height;
-  std::vector<float> v = grey.pixels;
-
-  if (o.vignetting > 0) {
-    // Natural vignetting: irradiance falls as cos^4 of the chief ray's angle to the axis.
-    for (int j = 0; j < h; ++j)
-      for (int i = 0; i < w; ++i) {
-        Vec3<double> ray;
-        if (!unprojectPinhole(model_.params(), Vec2<double>(i, j), &ray)) continue;
-        const double cos2 = 1.0 / ray.squaredNorm();
-        const double gain = 1 - o.vignetting * (1 - cos2 * cos2);
-        v[size_t(j) * size_t(w) + size_t(i)] *= float(gain);
-      }
-  }
+  GreyImage v = grey;
 
   if (o.blurSigma > 0) {
     const int r = std::max(1, int(std::ceil(3 * o.blurSigma)));
@@ -415,20 +465,26 @@ Image Renderer::finish(const GreyImage& grey, const RenderOptions& o) const {
     for (int k = -r; k <= r; ++k)
       sum += kernel[size_t(k + r)] = float(std::exp(-0.5 * k * k / (o.blurSigma * o.blurSigma)));
     for (float& k : kernel) k = float(k / sum);
-    std::vector<float> tmp(v.size());
-    blurPass(v, tmp, w, h, kernel, true);
-    blurPass(tmp, v, w, h, kernel, false);
+    std::vector<float> tmp(v.pixels.size());
+    blurPass(v.pixels, tmp, w, h, kernel, true);
+    blurPass(tmp, v.pixels, w, h, kernel, false);
   }
 
-  Image img(w, h);
-  for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i) {
-      const std::uint64_t index = std::uint64_t(j) * std::uint64_t(w) + std::uint64_t(i);
-      double g = v[index];
-      if (o.noiseSigma > 0) g += o.noiseSigma * gaussianAt(o.seed, index);
-      img.at(i, j) = std::uint8_t(std::clamp(std::floor(g + 0.5), 0.0, 255.0));
-    }
-  return img;
+  // Natural vignetting: irradiance falls as cos^4 of the chief ray's angle to the axis; a lens
+  // that vignettes more is modelled as that fall-off scaled (share > 1), clipped at 0.
+  double share = o.vignetting;
+  if (o.vignettingRim < 1 && rimCos4_ < 1) share = (1 - o.vignettingRim) / (1 - rimCos4_);
+  if (share > 0) {
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i) {
+        Vec3<double> ray;
+        if (!unprojectPinhole(model_.params(), Vec2<double>(i, j), &ray)) continue;
+        const double cos2 = 1.0 / ray.squaredNorm();
+        const double gain = std::max(0.0, 1 - share * (1 - cos2 * cos2));
+        v.pixels[size_t(j) * size_t(w) + size_t(i)] *= float(gain);
+      }
+  }
+  return applySensorResponse(v, o);
 }
 
 }  // namespace syclop

@@ -281,14 +281,21 @@ Scene clutter() {
   return s;
 }
 
+// The clutter seen by the default sensor from a pose slightly tilted.
+struct ClutterView {
+  const Scene scene = clutter();
+  const Bvh bvh{scene};
+  const Renderer renderer{SensorParams<double>{}, bvh};
+  const Pose<double> pose{Vec3<double>(100, -50, 20), Vec3<double>(0.01, -0.02, 1.0)};
+};
+
 // Property: the same scene, pose and options give byte-identical frames on 1, 2, 3 and 8
 // threads (3 for the virtual-point model), on a band of 140 rows across the mirror; the noise
 // follows its seed.
 TEST(Renderer, FramesDoNotDependOnTheThreadCount) {
-  const Scene scene = clutter();
-  const Bvh bvh(scene);
-  const Renderer renderer(SensorParams<double>{}, bvh);
-  const Pose<double> pose{Vec3<double>(100, -50, 20), Vec3<double>(0.01, -0.02, 1.0)};
+  const ClutterView view;
+  const Renderer& renderer = view.renderer;
+  const Pose<double>& pose = view.pose;
   const auto same = [](const Image& a, const Image& b) {
     return std::equal(a.data(), a.data() + size_t(a.width()) * size_t(a.height()), b.data());
   };
@@ -353,7 +360,7 @@ TEST(Renderer, CameraEffectsDoWhatTheySay) {
   EXPECT_NEAR(vig.at(0, 0), 200 * cos2 * cos2, 0.5);
 }
 
-// Property: out-of-range options are refused, naming the option.
+// Property: out-of-range or non-finite options are refused, naming the option and its range.
 TEST(Renderer, OptionsAreValidated) {
   const auto error = [](void (*change)(RenderOptions&)) {
     RenderOptions o;
@@ -369,6 +376,157 @@ TEST(Renderer, OptionsAreValidated) {
             "--noise: must be 0..100 grey levels");
   EXPECT_EQ(error([](RenderOptions& o) { o.vignetting = 2; }), "--vignetting: must be 0..1");
   EXPECT_EQ(error([](RenderOptions& o) { o.threads = 0; }), "--threads: must be 1..256");
+  // The camera and motion options, each out of its range or not finite, then all at a limit.
+  EXPECT_EQ(error([](RenderOptions& o) { o.gain = 0.005; }), "--gain: must be 0.01..10");
+  EXPECT_EQ(error([](RenderOptions& o) { o.gain = 11; }), "--gain: must be 0.01..10");
+  EXPECT_EQ(error([](RenderOptions& o) { o.gain = INFINITY; }), "--gain: must be 0.01..10");
+  EXPECT_EQ(error([](RenderOptions& o) { o.shotNoise = 0.05; }),
+            "--shot-noise: must be 0 (none) or 0.1..10000 electrons per grey level");
+  EXPECT_EQ(error([](RenderOptions& o) { o.shotNoise = NAN; }),
+            "--shot-noise: must be 0 (none) or 0.1..10000 electrons per grey level");
+  EXPECT_EQ(error([](RenderOptions& o) { o.blackLevel = -1; }),
+            "--black-level: must be 0..100 grey levels");
+  EXPECT_EQ(error([](RenderOptions& o) { o.whiteLevel = 256; }),
+            "--white-level: must be 1..255 grey levels");
+  EXPECT_EQ(error([](RenderOptions& o) { o.gamma = 0.1; }), "--gamma: must be 0.2..5");
+  EXPECT_EQ(error([](RenderOptions& o) { o.gamma = NAN; }), "--gamma: must be 0.2..5");
+  EXPECT_EQ(error([](RenderOptions& o) { o.vignettingRim = 0.01; }),
+            "--vignetting-rim: must be 0.05..1");
+  EXPECT_EQ(error([](RenderOptions& o) { o.vignettingRim = 0.5, o.vignetting = 0.5; }),
+            "--vignetting-rim: give --vignetting or --vignetting-rim, not both");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.velocity.y() = 6000; }),
+            "--velocity: each component must be -5000..5000 mm/s");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.velocity.x() = NAN; }),
+            "--velocity: each component must be -5000..5000 mm/s");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.angularVelocity.z() = degToRad(721.0); }),
+            "--angular-velocity: each component must be -720..720 deg/s");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.exposureMs = 101; }),
+            "--exposure: must be 0..100 ms");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.exposureMs = -1; }),
+            "--exposure: must be 0..100 ms");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.subposes = 0; }), "--subposes: must be 1..32");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.subposes = 33; }), "--subposes: must be 1..32");
+  EXPECT_EQ(error([](RenderOptions& o) { o.motion.fieldPeriodMs = 0.5; }),
+            "--field-period: must be 1..100 ms");
+  EXPECT_EQ(error([](RenderOptions& o) {
+              o.gain = 10, o.shotNoise = 0.1, o.blackLevel = 100, o.whiteLevel = 1, o.gamma = 5;
+              o.motion.velocity = Vec3<double>(-5000, 5000, 0), o.motion.subposes = 32;
+              o.motion.exposureMs = 100, o.motion.fieldPeriodMs = 100, o.vignettingRim = 0.05;
+            }),
+            "(accepted)");
+}
+
+// Property: the pose at time t moves by t v and turns by t w (world frame) from the given
+// pose, which is the pose at t = 0; anglesXYZ inverts rotationXYZ.
+TEST(Motion, PoseAtMovesAndTurnsLinearlyInTime) {
+  const Pose<double> pose{Vec3<double>(1200, 900, 511.5), Vec3<double>(0.01, -0.02, 0.5)};
+  MotionOptions m;
+  m.velocity = Vec3<double>(600, -100, 0);
+  m.angularVelocity = Vec3<double>(0, 0, degToRad(40.0));
+  const Pose<double> p0 = Renderer::poseAt(pose, m, 0);
+  EXPECT_EQ(p0.t, pose.t);
+  EXPECT_EQ(p0.r, pose.r);
+  const Pose<double> p = Renderer::poseAt(pose, m, 10);
+  EXPECT_NEAR((p.t - pose.t - Vec3<double>(6, -1, 0)).norm(), 0, 1e-12);
+  const Mat3<double> turned = rotZ(degToRad(0.4)) * rotationXYZ(0.01, -0.02, 0.5);
+  EXPECT_NEAR((rotationXYZ(p.r.x(), p.r.y(), p.r.z()) - turned).norm(), 0, 1e-12);
+  const Vec3<double> angles(-0.3, 0.2, 2.5);
+  EXPECT_NEAR((anglesXYZ(rotationXYZ(angles.x(), angles.y(), angles.z())) - angles).norm(), 0,
+              1e-12);
+}
+
+RenderOptions motionWindow() {
+  RenderOptions o;
+  o.supersample = 2;
+  o.window = {200, 150, 599, 219};  // 400 x 70 px across the mirror
+  o.threads = 2;
+  o.motion.velocity = Vec3<double>(600, 0, 0);
+  o.motion.angularVelocity = Vec3<double>(0, 0, degToRad(40.0));
+  o.motion.exposureMs = 20;
+  o.motion.subposes = 4;
+  return o;
+}
+
+double largestDifference(const GreyImage& a, const GreyImage& b) {
+  double d = 0;
+  for (size_t k = 0; k < a.pixels.size(); ++k)
+    d = std::max(d, double(std::abs(a.pixels[k] - b.pixels[k])));
+  return d;
+}
+
+// Property: a moving exposure is the mean of the traces at the sub-poses spread evenly over it,
+// poseAt((k + 1/2) T / S - T / 2), k = 0..S-1 (0.6 m/s and 40 deg/s over 20 ms, 4 sub-poses);
+// it differs from the still frame; with zero velocity, or a zero exposure, it is the still
+// frame exactly.
+TEST(Motion, ExposureIsTheMeanOfTheSubPoseTraces) {
+  const ClutterView view;
+  const Renderer& renderer = view.renderer;
+  const Pose<double>& pose = view.pose;
+  RenderOptions o = motionWindow();
+  const GreyImage moving = renderer.expose(pose, o);
+  GreyImage mean = renderer.trace(pose, o);
+  std::fill(mean.pixels.begin(), mean.pixels.end(), 0.0f);
+  for (double t : {-7.5, -2.5, 2.5, 7.5}) {
+    const GreyImage sub = renderer.trace(Renderer::poseAt(pose, o.motion, t), o);
+    for (size_t k = 0; k < mean.pixels.size(); ++k) mean.pixels[k] += sub.pixels[k] / 4;
+  }
+  EXPECT_LT(largestDifference(moving, mean), 1e-4);
+  const GreyImage still = renderer.trace(pose, o);
+  EXPECT_GT(largestDifference(moving, still), 20);  // edges smeared by several pixels
+
+  o.motion.velocity.setZero();
+  o.motion.angularVelocity.setZero();
+  EXPECT_EQ(renderer.expose(pose, o).pixels, still.pixels);
+  o = motionWindow();
+  o.motion.exposureMs = 0;
+  EXPECT_EQ(renderer.expose(pose, o).pixels, still.pixels);
+}
+
+// Property: an interlaced frame's even rows are the exposure at -P/2 and its odd rows the
+// exposure at +P/2 (P = 20 ms, 0.5 m/s, instantaneous fields), row for row exactly.
+TEST(Motion, InterlacedRowsComeFromTheTwoFieldPoses) {
+  const ClutterView view;
+  const Renderer& renderer = view.renderer;
+  const Pose<double>& pose = view.pose;
+  RenderOptions o = motionWindow();
+  o.motion.velocity = Vec3<double>(500, 0, 0);
+  o.motion.angularVelocity.setZero();
+  o.motion.exposureMs = 0;
+  o.motion.interlaced = true;
+  const GreyImage frame = renderer.expose(pose, o);
+  const GreyImage first = renderer.trace(Renderer::poseAt(pose, o.motion, -10), o);
+  const GreyImage second = renderer.trace(Renderer::poseAt(pose, o.motion, 10), o);
+  int differing = 0;
+  for (int j = 0; j < frame.height; ++j)
+    for (int i = 0; i < frame.width; ++i) {
+      const GreyImage& field = j % 2 == 0 ? first : second;
+      ASSERT_EQ(frame.at(i, j), field.at(i, j)) << i << ", " << j;
+      differing += first.at(i, j) != second.at(i, j);
+    }
+  EXPECT_GT(differing, 1000);  // the fields do differ: the sensor moved 10 mm between them
+}
+
+// Property: vignettingRim sets the relative illumination at the rim's image: over 360 points
+// of the projected rim a flat 200 becomes 0.45 x 200 on average (within 1 grey level).
+TEST(Renderer, VignettingRimReachesItsIlluminationAtTheRim) {
+  const Bvh bvh(Scene{});
+  const SensorParams<double> sp;
+  const Renderer renderer(sp, bvh);
+  RenderOptions o;
+  o.vignettingRim = 0.45;
+  const Image img = renderer.finish(
+      GreyImage{sp.width, sp.height, std::vector<float>(size_t(sp.width) * sp.height, 200.0f)}, o);
+  double sum = 0;
+  for (int k = 0; k < 360; ++k) {
+    const double phi = degToRad(double(k));
+    const Vec3<double> rim(sp.mirrorRadius * std::cos(phi), sp.mirrorRadius * std::sin(phi),
+                           sp.mirrorHeight);
+    Vec2<double> px;
+    ASSERT_TRUE(projectPinhole(sp, renderer.model().coneToCamera(rim), &px));
+    sum += img.at(int(std::lround(px.x())), int(std::lround(px.y())));
+  }
+  EXPECT_NEAR(sum / 360, 0.45 * 200, 1.0);
+  EXPECT_EQ(img.at(384, 288), 200);  // 1 on the axis
 }
 
 }  // namespace

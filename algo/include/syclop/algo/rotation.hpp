@@ -58,4 +58,12 @@ Mat3<T> rotationXYZ(T rx, T ry, T rz) {
   return rotZ(rz) * rotY(ry) * rotX(rx);
 }
 
+// The angles (rx, ry, rz) of a rotation r = Rz Ry Rx, the inverse of rotationXYZ for
+// |ry| < pi/2: r(2,0) = -sin ry, r(2,1) / r(2,2) = tan rx, r(1,0) / r(0,0) = tan rz.
+template <typename T>
+Vec3<T> anglesXYZ(const Mat3<T>& r) {
+  using std::asin, std::atan2;
+  return {atan2(r(2, 1), r(2, 2)), asin(-r(2, 0)), atan2(r(1, 0), r(0, 0))};
+}
+
 }  // namespace syclop
