@@ -1,7 +1,8 @@
-# The simulator's files (maps, images), the committed maps and recorded frames, and the CLI.
+# The simulator's files (maps, images, cameras), the committed maps and recorded frames, and the CLI.
 find_package(tomlplusplus REQUIRED)
 syclop_add_test(test_hal_sim SOURCES test_map_file.cpp test_image_io.cpp LIBS syclop::hal)
 syclop_add_test(test_sim_maps SOURCES sim_fixtures.cpp test_paper_lab.cpp test_calib_box.cpp
+  test_camera_file.cpp
   LIBS syclop::hal tomlplusplus::tomlplusplus)
 # Re-renders all 41 committed frames (about 15 s of one core in Release): not in the ASan run.
 syclop_add_test(test_sim_frames SOURCES sim_fixtures.cpp test_recorded_frames.cpp LABEL frames
