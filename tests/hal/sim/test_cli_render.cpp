@@ -102,5 +102,60 @@ TEST(CliRender, RefusesBadInputWithOneLine) {
   EXPECT_FALSE(fs::exists(jpg));
 }
 
+// Property: `--camera` takes a built-in profile or a file, and options given on the command line
+// override it: a file with gain 1 overridden by --gain 0.45 --black-level 12 renders the same
+// bytes as the file saying gain 0.45 and black_level 12; the profile's frame differs from both.
+TEST(CliRender, CommandLineOptionsOverrideTheCamera) {
+  const std::string fileA = tempPath("a.toml"), fileB = tempPath("b.toml");
+  std::ofstream(fileA) << "gain = 1\nblack_level = 3\ngamma = 0.5\nnoise = 2\n";
+  std::ofstream(fileB) << "gain = 0.45\nblack_level = 12\ngamma = 0.5\nnoise = 2\n";
+  const std::string common = "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose +
+                             " --supersample 1 --threads 2 --seed 4";
+  const std::string a = tempPath("a.pgm"), b = tempPath("b.pgm"), p = tempPath("p.pgm");
+  CliResult r = run(common + " --camera " + fileA + " --gain 0.45 --black-level 12 -o " + a);
+  ASSERT_EQ(r.exit, 0) << r.err;
+  r = run(common + " --camera " + fileB + " -o " + b);
+  ASSERT_EQ(r.exit, 0) << r.err;
+  r = run(common + " --camera pal-ccd-dim -o " + p);
+  ASSERT_EQ(r.exit, 0) << r.err;
+  const auto ia = readImage(a), ib = readImage(b), ip = readImage(p);
+  ASSERT_TRUE(ia && ib && ip);
+  EXPECT_TRUE(std::equal(ia->data(), ia->data() + 768 * 576, ib->data()));
+  EXPECT_FALSE(std::equal(ia->data(), ia->data() + 768 * 576, ip->data()));
+  for (const std::string& f : {fileA, fileB, a, b, p}) fs::remove(f);
+}
+
+// Property: a bad camera, velocity or camera option is refused in one line before anything is
+// written.
+TEST(CliRender, RefusesBadCameraInputWithOneLine) {
+  const std::string out = tempPath("never.pgm"), file = tempPath("bad.toml");
+  const std::string base =
+      "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose + " -o " + out;
+  CliResult r = run(base + " --camera pal-cdd");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err,
+            "syclop: --camera: no built-in profile 'pal-cdd' (profiles: pal-ccd, pal-ccd-dim; a "
+            "camera file is named by a path with '/' or ending in .toml)\n");
+  std::ofstream(file) << "gain = 0.5\nshot_noise = -2\n";
+  r = run(base + " --camera " + file);
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: " + file +
+                       ":2: key 'shot_noise' = -2: must be 0 (none) or 0.1..10000 electrons per "
+                       "grey level\n");
+  r = run(base + " --camera pal-ccd --gamma 7");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: --gamma: must be 0.2..5\n");
+  r = run(base + " --velocity 1,2");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err,
+            "syclop: --velocity '1,2': expected 3 numbers, got 2 (expected VX,VY,VZ in mm/s, "
+            "world frame)\n");
+  r = run(base + " --angular-velocity 0,0,800");
+  EXPECT_EQ(r.exit, 1);
+  EXPECT_EQ(r.err, "syclop: --angular-velocity: each component must be -720..720 deg/s\n");
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove(file);
+}
+
 }  // namespace
 }  // namespace syclop
