@@ -1,13 +1,12 @@
 // The simulator (paper §3): SYCLOP frames ray-traced from a 3-D map with the exact reflection
 // physics of SPEC §4, then put through a camera in the order physics applies its effects:
 //
-//   scene radiance (trace)
-//   -> motion: the mean of traces at sub-poses spread over the exposure; interlaced frames take
-//      their even and odd rows from two such exposures a field period apart    (Renderer::expose)
-//   -> optics: blur, then vignetting                                            (Renderer::finish)
-//   -> sensor: exposure gain, shot noise, read noise, black level, saturation, gamma encoding,
-//      8-bit quantisation                                  (applySensorResponse,
-//      sensor_response.hpp)
+//   1. scene radiance: trace() at one pose
+//   2. motion: the mean of traces at sub-poses spread over the exposure; an interlaced frame
+//      takes its even and odd rows from two such exposures a field period apart (expose())
+//   3. optics: blur, then vignetting (finish())
+//   4. sensor: exposure gain, shot noise, read noise, black level, saturation, gamma encoding,
+//      8-bit quantisation (applySensorResponse() in sensor_response.hpp, called by finish())
 //
 // With every camera option at its default each step is the identity and a frame is exactly the
 // traced, blurred, read-noised and quantised frame of the recorded data (tests/data/frames).
@@ -136,10 +135,6 @@ class Renderer {
     return finish(expose(pose, o), o);
   }
 
-  // The mean cos^4 of the chief rays at the image of the mirror's rim: the natural vignetting
-  // there, which vignettingRim is scaled against.
-  double rimCos4() const { return rimCos4_; }
-
   const SensorModel<double>& model() const { return model_; }
 
   // The cone-frame mirror ray a sample at pixel coordinates px is traced along: interpolated
@@ -155,7 +150,7 @@ class Renderer {
   // into `out`.
   void exposeRows(const Pose<double>& pose, const RenderOptions& o, double tcMs, int rowParity,
                   GreyImage& out) const;
-  // Traces pixel rows [j0, j1) into `out` (full frame, row-major).
+  // Traces pixel rows [j0, j1) of parity rowParity (-1: all) into `out` (full frame, row-major).
   void traceRows(const PoseTransform<double>& pose, const RenderOptions& o, int rowParity, int j0,
                  int j1, Workspace& ws, float* out) const;
   // Traces the samples gathered in ws (their cone-frame mirror rays) into ws.samples.
@@ -167,6 +162,8 @@ class Renderer {
   // Per row, the pixel columns [first, last] that can see the mirror (the rim's image plus a
   // margin); other pixels are black without tracing.
   std::vector<std::pair<int, int>> rowSpans_;
+  // The mean cos^4 of the chief rays at the image of the mirror's rim: the natural vignetting
+  // there, which vignettingRim is scaled against (1 when the rim is not all in front).
   double rimCos4_ = 1;
 };
 
