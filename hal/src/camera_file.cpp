@@ -2,6 +2,7 @@
 // renderer's own validation so that the ranges are written once.
 #include "syclop/hal/camera_file.hpp"
 
+#include <cstdint>
 #include <functional>
 
 #include "syclop/hal/file_read.hpp"

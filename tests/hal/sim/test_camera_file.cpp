@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "sim_fixtures.hpp"
 #include "syclop/algo/exact_model.hpp"
