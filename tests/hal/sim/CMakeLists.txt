@@ -1,7 +1,8 @@
-# The simulator's files (maps, images), the committed maps and recorded frames, and the CLI.
+# The simulator's files (maps, images, cameras), the committed maps and recorded frames, and the CLI.
 find_package(tomlplusplus REQUIRED)
 syclop_add_test(test_hal_sim SOURCES test_map_file.cpp test_image_io.cpp LIBS syclop::hal)
 syclop_add_test(test_sim_maps SOURCES sim_fixtures.cpp test_paper_lab.cpp test_calib_box.cpp
+  test_camera_file.cpp
   LIBS syclop::hal tomlplusplus::tomlplusplus)
 # Floor-plan maps: the format's checks, the scene it builds, its targets rendered, tape-room.
 syclop_add_test(test_floorplan SOURCES sim_fixtures.cpp test_floorplan_file.cpp LIBS syclop::hal)
