@@ -113,6 +113,7 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
       config_(config),
       extractor_(sensor, config.extractor),
       solver_(sensor, config.solver),
+      bearingSolver_(sensor, bearingSolverOptions(config.solver)),
       kernel_(&HausdorffKernel::best()) {
   nLandmarks_ = int(std::min<size_t>(landmarks.size(), kEntryPoints));
   for (int i = 0; i < nLandmarks_; ++i) landmarks_[i] = landmarks[i];
@@ -483,6 +484,248 @@ bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) con
   return false;
 }
 
+int Localizer::nearMisses(const Pose<double>& pose) const {
+  const PoseTransform<double> tf(pose);
+  const double inner = config_.matchGatePx * config_.matchGatePx;
+  const double outer = 9 * inner;
+  int misses = 0;
+  for (int i = 0; i < nLandmarks_; ++i) {
+    Vec2<double> px;
+    if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+    double nearest = outer;
+    for (int j = 0; j < nPoints_; ++j)
+      nearest = std::min(nearest, (Vec2<double>(points_[j].u, points_[j].v) - px).squaredNorm());
+    if (nearest > inner && nearest < outer) ++misses;
+  }
+  return misses;
+}
+
+namespace {
+
+constexpr int kBearingBins = 360;  // a degree each
+constexpr double kBinRad = 2 * kPi<double> / kBearingBins;
+constexpr double kBearingClearanceMm = 250;  // no sensor position this close to a landmark
+constexpr int kMinBearingPairs = 6;
+constexpr double kBearingRoundGatePx = 40;
+
+int bearingBin(double angle) {
+  int b = int(std::floor(angle / kBinRad)) % kBearingBins;
+  return b < 0 ? b + kBearingBins : b;
+}
+
+}  // namespace
+
+int Localizer::scoreBearings(int cell, int reach, double* turn) {
+  // Each pair (landmark i, point j) votes for the turn that puts the landmark's image angle on
+  // the point's; the score of a turn is the number of distinct landmarks voting within `reach`
+  // bins of it, bounded by the number of distinct points among those votes (so that landmarks
+  // crowded in one direction, as seen from near a wall, do not all count on one point).
+  const ModelView& view = lattice_[size_t(cell)];
+  int touched = 0;
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const int i = std::countr_zero(m);
+    for (int j = 0; j < nPoints_; ++j) {
+      const int b = bearingBin(polar_[j].angle - view.angle[i]);
+      if (bearingMask_[b] == 0) bearingTouched_[touched++] = std::uint16_t(b);
+      bearingMask_[b] |= std::uint16_t(1u << i);
+      bearingPoints_[b] |= std::uint64_t(1) << j;
+    }
+  }
+  int bestScore = 0;
+  int bestBin = 0;
+  for (int t = 0; t < touched; ++t) {
+    const int b = bearingTouched_[t];
+    std::uint32_t landmarks = 0;
+    std::uint64_t points = 0;
+    for (int d = -reach; d <= reach; ++d) {
+      const int k = (b + d + kBearingBins) % kBearingBins;
+      landmarks |= bearingMask_[k];
+      points |= bearingPoints_[k];
+    }
+    const int score = std::min(std::popcount(landmarks), std::popcount(points));
+    if (score > bestScore) {
+      bestScore = score;
+      bestBin = b;
+    }
+  }
+  for (int t = 0; t < touched; ++t) {
+    bearingMask_[bearingTouched_[t]] = 0;
+    bearingPoints_[bearingTouched_[t]] = 0;
+  }
+  *turn = (bestBin + 0.5) * kBinRad;
+  return bestScore;
+}
+
+int Localizer::bearingCandidates(std::span<BearingCandidate, kMaxBearingCandidates> out) {
+  // The angle of a landmark's image about the apex image is its bearing from the sensor, which
+  // neither the height nor a few degrees of tilt change much (a tilt tau moves a landmark seen
+  // at elevation e by about tau tan e). Coarse first: every other lattice position, with the
+  // tolerance widened by what half a coarse step does to the bearing of a landmark 2 m away
+  // and more; then the fine positions about each coarse candidate.
+  const double tolDeg = config_.bearingToleranceDeg;
+  const int fineReach = std::max(1, int(std::lround(tolDeg)));
+  const int coarseReach = fineReach + 2;
+  const double minApartSq = config_.bearingApartMm * config_.bearingApartMm;
+  const int want = std::clamp(config_.bearingVerify, 1, kMaxBearingCandidates);
+  const auto cellAt = [&](int i, int j) { return i * latticeNy_ + j; };
+  const auto candidateAt = [&](int i, int j, double turn, int score) {
+    return BearingCandidate{latticeX0_ + i * config_.fine.stepMm,
+                            latticeY0_ + j * config_.fine.stepMm, turn, score};
+  };
+  // Positions where the sensor can be: the base's floor area, and not at a landmark (a target
+  // hangs on a wall).
+  const BaseGrid& g = base_.grid;
+  const auto onFloor = [&](int i, int j) {
+    const double x = latticeX0_ + i * config_.fine.stepMm;
+    const double y = latticeY0_ + j * config_.fine.stepMm;
+    if (x < g.x0 - 1e-9 || y < g.y0 - 1e-9 || x > g.x0 + (g.nx - 1) * g.step + 1e-9 ||
+        y > g.y0 + (g.ny - 1) * g.step + 1e-9)
+      return false;
+    for (int l = 0; l < nLandmarks_; ++l)
+      if ((landmarks_[l].position.head<2>() - Vec2<double>(x, y)).squaredNorm() <
+          kBearingClearanceMm * kBearingClearanceMm)
+        return false;
+    return true;
+  };
+  int n = 0;
+  for (int i = 0; i < latticeNx_; i += 2)
+    for (int j = 0; j < latticeNy_; j += 2) {
+      if (std::popcount(lattice_[size_t(cellAt(i, j))].seen) < config_.solver.minInliers ||
+          !onFloor(i, j))
+        continue;
+      double turn = 0;
+      const int score = scoreBearings(cellAt(i, j), coarseReach, &turn);
+      if (score < config_.solver.minInliers) continue;
+      const BearingCandidate cand = candidateAt(i, j, turn, score);
+      // One candidate per neighbourhood: a better one replaces the one near it.
+      int nearIndex = -1;
+      for (int k = 0; k < n && nearIndex < 0; ++k)
+        if (Vec2<double>(out[k].x - cand.x, out[k].y - cand.y).squaredNorm() < minApartSq)
+          nearIndex = k;
+      if (nearIndex >= 0) {
+        if (out[nearIndex].score >= cand.score) continue;
+        for (int k = nearIndex; k + 1 < n; ++k) out[k] = out[k + 1];
+        --n;
+      }
+      int at = n;
+      while (at > 0 && out[at - 1].score < cand.score) --at;
+      if (at >= want) continue;
+      for (int k = std::min(n, want - 1); k > at; --k) out[k] = out[k - 1];
+      out[at] = cand;
+      n = std::min(n + 1, want);
+    }
+  // Fine: the best lattice position within a coarse step and a half of each.
+  for (int k = 0; k < n; ++k) {
+    const double step = config_.fine.stepMm;
+    const int ci = int(std::lround((out[k].x - latticeX0_) / step));
+    const int cj = int(std::lround((out[k].y - latticeY0_) / step));
+    BearingCandidate best{out[k].x, out[k].y, out[k].turn, 0};
+    for (int i = std::max(0, ci - 2); i <= std::min(latticeNx_ - 1, ci + 2); ++i)
+      for (int j = std::max(0, cj - 2); j <= std::min(latticeNy_ - 1, cj + 2); ++j) {
+        if (!onFloor(i, j)) continue;
+        double turn = 0;
+        const int score = scoreBearings(cellAt(i, j), fineReach, &turn);
+        if (score > best.score) best = candidateAt(i, j, turn, score);
+      }
+    out[k] = best;
+  }
+  // Two coarse candidates may refine to one position.
+  int kept = 0;
+  for (int k = 0; k < n; ++k) {
+    bool twin = false;
+    for (int q = 0; q < kept && !twin; ++q)
+      twin = Vec2<double>(out[q].x - out[k].x, out[q].y - out[k].y).squaredNorm() < 1;
+    if (!twin) out[kept++] = out[k];
+  }
+  return kept;
+}
+
+bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* pose) const {
+  // Each seen landmark paired with the point nearest in angle to its turned image within the
+  // tolerance, when no other landmark is nearer to that point; then a 6-DOF solve from the
+  // level pose at the base height, with a loss wide enough for the radial offsets of a tilted
+  // or raised sensor. solveFrom then matches and judges from its result.
+  const ModelView& view = lattice_[size_t(latticeIndex(cand.x, cand.y))];
+  // The scoring's window (its reach plus half a bin), then again about the mean turn of the
+  // pairs found, which the bin only approximates.
+  const double tolerance = (std::max(1.0, std::round(config_.bearingToleranceDeg)) + 0.5) * kBinRad;
+  std::array<int, kEntryPoints> pointOf;
+  std::array<double, kEntryPoints> offBy{};
+  double turn = cand.turn;
+  for (int pass = 0; pass < 2; ++pass) {
+    pointOf.fill(-1);
+    double sumOff = 0;
+    int paired = 0;
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      double best = tolerance;
+      double signedBest = 0;
+      for (int j = 0; j < nPoints_; ++j) {
+        const double off = std::remainder(polar_[j].angle - view.angle[i] - turn, 2 * kPi<double>);
+        if (std::abs(off) <= best) {
+          best = std::abs(off);
+          signedBest = off;
+          pointOf[i] = j;
+        }
+      }
+      offBy[i] = best;
+      if (pointOf[i] >= 0) {
+        sumOff += signedBest;
+        ++paired;
+      }
+    }
+    if (paired > 0) turn += sumOff / paired;
+  }
+  std::array<Correspondence, kEntryPoints> corr;
+  int n = 0;
+  for (int i = 0; i < nLandmarks_; ++i) {
+    const int j = pointOf[i];
+    if (j < 0) continue;
+    bool mutual = true;
+    for (int k = 0; k < nLandmarks_ && mutual; ++k)
+      if (k != i && pointOf[k] == j && offBy[k] < offBy[i]) mutual = false;
+    if (!mutual) continue;
+    const float angle = polar_[j].angle;
+    const float radius = polar_[j].radius;
+    const Vec2<double> px(apexPx_.x() + radius * std::cos(angle) / normal_.x(),
+                          apexPx_.y() + radius * std::sin(angle) / normal_.y());
+    corr[n++] = {px, landmarks_[i].position};
+  }
+  // Six pairs make twelve residuals for the six unknowns with room to spare; solveFrom asks
+  // for the solver's minimum before it trusts anything.
+  if (n < kMinBearingPairs) return false;
+  Pose<double> start;
+  start.t << cand.x, cand.y, base_.grid.z;
+  start.r << 0, 0, imageTurn_ * turn;
+  PoseSolution sol = bearingSolver_.solve(std::span<const Correspondence>(corr.data(), n), start);
+  // One wide round by position: a wrong bearing pair can leave the first solve tens of
+  // millimetres off, beyond solveFrom's start gate.
+  if (sol.rejection != PoseRejection::kDiverged && sol.pose.t.allFinite()) {
+    const PoseTransform<double> tf(sol.pose);
+    n = 0;
+    for (int i = 0; i < nLandmarks_; ++i) {
+      Vec2<double> px;
+      if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+      int nearest = -1;
+      double best = kBearingRoundGatePx * kBearingRoundGatePx;
+      for (int j = 0; j < nPoints_; ++j) {
+        const double d = (Vec2<double>(points_[j].u, points_[j].v) - px).squaredNorm();
+        if (d < best) {
+          best = d;
+          nearest = j;
+        }
+      }
+      if (nearest >= 0)
+        corr[n++] = {Vec2<double>(points_[nearest].u, points_[nearest].v), landmarks_[i].position};
+    }
+    if (n >= kMinBearingPairs)
+      sol = bearingSolver_.solve(std::span<const Correspondence>(corr.data(), n), sol.pose);
+  }
+  if (sol.rejection == PoseRejection::kDiverged || !sol.pose.t.allFinite()) return false;
+  *pose = sol.pose;
+  return true;
+}
+
 LocalizeResult Localizer::locate(const ImageView& frame, const Pose<double>* prior) {
   LocalizeResult r;
   auto t0 = Clock::now();
@@ -546,6 +789,30 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   best.valid = runnerUp.valid = false;
   best.status = LocalizeStatus::kNoMatch;
   bool tried = false;
+  // Solves from `start` and keeps the result if it explains more landmarks (then a lower RMS)
+  // than the best so far.
+  const auto consider = [&](const Pose<double>& start) {
+    LocalizeResult trial = r;
+    solveFrom(start, &trial);
+    // A trusted pose that leaves a visible landmark with a point just beyond the match gate
+    // may be a near miss that fits most landmarks at the edge of the gate: solve again from it,
+    // and keep whichever explains more.
+    if (trial.valid && nearMisses(trial.pose) > 0) {
+      LocalizeResult again = r;
+      if (solveFrom(trial.pose, &again) && again.inliers > trial.inliers) trial = again;
+    }
+    const bool better =
+        trial.valid && (!best.valid || trial.inliers > best.inliers ||
+                        (trial.inliers == best.inliers && trial.rmsPx < best.rmsPx));
+    if (better) {
+      if (best.valid) runnerUp = best;
+      best = trial;
+    } else if (trial.valid && !runnerUp.valid) {
+      runnerUp = trial;
+    }
+    if (!tried && !best.valid) best = trial;  // keep the first failure's reason
+    tried = true;
+  };
   std::int32_t triedSq = -1;  // the first pass's hypotheses score within this
   for (const double ratio : {config_.ambiguityRatio, kUnlimited}) {
     t0 = Clock::now();
@@ -561,25 +828,27 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       Pose<double> start;
       start.t << refined.x, refined.y, base_.grid.z;
       start.r << 0, 0, refined.rz;
-      LocalizeResult trial = r;
-      solveFrom(start, &trial);
+      consider(start);
       r.solveUs += microsSince(t0);
-      const bool better =
-          trial.valid && (!best.valid || trial.inliers > best.inliers ||
-                          (trial.inliers == best.inliers && trial.rmsPx < best.rmsPx));
-      if (better) {
-        if (best.valid) runnerUp = best;
-        best = trial;
-      } else if (trial.valid && !runnerUp.valid) {
-        runnerUp = trial;
-      }
-      if (!tried && !best.valid) best = trial;  // keep the first failure's reason
-      tried = true;
     }
     // The unlimited pass can only add hypotheses scoring worse than ratio x the best, and a
     // full list already had `verify` of them within it: those again, all tried.
     if (best.valid || nHyps == 0 || nHyps == std::clamp(config_.verify, 1, kMaxWindows)) break;
     triedSq = scaledSq(hyps[0].scoreSq, ratio);
+  }
+  // Nothing trusted: the sensor may be tilted or off the base's height, which moves every
+  // landmark's image radially by tens of pixels but hardly turns it. Search by bearings alone.
+  if (!best.valid && config_.bearingSearch) {
+    t0 = Clock::now();
+    std::array<BearingCandidate, kMaxBearingCandidates> cands;
+    const int nCands = bearingCandidates(cands);
+    r.searchUs += microsSince(t0);
+    for (int c = 0; c < nCands; ++c) {
+      t0 = Clock::now();
+      Pose<double> start;
+      if (solveFromBearings(cands[c], &start)) consider(start);
+      r.solveUs += microsSince(t0);
+    }
   }
   best.extractUs = r.extractUs, best.searchUs = r.searchUs, best.scanUs = r.scanUs;
   best.refineUs = r.refineUs, best.solveUs = r.solveUs;

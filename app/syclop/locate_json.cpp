@@ -27,6 +27,12 @@ std::string locateJson(const std::string& frame, const LocalizeResult& r, double
   j["inliers"] = r.inliers;
   j["extracted"] = r.extracted;
   j["ms"] = jsonNumber(ms, 3);
+  // Where the time went (microseconds): extraction, base scan + fine search (+ the bearing
+  // search when it ran), refinement, the solves.
+  j["stage_us"] = {{"extract", jsonNumber(r.extractUs, 1)},
+                   {"search", jsonNumber(r.searchUs, 1)},
+                   {"refine", jsonNumber(r.refineUs, 1)},
+                   {"solve", jsonNumber(r.solveUs, 1)}};
   j["status"] = localizeStatusName(r.status);
   j["tracked"] = r.tracked;
   // Invalid UTF-8 in a file name is replaced rather than thrown on.

@@ -217,6 +217,62 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
   EXPECT_EQ(confidentWrong6, 0);
 }
 
+// Property (point level): global localization with no prior for a sensor tilted up to 5 degrees
+// in any direction and up to 30 mm off the base's height, from the exact projections of the
+// landmarks it sees (noise 0.02 px) plus 5 spurious points: over 300 random poses of the central
+// floor, at least 99 % valid and right (planar <= 5 mm, every angle <= 0.1 degree), and never a
+// valid pose more than 50 mm or 1 degree off. The base is built level at 511.5 mm: the base
+// search alone loses such frames (2 degrees: 2 of 8), the bearing search brings them back.
+TEST(Localizer, TiltedAndRaisedSensorsAreLocalizedGlobally) {
+  const SensorModel<double> model(paperLab().sensor);
+  Localizer loc(model, paperLab().landmarks, paperLab().base(), LocalizerConfig{});
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> x(600, 2000), y(500, 1500), turn(0, 2 * kPi<double>),
+      tilt(0, degToRad(5.0)), dz(-30, 30);
+  std::normal_distribution<double> noise(0, 0.02);
+  constexpr int kPoses = 300;
+  int right = 0;
+  int confidentWrong = 0;
+  int tried = 0;
+  double worst = 0;
+  for (int k = 0; k < kPoses; ++k) {
+    Pose<double> truth;
+    const double t = tilt(rng);
+    const double dir = turn(rng);
+    truth.t << x(rng), y(rng), 511.5 + dz(rng);
+    truth.r << t * std::cos(dir), t * std::sin(dir), turn(rng);
+    const PoseTransform<double> tf(truth);
+    std::vector<ImagePoint> pts;
+    for (const Landmark& l : paperLab().landmarks) {
+      Vec2<double> px;
+      if (projectExact(model, tf, l.position, &px) != Visibility::kSeen) continue;
+      pts.push_back({float(px.x() + noise(rng)), float(px.y() + noise(rng)), 1000});
+    }
+    if (pts.size() < 9) continue;  // the solver needs 8 inliers; keep one to spare
+    ++tried;
+    addSpurious(&pts, 5, rng);
+    std::shuffle(pts.begin(), pts.end(), rng);
+    const LocalizeResult r = loc.locatePoints(pts);
+    const double planar = planarErrorMm(r.pose, truth);
+    const double angle = radToDeg(
+        std::max({std::abs(r.pose.r.x() - truth.r.x()), std::abs(r.pose.r.y() - truth.r.y()),
+                  std::abs(std::remainder(r.pose.r.z() - truth.r.z(), 2 * kPi<double>))}));
+    if (r.valid && (planar > 50 || angle > 1)) {
+      ++confidentWrong;
+      ADD_FAILURE() << "pose " << k << ": valid but " << planar << " mm, " << angle << " deg off";
+    }
+    if (r.valid && planar <= 5 && angle <= 0.1) {
+      ++right;
+      worst = std::max(worst, planar);
+    }
+  }
+  std::printf("tilt <= 5 deg, height +-30 mm: %d/%d right (worst %.3f mm), %d confidently wrong\n",
+              right, tried, worst, confidentWrong);
+  EXPECT_GE(tried, 250);
+  EXPECT_GE(right, int(std::ceil(0.99 * tried)));
+  EXPECT_EQ(confidentWrong, 0);
+}
+
 // Property: frames that cannot be localized say why: a frame of the wrong size, a black frame.
 TEST(Localizer, UnusableFramesAreReported) {
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),

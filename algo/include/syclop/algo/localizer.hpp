@@ -25,6 +25,20 @@ inline PoseSolverOptions localizerSolverOptions() {
 }
 
 inline constexpr int kMaxWindows = 16;
+inline constexpr int kMaxBearingCandidates = 16;
+
+// The first solve from matches made by bearing alone: the image may be tens of pixels off
+// radially (a tilted or raised sensor), so a wide Huber loss, and no verdict (solveFrom gives
+// it after matching again from the result).
+inline PoseSolverOptions bearingSolverOptions(const PoseSolverOptions& base) {
+  PoseSolverOptions o = base;
+  o.loss = RobustLoss::kHuber;
+  o.lossScalePx = 20;
+  o.refitInliers = false;
+  o.inlierThresholdPx = 1e6;
+  o.maxRmsPx = 1e6;
+  return o;
+}
 
 // A grid of sensor poses about a centre: positions every stepMm within halfMm in x and y, each
 // with orientations every yawStepDeg within yawHalfDeg.
@@ -56,6 +70,15 @@ struct LocalizerConfig {
   double ambiguityRatio = 1.5;
   double ambiguityMm = 100;     // two trusted poses further apart than this are ambiguous
   double trackMaxStepMm = 150;  // tracking accepts a pose this close to the prior
+  // When the base search trusts no pose: a search by bearings alone over the lattice, for a
+  // sensor tilted by up to ~5 degrees or off the base's height by tens of millimetres (whose
+  // landmark images move radially, beyond the base's reach, but hardly turn). A landmark's
+  // bearing matches a point's within the tolerance; the best `bearingVerify` positions at
+  // least bearingApartMm apart are solved and judged like the base search's hypotheses.
+  bool bearingSearch = true;
+  double bearingToleranceDeg = 2.0;
+  double bearingApartMm = 150;
+  int bearingVerify = 8;  // <= kMaxBearingCandidates
 };
 
 enum class LocalizeStatus : std::uint8_t {
@@ -124,6 +147,18 @@ class Localizer {
   struct Polar {
     float radius, angle;
   };
+  // A position of the lattice and the image turn (radians) at which `score` landmarks' bearings
+  // meet extracted points.
+  struct BearingCandidate {
+    double x, y, turn;
+    int score;
+  };
+  // The best score and its turn (radians) of lattice position `cell` (see bearingCandidates).
+  int scoreBearings(int cell, int reach, double* turn);
+  // The best positions by bearing, best first; returns how many.
+  int bearingCandidates(std::span<BearingCandidate, kMaxBearingCandidates> out);
+  // Matches by bearing at `cand` and solves; false when too few match or the solve runs away.
+  bool solveFromBearings(const BearingCandidate& cand, Pose<double>* pose) const;
   LocalizeResult locateFromPoints(LocalizeResult r, const Pose<double>* prior);
   // Landmark i seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
   // (virtual model).
@@ -156,6 +191,9 @@ class Localizer {
   Hypothesis refine(const Hypothesis& start);
   // Matches at `pose`, solves; fills result. Returns true when the solution is valid.
   bool solveFrom(const Pose<double>& pose, LocalizeResult* result) const;
+  // Landmarks seen from `pose` whose nearest point lies between the match gate and three times
+  // it: what a pose a little off leaves.
+  int nearMisses(const Pose<double>& pose) const;
 
   SensorModel<double> sensor_;
   std::array<Landmark, kEntryPoints> landmarks_{};
@@ -164,6 +202,7 @@ class Localizer {
   LocalizerConfig config_;
   LandmarkExtractor extractor_;
   PoseSolver solver_;
+  PoseSolver bearingSolver_;
   const HausdorffKernel* kernel_;
   Vec2<double> apexPx_;
   double imageTurn_ = 1;  // image rotation per unit rz about the apex image (+1 or -1)
@@ -180,6 +219,11 @@ class Localizer {
   // Per frame: the extracted points about the apex image (in the views' units), by increasing
   // radius; scratch.
   std::array<Polar, kMaxSetPoints> polar_{};
+  // The bearing search's votes: per one-degree turn, the landmarks voting for it (bit i), and
+  // the turns written for the current position.
+  std::array<std::uint16_t, 360> bearingMask_{};
+  std::array<std::uint64_t, 360> bearingPoints_{};  // the points voting (bit j)
+  std::array<std::uint16_t, kEntryPoints * kMaxSetPoints> bearingTouched_{};
   std::vector<Candidate> candidates_;
   std::vector<ModelView> views_;  // the refinement's positions
   std::vector<BaseEntry16> entries_;
