@@ -1,7 +1,8 @@
 // X-corner extraction: candidates from the saddle strength of a half-resolution copy of the disc
 // (2 x 2 sums, smoothing, saddle strength, non-maximum suppression, quick ring test), then for
 // each candidate the full-resolution frame smoothed around it, a sub-pixel saddle fit and the
-// sector test. All buffers are sized in the constructor.
+// sector test. The thresholds follow the frame's noise, estimated first, and each point's own
+// contrast. All buffers are sized in the constructor.
 #include "syclop/algo/landmark_extractor.hpp"
 
 #include <algorithm>
@@ -31,12 +32,16 @@ constexpr float kResponseScale = 16.0f * 16.0f * 16.0f;
 // kHalfScale brings it to full-resolution units. The half grid smooths more (sigma 1.5 px against
 // 1 px) and may sample a saddle 1 px off its peak, so a corner's half-resolution strength is a
 // fraction of its full-resolution one: 0.15 to 0.27 on the recorded frames, down to 0.10 on the
-// narrowest sharp corners of the extraction tests. A candidate needs a tenth of minStrength;
-// the full-resolution maximum it leads to needs minStrength itself.
+// narrowest sharp corners of the extraction tests. A candidate needs a tenth of the frame's
+// strength floor; the full-resolution maximum it leads to needs the floor itself.
 constexpr float kHalfScale = 16.0f;
 constexpr float kCandidateStrength = 0.1f;
 // The quick ring test on the smoother half image sees a little less contrast.
 constexpr float kCandidateContrast = 0.75f;
+// A candidate's half-resolution strength against its quick ring's range squared, as a fraction
+// of minRelativeStrength: the half image sees 0.1 to 0.27 of the strength and a little less
+// range. 0.36 (of 0.01) keeps every corner of the extraction tests; 0.45 of 0.01 lost one.
+constexpr float kCandidateShape = 0.36f;
 // A candidate's full-resolution saddle maximum is searched within kClimb px of it: the patch
 // smoothed for that reaches one more pixel for the neighbours and one for the derivatives.
 constexpr int kClimb = 3;
@@ -51,6 +56,8 @@ constexpr int kWindowW = 32, kWindowH = 2 * kReach + 1;  // i - 16 .. i + 15: wh
 constexpr int kWindowLeft = kWindowW / 2;
 // The fitted point moves up to 2.5 px from its maximum, and its ring is interpolated.
 constexpr int kMaxRingRadius = kReach - 4;
+// The noise is sampled in blocks of kNoiseBlock x kNoiseBlock px every kNoiseStep px (about 130).
+constexpr int kNoiseBlock = 8, kNoiseStep = 40;
 
 #if defined(__x86_64__)
 #define SYCLOP_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
@@ -132,8 +139,9 @@ void smoothWindowPixels(const std::uint8_t* in, int inStride, std::uint16_t* blu
   smoothBlock<kWindowW, kWindowH>(in, inStride, blur, out, outStride);
 }
 
-// The saddle strength of pixel p of an image smoothed to 16 x grey (stride in pixels).
-inline std::int32_t saddleAt(const std::uint16_t* p, int stride) {
+// The saddle strength of pixel p of an image smoothed to 16 x grey (stride in pixels):
+// 16 (Ixy^2 - Ixx Iyy), and in *trace4 4 (Ixx + Iyy).
+inline std::int32_t saddleAt(const std::uint16_t* p, int stride, std::int32_t* trace4) {
   const std::uint16_t* up = p - stride;
   const std::uint16_t* dn = p + stride;
   // In int16 lanes: |4 Ixx|, |4 Iyy| <= 4 * 2 * 4080 = 32640 and |4 Ixy| <= 2 * 4080 fit; only the
@@ -141,18 +149,37 @@ inline std::int32_t saddleAt(const std::uint16_t* p, int stride) {
   const std::int16_t ixx4 = std::int16_t(4 * (p[1] - 2 * p[0] + p[-1]));
   const std::int16_t iyy4 = std::int16_t(4 * (up[0] - 2 * p[0] + dn[0]));
   const std::int16_t ixy4 = std::int16_t(dn[1] - dn[-1] - up[1] + up[-1]);
+  *trace4 = std::int32_t(ixx4) + iyy4;
   return std::int32_t(ixy4) * ixy4 - std::int32_t(ixx4) * iyy4;
 }
 
-// The saddle strength of row p, and hot[i] = 1 where it exceeds the threshold: most of a row is
-// below it, and the maxima are then searched among the hot columns only, a word at a time.
+inline std::int32_t saddleAt(const std::uint16_t* p, int stride) {
+  std::int32_t trace4;
+  return saddleAt(p, stride, &trace4);
+}
+
+// A candidate's Hessian eigenvalues l1 > 0 > l2 are of one size: -l1 l2 > kBalance (l1 + l2)^2.
+// At the centre of an X-corner whose edges cross at an angle a, |l2| / l1 = tan^2(a / 2) (the
+// blurred corner's Hessian is along n1 n2' + n2 n1' of the edge normals), which passes from
+// about 42 degrees on; the extraction tests' corners cross at 40 to 90 degrees and pass. On the
+// flank of an edge l1 is the edge's and l2 only noise, the ratio about noise / contrast: those
+// pixels, all along the frame's edges once the strength floor follows the noise, are no
+// candidates. It depends on no grey level. On the recorded frames (valgrind, per frame): 2.21 M
+// instructions at 0.04, 2.08 M at 0.1, 1.95 M at 0.2.
+constexpr float kBalance = 0.2f;
+
+// The saddle strength of row p, and hot[i] = 1 where it exceeds the threshold and is balanced:
+// most of a row is not, and the maxima are then searched among the hot columns only, a word at a
+// time.
 SYCLOP_VECTOR_CLONES
 void saddleRow(const std::uint16_t* __restrict p, int stride, std::int32_t threshold,
                std::int32_t* __restrict out, std::uint8_t* __restrict hot, int x0, int x1) {
   for (int i = x0; i < x1; ++i) {
-    const std::int32_t r = saddleAt(p + i, stride);
+    std::int32_t trace4;
+    const std::int32_t r = saddleAt(p + i, stride, &trace4);
+    const float t = float(trace4);
     out[i] = r;
-    hot[i] = std::uint8_t(r > threshold);
+    hot[i] = std::uint8_t((r > threshold) & (float(r) > kBalance * t * t));
   }
 }
 
@@ -195,7 +222,10 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   // to 2.5 px from its maximum) stay in the maximum's window.
   const auto within = [](float x, float lo, float hi) { return x >= lo ? std::min(x, hi) : lo; };
   config_.minStrength = within(config_.minStrength, 0.0f, 1e6f);
+  config_.minRelativeStrength = within(config_.minRelativeStrength, 0.0f, 1.0f);
+  config_.noiseStrength = within(config_.noiseStrength, 0.0f, 1e4f);
   config_.minContrast = within(config_.minContrast, 0.0f, 255.0f);
+  config_.noiseContrast = within(config_.noiseContrast, 0.0f, 100.0f);
   config_.ringRadius = within(config_.ringRadius, 1.0f, float(kMaxRingRadius));
   config_.rimMargin = std::clamp(config_.rimMargin, 0, 1000);
   config_.innerRadius = std::clamp(config_.innerRadius, 0, 10000);
@@ -270,8 +300,17 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   response_.assign(size_t(halfWidth_) * (lag_ + 2), 0);
   // Whole words of flags can be read from any span start (rounded down to 8) to its end.
   hot_.assign(size_t(halfWidth_ + 8) * (lag_ + 2), 0);
-  candidateThreshold_ = std::int32_t(
-      std::min(kCandidateStrength * config_.minStrength * kHalfScale * kResponseScale, 2e9f));
+  // The noise blocks: whole in the search region (convex, so its first and last rows tell).
+  for (int j = 0; j + kNoiseBlock <= height_; j += kNoiseStep) {
+    const Span top = spans_[j], bottom = spans_[j + kNoiseBlock - 1];
+    const int begin = std::max(top.begin, bottom.begin), end = std::min(top.end, bottom.end);
+    for (int i = begin; i + kNoiseBlock <= end; i += kNoiseStep)
+      noiseBlocks_.push_back(j * width_ + i);
+  }
+  noiseEnergy_.assign(noiseBlocks_.size(), 0);
+  // A candidate's strength against its quick ring's range (16 x grey), in response units.
+  candidateShape_ = kCandidateShape * config_.minRelativeStrength * kHalfScale * kResponseScale *
+                    kSmoothToGrey * kSmoothToGrey;
   candidates_.reserve(size_t(config_.maxCandidates));
   blockBlur_.assign(size_t(std::max(kWindowW * (kWindowH + 4), kPatchW * (kPatchH + 4))), 0);
   climbed_.reserve(size_t(config_.maxCandidates));
@@ -281,6 +320,46 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
     const float a = float(k) * (2.0f * kPi<float> / kRingSamples);
     ring_[k] = {config_.ringRadius * std::cos(a), config_.ringRadius * std::sin(a), 0};
   }
+}
+
+// The frame's noise sigma (grey levels), from the 2 x 2 mixed difference
+// d = p(i, j) - p(i + 1, j) - p(i, j + 1) + p(i + 1, j + 1), which is 0 on any plane (vignetting,
+// shading) and has var d = 4 sigma^2 for white noise. Each noise block (8 x 8 px, every 40 px
+// of the search region) gives the mean of d^2 over its 16 disjoint 2 x 2 cells; a block on an
+// edge or a motif gives more, so the estimate is the lowest tenth of the blocks, which for
+// noise alone is 4 sigma^2 times the first decile of chi^2(16) / 16 (0.5487). Taking the median
+// of single differences instead read 2.8 for the recorded frames' noise of 2 (the motifs'
+// edges), the blocks 2.3. Blocks with a clipped pixel (0 or 255) are left out, since clipping
+// takes the noise away; with whites clipped few blocks are left, and mostly on edges, which the
+// decile (rather than the quartile) still passes over, down to a tenth of the blocks.
+float LandmarkExtractor::estimateNoise(const ImageView& frame) {
+  int n = 0;
+  for (const std::int32_t origin : noiseBlocks_) {
+    const std::uint8_t* p = frame.row(origin / width_) + origin % width_;
+    std::int32_t sum = 0;
+    bool clipped = false;
+    for (int y = 0; y < kNoiseBlock; y += 2, p += 2 * frame.stride)
+      for (int x = 0; x < kNoiseBlock; x += 2) {
+        const int a = p[x];
+        const int b = p[x + 1];
+        const int c = p[x + frame.stride];
+        const int e = p[x + frame.stride + 1];
+        const int d = a - b - c + e;
+        sum += d * d;
+        // 0 or 255: (v - 1) mod 256 >= 254.
+        clipped |= (std::uint8_t(a - 1) >= 254) | (std::uint8_t(b - 1) >= 254) |
+                   (std::uint8_t(c - 1) >= 254) | (std::uint8_t(e - 1) >= 254);
+      }
+    if (!clipped) noiseEnergy_[size_t(n++)] = sum;
+  }
+  // Too few blocks left (most of the disc clipped) to tell the noise from the motifs: the noise
+  // is taken as unknown, and the absolute floors apply.
+  if (n < int(noiseBlocks_.size()) / 10 || n == 0) return 0;
+  const auto decile = noiseEnergy_.begin() + n / 10;
+  std::nth_element(noiseEnergy_.begin(), decile, noiseEnergy_.begin() + n);
+  constexpr float kCells = float(kNoiseBlock * kNoiseBlock / 4);
+  constexpr float kChi2FirstDecile = 0.5487f;  // of chi^2(16) / 16
+  return std::sqrt(float(*decile) / (kCells * 4.0f * kChi2FirstDecile));
 }
 
 // Smooths the full-resolution frame in the window of pixel (i, j) (windows may overlap, and
@@ -341,9 +420,9 @@ bool LandmarkExtractor::inRegion(float u, float v) const {
 // Four alternating sectors around pixel p of a smoothed image of row stride w: point symmetry
 // on 8 grid neighbours at distance r (d along the diagonals), with enough contrast. At an
 // X-corner opposite samples agree; on the flank of a blob or an edge they differ by the
-// contrast. No interpolation.
-bool LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, int d,
-                                          float minContrast) {
+// contrast. No interpolation. Returns the samples' range (16 x grey), or 0 when it fails.
+int LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, int d,
+                                         float minContrast) {
   const int a[4][2] = {{p[r], p[-r]},
                        {p[r * w], p[-r * w]},
                        {p[d * w + d], p[-d * w - d]},
@@ -354,12 +433,14 @@ bool LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, 
     asym += std::abs(pair[0] - pair[1]);
   }
   const int range = hi - lo;
-  return float(range) * kSmoothToGrey >= minContrast && asym <= 2 * range;
+  const bool pass = float(range) * kSmoothToGrey >= minContrast && asym <= 2 * range && range > 0;
+  return pass ? range : 0;
 }
 
 // The ring of kRingSamples about (u, v) of the smoothed frame: enough contrast, point-symmetric,
-// a mid-grey centre, four sectors.
-bool LandmarkExtractor::sectorTest(float u, float v) const {
+// a mid-grey centre, four sectors. Returns the ring's grey-level range, or 0 when it fails. Its
+// symmetry tests are fractions of that range, so they do not depend on the grey levels.
+float LandmarkExtractor::sectorTest(float u, float v) const {
   float s[kRingSamples];
   float lo = 1e9f, hi = -1e9f, mean = 0;
   for (int k = 0; k < kRingSamples; ++k) {
@@ -368,13 +449,33 @@ bool LandmarkExtractor::sectorTest(float u, float v) const {
   }
   mean /= kRingSamples;
   const float range = hi - lo;
-  if (range < config_.minContrast) return false;
+  if (!(range >= minContrast_) || !(range > 0)) return 0;
   float asym = 0;
   for (int k = 0; k < kRingSamples / 2; ++k) asym += std::abs(s[k] - s[k + kRingSamples / 2]);
-  if (asym / (kRingSamples / 2) > 0.35f * range) return false;
+  if (asym / (kRingSamples / 2) > 0.35f * range) return 0;
   // At an X-corner the centre is mid-grey; on a dark or bright band (which also shows four
-  // point-symmetric sectors) it is not.
-  if (std::abs(smoothedAt(u, v) - mean) > 0.2f * range) return false;
+  // point-symmetric sectors) it is not. Under an isotropic blur the centre of an X-corner is
+  // the mean of its ring; a grey curve applied after the blur keeps the order of the values but
+  // not the mean, and clipped whites (or blacks) move the centre towards the clipped side by up
+  // to a third of the range. A ring within 5 grey levels of the clip levels (noise on a clipped
+  // white averages a little below 255) is therefore judged by ranks: as
+  // many samples must be darker than the centre as are darker than the middle grey, within a
+  // quarter of the ring, and the centre must keep off the dark and bright levels by 0.15 of the
+  // range (on a band it is as dark, or as bright, as the band).
+  const float centre = smoothedAt(u, v);
+  if (hi > 250.0f || lo < 5.0f) {
+    const float middle = 0.5f * (lo + hi);
+    int belowCentre = 0;
+    int belowMiddle = 0;
+    for (const float x : s) {
+      belowCentre += x < centre;
+      belowMiddle += x < middle;
+    }
+    if (4 * std::abs(belowCentre - belowMiddle) > kRingSamples) return 0;
+    if (centre < lo + 0.15f * range || centre > hi - 0.15f * range) return 0;
+  } else if (std::abs(centre - mean) > 0.2f * range) {
+    return 0;
+  }
   // Sign changes about the mean, with a dead band so noise at a sector boundary counts once.
   int changes = 0, last = 0, first = 0;
   const float band = 0.15f * range;
@@ -386,7 +487,7 @@ bool LandmarkExtractor::sectorTest(float u, float v) const {
     last = sign;
   }
   if (last != 0 && first != 0 && last != first) ++changes;
-  return changes == 4;
+  return changes == 4 ? range : 0;
 }
 
 // Sub-pixel X-corner position q. Two edge lines crossing at q, blurred by any symmetric kernel
@@ -474,10 +575,10 @@ void LandmarkExtractor::findCandidates(int j) {
     for (; word != 0; word &= word - 1) {
       const int i = i0 + std::countr_zero(word) / 8;
       if (i < s.begin || i >= s.end || !isMaximum(o, up, dn, i)) continue;
-      if (!quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_, quickR_, quickD_,
-                             kCandidateContrast * config_.minContrast))
-        continue;
+      const int range = quickSymmetryTest(&halfSmooth_[size_t(j) * halfWidth_ + i], halfWidth_,
+                                          quickR_, quickD_, kCandidateContrast * minContrast_);
       const std::int32_t r = o[i];
+      if (range == 0 || float(r) < candidateShape_ * float(range) * float(range)) continue;
       // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
       const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
       const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
@@ -504,6 +605,12 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   // rows in flight stay in cache: the 2 x 2 sums and their smoothing along half row y, then
   // down the columns for row y - 1, the saddle strength of row y - 2, the maxima of row
   // y - 1 - lag_.
+  // This frame's floors: the configured ones, raised to the noise's.
+  noiseSigma_ = estimateNoise(frame);
+  minStrength_ = std::max(config_.minStrength, config_.noiseStrength * noiseSigma_ * noiseSigma_);
+  minContrast_ = std::max(config_.minContrast, config_.noiseContrast * noiseSigma_);
+  candidateThreshold_ =
+      std::int32_t(std::min(kCandidateStrength * minStrength_ * kHalfScale * kResponseScale, 2e9f));
   candidates_.clear();
   const int w = halfWidth_;
   const auto blurRow = [&](int y) { return &rowBlur_[size_t(y % kBlurRows) * w]; };
@@ -529,23 +636,27 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
 
   // Each candidate on the full-resolution frame, smoothed only about the candidates: the
   // saddle maximum there, its strength and quick ring test, then the sector test, the
-  // sub-pixel fit and the sector test again at the fitted point.
+  // sub-pixel fit and the sector test again at the fitted point, and last the strength against
+  // the contrast the ring saw (the shape).
   climbed_.clear();
   accepted_.clear();
   for (const ImagePoint& c : candidates_) {
     int i = int(c.u), j = int(c.v);
     const std::int32_t r = climbToMaximum(frame, &i, &j);
-    if (!(float(r) > config_.minStrength * kResponseScale) || !inRegion(float(i), float(j)))
-      continue;
+    if (!(float(r) > minStrength_ * kResponseScale) || !inRegion(float(i), float(j))) continue;
     const std::int32_t at = j * width_ + i;  // two candidates often climb to one maximum
     if (std::find(climbed_.begin(), climbed_.end(), at) != climbed_.end()) continue;
     climbed_.push_back(at);
     float u = float(i), v = float(j);
+    const float strength = float(r) / kResponseScale;
+    // S / C^2 with the contrast C of the ring, at the maximum and at the fitted point.
+    const auto shaped = [&](float contrast) {
+      return contrast > 0 && strength >= config_.minRelativeStrength * contrast * contrast;
+    };
     if (smoothWindow(frame, i, j) &&
-        quickSymmetryTest(&smooth_[size_t(at)], width_, fullQuickR_, fullQuickD_,
-                          config_.minContrast) &&
-        sectorTest(u, v) && refine(&u, &v) && sectorTest(u, v))
-      accepted_.push_back(ImagePoint{u, v, float(r) / kResponseScale});
+        quickSymmetryTest(&smooth_[size_t(at)], width_, fullQuickR_, fullQuickD_, minContrast_) &&
+        shaped(sectorTest(u, v)) && refine(&u, &v) && shaped(sectorTest(u, v)))
+      accepted_.push_back(ImagePoint{u, v, strength});
   }
   // The strongest first, by their full-resolution strength; of two maxima of one saddle, which
   // refine to the same point, the stronger.
