@@ -112,6 +112,7 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
       base_(base),
       config_(config),
       extractor_(sensor, config.extractor),
+      dimExtractor_(sensor, config.dimExtractor),
       solver_(sensor, config.solver),
       bearingSolver_(sensor, bearingSolverOptions(config.solver)),
       kernel_(&HausdorffKernel::best()) {
@@ -727,9 +728,34 @@ bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* po
 }
 
 LocalizeResult Localizer::locate(const ImageView& frame, const Pose<double>* prior) {
+  const bool both = config_.dimFallback;
+  LandmarkExtractor* first = both && dimFirst_ ? &dimExtractor_ : &extractor_;
+  LandmarkExtractor* second = first == &extractor_ ? &dimExtractor_ : &extractor_;
+  LocalizeResult r = locateWith(first, frame, prior);
+  if (r.valid || r.status == LocalizeStatus::kBadFrame || !both) {
+    if (r.valid) dimFirst_ = first == &dimExtractor_;
+    return r;
+  }
+  LocalizeResult again = locateWith(second, frame, prior);
+  again.extractUs += r.extractUs;
+  again.searchUs += r.searchUs;
+  again.refineUs += r.refineUs;
+  again.solveUs += r.solveUs;
+  again.scanUs += r.scanUs;
+  if (again.valid) {
+    dimFirst_ = second == &dimExtractor_;
+    return again;
+  }
+  // Neither trusted: the reason of the extraction that suits the frame (more points found).
+  return again.extracted > r.extracted ? again : r;
+}
+
+LocalizeResult Localizer::locateWith(LandmarkExtractor* extractor, const ImageView& frame,
+                                     const Pose<double>* prior) {
   LocalizeResult r;
+  r.dim = extractor == &dimExtractor_;
   auto t0 = Clock::now();
-  nPoints_ = extractor_.extract(frame, points_);
+  nPoints_ = extractor->extract(frame, points_);
   r.extractUs = microsSince(t0);
   if (nPoints_ < 0) {
     nPoints_ = 0;

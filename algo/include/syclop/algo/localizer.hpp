@@ -24,6 +24,18 @@ inline PoseSolverOptions localizerSolverOptions() {
   return o;
 }
 
+// Absolute thresholds for well-exposed frames (200 grey levels between a target's squares):
+// the photometric terms off, so that the search examines only strong saddles.
+inline ExtractorConfig brightExtractorConfig() {
+  ExtractorConfig c;
+  c.minStrength = 300;
+  c.minContrast = 40;
+  c.minRelativeStrength = 0;
+  c.noiseStrength = 0;
+  c.noiseContrast = 0;
+  return c;
+}
+
 inline constexpr int kMaxWindows = 16;
 inline constexpr int kMaxBearingCandidates = 16;
 
@@ -47,7 +59,13 @@ struct SearchGrid {
 };
 
 struct LocalizerConfig {
-  ExtractorConfig extractor;
+  // Two extractions: the bright one first (absolute thresholds, the cheaper search of a
+  // well-exposed frame), then, when it leaves no trusted pose, the photometric one (thresholds
+  // relative to the frame's noise and each point's contrast: a dim, vignetted or clipped
+  // frame). Once a frame needed the second, the next frames start with it until one does not.
+  ExtractorConfig extractor = brightExtractorConfig();
+  ExtractorConfig dimExtractor;
+  bool dimFallback = true;
   PoseSolverOptions solver = localizerSolverOptions();
   int minPoints = 6;  // extracted points needed to try at all
   int modelRank = 8;  // K of the partial distance base -> image (landmarks)
@@ -102,6 +120,7 @@ struct LocalizeResult {
   int inliers = 0;
   int extracted = 0;
   bool tracked = false;  // solved from the prior without the global search
+  bool dim = false;      // from the photometric extraction (LocalizerConfig::dimExtractor)
   // Microseconds per stage: extraction, base scan + fine search, refinement, LM solve.
   double extractUs = 0, searchUs = 0, refineUs = 0, solveUs = 0;
   double scanUs = 0;  // of searchUs, the base scan alone
@@ -160,6 +179,9 @@ class Localizer {
   // Matches by bearing at `cand` and solves; false when too few match or the solve runs away.
   bool solveFromBearings(const BearingCandidate& cand, Pose<double>* pose) const;
   LocalizeResult locateFromPoints(LocalizeResult r, const Pose<double>* prior);
+  // Extraction with `extractor`, then locateFromPoints.
+  LocalizeResult locateWith(LandmarkExtractor* extractor, const ImageView& frame,
+                            const Pose<double>* prior);
   // Landmark i seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
   // (virtual model).
   bool project(double x, double y, double cosRz, double sinRz, int i, Vec2<double>* px) const;
@@ -201,6 +223,8 @@ class Localizer {
   ImageBaseView base_;
   LocalizerConfig config_;
   LandmarkExtractor extractor_;
+  LandmarkExtractor dimExtractor_;
+  bool dimFirst_ = false;  // the last trusted pose came from the photometric extraction
   PoseSolver solver_;
   PoseSolver bearingSolver_;
   const HausdorffKernel* kernel_;
