@@ -2,6 +2,7 @@
 #include "syclop/hal/truth_file.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "syclop/hal/text_parse.hpp"
@@ -32,8 +33,11 @@ Result<std::vector<TruthPose>> loadTruth(const std::string& dir) {
     t.pose.t << v[1], v[2], v[3];
     t.pose.r << degToRad(v[4]), degToRad(v[5]), degToRad(v[6]);
     char name[32];
-    std::snprintf(name, sizeof name, "/frame_%02d.pgm", t.frame);
-    t.image = dir + name;
+    std::snprintf(name, sizeof name, "/frame_%02d", t.frame);
+    t.image = dir + name + ".pgm";
+    // PNG keeps noisy frames at half a PGM's size (the recorded degraded frames).
+    if (!std::filesystem::exists(t.image) && std::filesystem::exists(dir + name + ".png"))
+      t.image = dir + name + ".png";
     out.push_back(t);
   }
   if (out.empty()) return Error{path + ": no frames"};

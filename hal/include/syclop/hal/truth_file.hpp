@@ -1,5 +1,6 @@
 // Ground-truth poses of recorded frames: truth.csv, `frame,x,y,z,rx,ry,rz` (one header line;
-// mm and degrees), frame N stored beside it as frame_NN.pgm.
+// mm and degrees), frame N stored beside it as frame_NN.pgm (or, when there is no such file,
+// frame_NN.png).
 #pragma once
 
 #include <string>
@@ -13,7 +14,7 @@ namespace syclop {
 struct TruthPose {
   int frame = 0;
   Pose<double> pose;  // radians inside
-  std::string image;  // path of the frame's image file
+  std::string image;  // path of the frame's image file (.pgm, or .png when only that exists)
 };
 
 // Reads `dir`/truth.csv; errors name the file and line.
