@@ -14,6 +14,7 @@
 #include "cli_common.hpp"
 #include "locate_json.hpp"
 #include "plot.hpp"
+#include "robustness_command.hpp"
 #include "syclop/hal/atomic_file.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/localizer_loader.hpp"
@@ -181,7 +182,8 @@ int runTable4(const ExperimentArgs& a) {
 }  // namespace
 
 void addExperimentCommand(CLI::App& app, std::function<int()>* run) {
-  CLI::App* exp = app.add_subcommand("experiment", "Run one of the paper's experiments");
+  CLI::App* exp = app.add_subcommand("experiment",
+                                     "Run one of the paper's experiments, or the robustness sweep");
   exp->require_subcommand(1);
   auto a = std::make_shared<ExperimentArgs>();
   CLI::App* t4 = exp->add_subcommand(
@@ -194,6 +196,7 @@ void addExperimentCommand(CLI::App& app, std::function<int()>* run) {
   t4->add_option("--paper", a->paper, "The paper's Table 4 (csv)")->capture_default_str();
   t4->add_option("--base", a->base, "Image base file (default: built in memory)");
   t4->callback([a, run] { *run = [a] { return runTable4(*a); }; });
+  addRobustnessCommand(*exp, run);
 }
 
 }  // namespace syclop::cli
