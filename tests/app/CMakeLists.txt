@@ -18,3 +18,10 @@ add_dependencies(test_cli_map syclop)
 syclop_add_test(test_walkthrough SOURCES test_walkthrough.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_walkthrough PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_walkthrough syclop)
+
+# `syclop experiment robustness` on four frames (seconds); the full sweep is an experiment.
+find_package(nlohmann_json REQUIRED)
+syclop_add_test(test_cli_robustness SOURCES test_cli_robustness.cpp LABEL cli
+                LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_robustness PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_robustness syclop)

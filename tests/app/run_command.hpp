@@ -26,6 +26,13 @@ inline std::string slurp(const std::string& path) {
   return s.str();
 }
 
+// The last non-empty line of a tool's output (its JSON summary).
+inline std::string lastLine(const std::string& text) {
+  std::string t = text;
+  while (!t.empty() && t.back() == '\n') t.pop_back();
+  return t.substr(t.find_last_of('\n') + 1);
+}
+
 // `args` is appended to the tool's path as shell words; run from the source tree's root.
 inline CommandResult runTool(const std::string& tool, const std::string& args,
                              const std::string& stdinText = "") {
