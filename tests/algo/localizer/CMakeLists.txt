@@ -7,3 +7,5 @@ syclop_add_test(test_localizer SOURCES test_localizer.cpp LIBS syclop_localizer_
 # Its own binary: it replaces the global allocation functions to count them.
 syclop_add_test(test_localizer_alloc SOURCES test_localizer_allocation.cpp
                 LIBS syclop_localizer_fixture syclop_alloc_counter)
+# The recorded degraded frames (issue 12): never a confident wrong pose.
+syclop_add_test(test_degraded_frames SOURCES test_degraded_frames.cpp LIBS syclop_localizer_fixture)
