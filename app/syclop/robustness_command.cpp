@@ -311,6 +311,14 @@ Status saveTruth(const std::string& dir, const std::vector<FrameSpec>& specs) {
   return writeFileAtomically(dir + "/degradations.csv", kinds);
 }
 
+// `v` with `decimals` decimals, or "-" when there is none (no valid pose).
+std::string fixedOrDash(double v, int decimals) {
+  if (std::isnan(v)) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", decimals, v);
+  return text;
+}
+
 std::string reasonsText(const Tally& t) {
   std::string s;
   for (const auto& [reason, n] : t.reasons)
@@ -353,9 +361,10 @@ Result<nlohmann::ordered_json> report(const RobustnessArgs& a, const Tallies& ta
     for (size_t l = 0; l < table[d].levels.size(); ++l) {
       const Tally& t = tallies.byLevel[d][l];
       if (t.frames == 0) continue;
-      std::printf("%-14s %8g %6d %6d %5d %6d %8d %9.3f %9.4f %7.1f  %s\n", table[d].name,
+      std::printf("%-14s %8g %6d %6d %5d %6d %8d %9s %9s %7.1f  %s\n", table[d].name,
                   table[d].levels[l], t.frames, t.right, t.off, t.confidentWrong, t.invalid,
-                  t.worstMm, t.worstDeg, t.msSum / t.frames, reasonsText(t).c_str());
+                  fixedOrDash(t.worstMm, 3).c_str(), fixedOrDash(t.worstDeg, 4).c_str(),
+                  t.msSum / t.frames, reasonsText(t).c_str());
       nlohmann::ordered_json j = t.json();
       j["level"] = table[d].levels[l];
       levels.push_back(j);
