@@ -38,12 +38,13 @@ std::map<int, std::string> loadDegradations(const std::string& path) {
   return out;
 }
 
-// The degraded frames today's extraction and search solve; each other one must be right or
-// refused. (Tighten as the extraction and global search improve: issue 12's target is all of
-// them right.)
-// (`syclop experiment robustness --frames 10`: these three 10/10 right; blur:1 7/10, height:-30
-// 5/10, height:30 4/10, tilt:3 1/10, tilt:5 and dim:1 0/10, the rest too few points.)
-const std::set<std::string> kSolvedToday = {"interlaced:0.5", "occluded:2", "false-corners:5"};
+// The degraded frames that must be right: all of issue 12's acceptance levels (the dim camera,
+// tilt 3 and 5 degrees, height -30 and +30 mm, 1 m/s + 90 deg/s, interlaced at 0.5 m/s, 2
+// occluded, 5 false corners). Before the photometric extraction and the search by bearings only
+// the last three were.
+const std::set<std::string> kSolvedToday = {"dim:1",          "tilt:3",     "tilt:5",
+                                            "height:-30",     "height:30",  "blur:1",
+                                            "interlaced:0.5", "occluded:2", "false-corners:5"};
 
 struct Errors {
   double planarMm, heightMm, angleDeg;
