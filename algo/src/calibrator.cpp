@@ -144,19 +144,9 @@ struct CalibrationLmProblem {
 
 // Levenberg-Marquardt from *x over the free unknowns of pb.
 LmRun runLm(const Problem& pb, VecX* x) {
-  const CalibratorOptions& opt = pb.opt;
-  Evaluation first, second;
-  Evaluation* cur = &first;
-  Evaluation* spare = &second;
-  evaluate(pb, *x, true, cur);
-  if (cur->seen * 2 < pb.freeCount) return {Termination::kTooFewObservations, 0};
-  LmSettings settings;
-  settings.maxIterations = opt.maxIterations;
-  settings.initialDamping = opt.initialDamping;
-  settings.gradientTolerance = opt.gradientTolerance;
-  settings.stepTolerance = opt.stepTolerancePx;
-  settings.costTolerance = opt.costTolerance;
-  return minimizeLm(CalibrationLmProblem{pb}, settings, x, &cur, &spare);
+  return minimizeLmFrom<Evaluation>(
+      CalibrationLmProblem{pb}, lmSettingsOf(pb.opt), x,
+      [&](const Evaluation& ev) { return ev.seen * 2 >= pb.freeCount; });
 }
 
 // Which unknowns move: the sensor's unless fixed (or `posesOnly`), every pose parameter.

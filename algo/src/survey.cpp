@@ -197,20 +197,10 @@ struct BundleLmProblem {
 };
 
 LmRun adjust(const Problem& pb, const SurveyOptions& opt, VecX* x) {
-  Evaluation first;
-  Evaluation second;
-  Evaluation* cur = &first;
-  Evaluation* spare = &second;
   if (pb.layout.count == 0) return {Termination::kTooFewObservations, 0};
-  evaluate(pb, *x, true, cur);
-  if (cur->seen * 2 < pb.layout.count) return {Termination::kTooFewObservations, 0};
-  LmSettings settings;
-  settings.maxIterations = opt.maxIterations;
-  settings.initialDamping = opt.initialDamping;
-  settings.gradientTolerance = opt.gradientTolerance;
-  settings.stepTolerance = opt.stepTolerancePx;
-  settings.costTolerance = opt.costTolerance;
-  return minimizeLm(BundleLmProblem{pb}, settings, x, &cur, &spare);
+  return minimizeLmFrom<Evaluation>(
+      BundleLmProblem{pb}, lmSettingsOf(opt), x,
+      [&](const Evaluation& ev) { return ev.seen * 2 >= pb.layout.count; });
 }
 
 // Distance of p from the line through a and b (mm).

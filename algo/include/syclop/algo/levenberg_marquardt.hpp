@@ -135,4 +135,32 @@ LmRun minimizeLm(const Problem& problem, const LmSettings& settings, typename Pr
   return {Termination::kMaxIterations, it};
 }
 
+// The settings of an options struct that names them as the calibrator and the survey do
+// (maxIterations, initialDamping, gradientTolerance, stepTolerancePx, costTolerance).
+template <class Options>
+LmSettings lmSettingsOf(const Options& o) {
+  LmSettings s;
+  s.maxIterations = o.maxIterations;
+  s.initialDamping = o.initialDamping;
+  s.gradientTolerance = o.gradientTolerance;
+  s.stepTolerance = o.stepTolerancePx;
+  s.costTolerance = o.costTolerance;
+  return s;
+}
+
+// minimizeLm holding its two linearizations itself (dynamic-size problems): linearizes at *x,
+// and stops with kTooFewObservations unless enough(linearization) says the observations can
+// determine the unknowns.
+template <class Lin, class Problem, class Enough>
+LmRun minimizeLmFrom(const Problem& problem, const LmSettings& settings, typename Problem::Point* x,
+                     Enough&& enough) {
+  Lin first;
+  Lin second;
+  Lin* cur = &first;
+  Lin* spare = &second;
+  problem.linearize(*x, cur);
+  if (!enough(*cur)) return {Termination::kTooFewObservations, 0};
+  return minimizeLm(problem, settings, x, &cur, &spare);
+}
+
 }  // namespace syclop
