@@ -1,8 +1,7 @@
 // Writing and reading can-utils log lines (candump -l / canplayer), strictly.
 #include "syclop/hal/candump_log.hpp"
 
-#include <fstream>
-#include <sstream>
+#include "syclop/hal/text_file.hpp"
 
 namespace syclop {
 
@@ -261,11 +260,11 @@ Result<std::vector<CandumpRecord>> parseCandumpLog(std::string_view text, std::s
 }
 
 Result<std::vector<CandumpRecord>> loadCandumpLog(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open CAN log"};
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseCandumpLog(text.str(), path);
+  // Regular files only, bounded: a folder, /dev/zero or a FIFO named by mistake is refused
+  // rather than read forever.
+  Result<std::string> text = readTextFile(path, "CAN log");
+  if (!text) return text.error();
+  return parseCandumpLog(*text, path);
 }
 
 }  // namespace syclop

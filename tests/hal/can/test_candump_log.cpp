@@ -185,7 +185,15 @@ TEST(CandumpParse, ReadsLogsAndNamesTheBadLine) {
 
   const Result<std::vector<CandumpRecord>> missing = loadCandumpLog("/nonexistent/x.log");
   ASSERT_FALSE(missing.ok());
-  EXPECT_EQ(missing.error().message, "/nonexistent/x.log: cannot open CAN log");
+  EXPECT_EQ(missing.error().message,
+            "/nonexistent/x.log: cannot open CAN log (No such file or directory)");
+  // Regular files only: a folder or a device is refused before anything is read.
+  for (const char* path : {"/tmp", "/dev/zero"}) {
+    const Result<std::vector<CandumpRecord>> special = loadCandumpLog(path);
+    ASSERT_FALSE(special.ok()) << path;
+    EXPECT_EQ(special.error().message,
+              std::string(path) + ": not a regular file (a CAN log must be one)");
+  }
 }
 
 // Groups from the firmware's encoder, written as a log and read back, pass the E2E check in
