@@ -323,6 +323,32 @@ QualityMsg decodeQuality(const CanFrame& f) {
   return m;
 }
 
+void decodeInto(MessageKind kind, const CanFrame& f, PoseGroup& g) {
+  switch (kind) {
+    case MessageKind::kStatus:
+      g.status = decodeStatus(f);
+      break;
+    case MessageKind::kPoseXy:
+      g.xy = decodePoseXy(f);
+      break;
+    case MessageKind::kPoseZRz:
+      g.zRz = decodePoseZRz(f);
+      break;
+    case MessageKind::kPoseTilt:
+      g.tilt = decodePoseTilt(f);
+      break;
+    case MessageKind::kSigmaPos:
+      g.sigmaPos = decodeSigmaPos(f);
+      break;
+    case MessageKind::kSigmaRot:
+      g.sigmaRot = decodeSigmaRot(f);
+      break;
+    case MessageKind::kQuality:
+      g.quality = decodeQuality(f);
+      break;
+  }
+}
+
 E2eResult E2eChecker::check(const CanFrame& frame) {
   E2eResult r;
   const std::optional<MessageKind> kind = messageKindOf(frame, baseId_);

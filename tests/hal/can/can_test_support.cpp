@@ -94,29 +94,7 @@ CanFrame encodeKind(MessageKind kind, const PoseGroup& g, can::E2eHeader h, std:
 }
 
 void decodeKind(MessageKind kind, const CanFrame& f, PoseGroup& g) {
-  switch (kind) {
-    case MessageKind::kStatus:
-      g.status = can::decodeStatus(f);
-      break;
-    case MessageKind::kPoseXy:
-      g.xy = can::decodePoseXy(f);
-      break;
-    case MessageKind::kPoseZRz:
-      g.zRz = can::decodePoseZRz(f);
-      break;
-    case MessageKind::kPoseTilt:
-      g.tilt = can::decodePoseTilt(f);
-      break;
-    case MessageKind::kSigmaPos:
-      g.sigmaPos = can::decodeSigmaPos(f);
-      break;
-    case MessageKind::kSigmaRot:
-      g.sigmaRot = can::decodeSigmaRot(f);
-      break;
-    case MessageKind::kQuality:
-      g.quality = can::decodeQuality(f);
-      break;
-  }
+  can::decodeInto(kind, f, g);
 }
 
 std::uint8_t referenceCrc8(std::span<const std::uint8_t> bytes) {

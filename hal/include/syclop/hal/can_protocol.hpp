@@ -324,6 +324,8 @@ SigmaPosMsg decodeSigmaPos(const CanFrame& frame);
 SigmaRotMsg decodeSigmaRot(const CanFrame& frame);
 QualityMsg decodeQuality(const CanFrame& frame);
 E2eHeader decodeHeader(const CanFrame& frame);
+// The message of `kind` in `frame` into its field of `group` (the other fields are untouched).
+void decodeInto(MessageKind kind, const CanFrame& frame, PoseGroup& group);
 
 enum class E2eStatus : std::uint8_t {
   kOk,           // CRC right, counter = previous + 1
