@@ -24,7 +24,8 @@ target_link_libraries(syclopd_core PUBLIC syclop::drivers PRIVATE tomlplusplus::
 add_executable(syclopd syclopd/main.cpp)
 target_link_libraries(syclopd PRIVATE syclopd_core)
 
-# Decodes a candump log of the bus into poses (and errors against a truth file).
-add_executable(syclop_decode syclop_decode/main.cpp)
+# Decodes a candump log of the bus into verified groups (and errors against a truth file); its
+# JSON numbers go through the same rounding helper as syclop's.
+add_executable(syclop_decode syclop_decode/main.cpp syclop/locate_json.cpp)
 set_target_properties(syclop_decode PROPERTIES OUTPUT_NAME syclop-decode)
-target_link_libraries(syclop_decode PRIVATE syclop::hal)
+target_link_libraries(syclop_decode PRIVATE syclop::hal CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -9,6 +9,13 @@ target_compile_definitions(test_cli_targets PRIVATE SYCLOP_CLI="$<TARGET_FILE:sy
 add_dependencies(test_cli_targets syclop)
 add_subdirectory(syclopd)
 
+# `syclop-decode` on crafted logs (good, swapped, lost, corrupt, unreadable): exit codes and rows.
+find_package(nlohmann_json REQUIRED)
+syclop_add_test(test_cli_decode SOURCES test_cli_decode.cpp LABEL cli
+                LIBS syclop::hal nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_decode PRIVATE SYCLOP_DECODE="$<TARGET_FILE:syclop_decode>")
+add_dependencies(test_cli_decode syclop_decode)
+
 # The map tools (survey, check) on the recorded frames: seconds, not a unit test.
 syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
