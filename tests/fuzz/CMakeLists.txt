@@ -8,7 +8,10 @@ option(SYCLOP_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 set(SYCLOP_FUZZ_TARGETS candump can_decode floorplan)
 # The code under test is compiled into each libFuzzer binary so it carries coverage counters.
 set(SYCLOP_FUZZ_CAN_SOURCES ${PROJECT_SOURCE_DIR}/hal/src/can_protocol.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/candump_log.cpp)
+                            ${PROJECT_SOURCE_DIR}/hal/src/can_group_assembler.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/src/candump_log.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
 set(SYCLOP_FUZZ_SOURCES_candump ${SYCLOP_FUZZ_CAN_SOURCES})
 set(SYCLOP_FUZZ_SOURCES_can_decode ${SYCLOP_FUZZ_CAN_SOURCES})
 set(SYCLOP_FUZZ_SOURCES_floorplan ${PROJECT_SOURCE_DIR}/hal/src/floorplan_file.cpp

@@ -1,12 +1,16 @@
-// Fuzz target: the receiver's path, frames from the bus -> E2E check -> decoders. The input is a
+// Fuzz target: the receiver's path, frames from the bus -> E2E check -> decoders, and the same
+// frames through the group verifier, whose results must keep its contract. The input is a
 // sequence of 10-byte records: flags, length, 8 data bytes; flag bit 7 asks for a right CRC so
 // the fuzzer reaches the decoders past the E2E check, bits 0..3 pick the message (8 and up: an
 // ID that is not ours), bits 4..6 set the extended / RTR / error flags.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 
+#include "syclop/hal/can_group_assembler.hpp"
 #include "syclop/hal/can_protocol.hpp"
 
 namespace {
@@ -26,10 +30,29 @@ void checkSignals(const syclop::CanFrame& f, MessageKind kind) {
   }
 }
 
+// A group comes with a pose exactly when it passed; a passed group names its frame, keeps the
+// sender's Valid/Reason rule and, when valid, carries a whole pose; the text always fits.
+void checkGroup(const GroupResult& r) {
+  if (r.group.has_value() != (r.failure.fault == GroupFault::kNone)) std::abort();
+  char text[24];
+  const std::size_t length = describe(r.failure, text);
+  const void* end = std::memchr(text, '\0', sizeof text);
+  if (length == 0 || !end || std::strlen(text) != std::min(length, sizeof text - 1)) std::abort();
+  if (!r.group) return;
+  const PoseGroup& g = *r.group;
+  if (r.frameSeq != g.status.frameSeq) std::abort();
+  if (g.status.valid != (g.status.reason == Reason::kOk)) std::abort();
+  if (g.status.valid &&
+      (std::isnan(g.xy.xMm) || std::isnan(g.xy.yMm) || std::isnan(g.zRz.zMm) ||
+       std::isnan(g.zRz.rzDeg) || std::isnan(g.tilt.rxDeg) || std::isnan(g.tilt.ryDeg)))
+    std::abort();
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   E2eChecker checker(kDefaultBaseId);
+  GroupAssembler assembler(kDefaultBaseId);
   for (std::size_t at = 0; at + 10 <= size; at += 10) {
     const std::uint8_t flags = data[at];
     syclop::CanFrame f;
@@ -42,6 +65,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::optional<MessageKind> kind = messageKindOf(f, kDefaultBaseId);
     if ((flags & 0x80) && kind) f.data[0] = e2eCrc(messageSpec(*kind).dataId, f);
 
+    if (const std::optional<GroupResult> g = assembler.feed(f)) checkGroup(*g);
     const E2eResult r = checker.check(f);
     if (!kind) {
       if (r.status != E2eStatus::kNotOurs) std::abort();
@@ -80,5 +104,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   }
+  if (const std::optional<GroupResult> g = assembler.finish()) checkGroup(*g);
   return 0;
 }
