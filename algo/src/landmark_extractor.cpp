@@ -605,8 +605,10 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   // rows in flight stay in cache: the 2 x 2 sums and their smoothing along half row y, then
   // down the columns for row y - 1, the saddle strength of row y - 2, the maxima of row
   // y - 1 - lag_.
-  // This frame's floors: the configured ones, raised to the noise's.
-  noiseSigma_ = estimateNoise(frame);
+  // This frame's floors: the configured ones, raised to the noise's (not estimated when no
+  // floor follows it: the bright extraction's absolute thresholds).
+  const bool noiseMatters = config_.noiseStrength > 0 || config_.noiseContrast > 0;
+  noiseSigma_ = noiseMatters ? estimateNoise(frame) : 0;
   minStrength_ = std::max(config_.minStrength, config_.noiseStrength * noiseSigma_ * noiseSigma_);
   minContrast_ = std::max(config_.minContrast, config_.noiseContrast * noiseSigma_);
   candidateThreshold_ =

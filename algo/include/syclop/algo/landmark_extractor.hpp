@@ -70,7 +70,7 @@ class LandmarkExtractor {
   // Saddle maxima of the half-resolution image above the threshold that passed the quick ring
   // test in the last frame (for tuning and tests).
   int lastCandidates() const { return int(candidates_.size()); }
-  // The noise sigma estimated on the last frame, grey levels.
+  // The noise sigma estimated on the last frame, grey levels (0 when no floor follows the noise).
   float lastNoiseSigma() const { return noiseSigma_; }
 
  private:
