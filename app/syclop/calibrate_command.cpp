@@ -15,10 +15,10 @@
 
 #include "calibrate_report.hpp"
 #include "cli_common.hpp"
-#include "syclop/algo/calibrator.hpp"
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/pattern_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/algo/calibration/calibrator.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/pattern_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop::cli {
 
@@ -234,12 +234,12 @@ int runCalibrate(const CalibrateArgs& a) {
     for (size_t i = 0; i < used.size(); ++i)
       rep.push_back({baseName(used[i].path), &used[i].image, &used[i].detection, &joint.images[i]});
     for (size_t i = 0; i < used.size(); ++i) {
-      const std::string path = a.report + "/" + stem(used[i].path) + "-overlay.png";
-      if (const Status s = writeOverlay(path, rep[i], 200); !s) return fail(s.error());
+      const std::string overlay = a.report + "/" + stem(used[i].path) + "-overlay";
+      if (const Status s = writeOverlay(overlay, rep[i], 200); !s) return fail(s.error());
     }
-    const std::string plots = a.report + "/residuals.png";
-    if (const Status s = writeResidualPlots(plots, rep, joint.rmsPx); !s) return fail(s.error());
-    std::printf("report: %s (%zu overlays, residuals.png)\n", a.report.c_str(), used.size());
+    if (const Status s = writeResidualPlots(a.report, rep, joint.rmsPx); !s) return fail(s.error());
+    std::printf("report: %s (%zu overlays, residuals, residual-norm; PNG and SVG)\n",
+                a.report.c_str(), used.size());
   }
   std::printf("{\"rms_px\":%.6f,\"images\":%d,\"points\":%d}\n", joint.rmsPx, int(used.size()),
               joint.inliers);
@@ -257,8 +257,9 @@ void addCalibrateCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--nominal", a->nominal, "Nominal sensor file: the starting point")->required();
   cmd->add_option("images", a->images, "Calibration images (PGM or PNG)")->required();
   cmd->add_option("-o,--output", a->output, "Sensor file to write")->required();
-  cmd->add_option("--report", a->report,
-                  "Folder for the report: an overlay PNG per image and residuals.png");
+  cmd->add_option(
+      "--report", a->report,
+      "Folder for the report: an overlay per image, residuals and residual-norm (PNG and SVG)");
   cmd->add_option("--model", a->model,
                   "Projection model of the fit: exact (SPEC §4) or virtual (SPEC §3)")
       ->capture_default_str();

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/calibrator.hpp"
-#include "syclop/algo/image.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/calibration/calibrator.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop::cli {
 
@@ -19,14 +19,15 @@ struct ReportImage {
   const ImageCalibration* calibration = nullptr;  // of the joint solve
 };
 
-// Overlay on the grey image, enlarged twice: identified radial lines (green; others orange),
-// the kept conic of every arc (blue), the mark (magenta), each calibration point (cyan) with
-// its residual vector magnified `gain` times (yellow; red for an outlier).
-Status writeOverlay(const std::string& path, const ReportImage& r, double gain);
+// `stem`.png and `stem`.svg: the overlay on the grey image, enlarged twice: identified radial lines
+// (green; others orange), the kept conic of every arc (blue), the mark (magenta), each calibration
+// point (cyan) with its residual vector magnified `gain` times (yellow; red for an outlier).
+Status writeOverlay(const std::string& stem, const ReportImage& r, double gain);
 
-// Two panels over all images: the residual vectors (du, dv) as a scatter with the RMS circle,
-// and the residual norm against the distance from the image centre; one colour per image.
-Status writeResidualPlots(const std::string& path, const std::vector<ReportImage>& images,
+// Two charts over all images, one colour per image, each as PNG and SVG in `dir`: residuals.*,
+// the residual vectors (du, dv) as a scatter with the RMS circle, and residual-norm.*, the
+// residual norm against the distance from the image centre.
+Status writeResidualPlots(const std::string& dir, const std::vector<ReportImage>& images,
                           double rmsPx);
 
 }  // namespace syclop::cli

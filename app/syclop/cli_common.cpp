@@ -3,7 +3,7 @@
 
 #include <iostream>
 
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/formats/text_parse.hpp"
 
 namespace syclop::cli {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/pose.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/pose.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop::cli {
 

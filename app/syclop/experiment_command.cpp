@@ -15,11 +15,11 @@
 #include "locate_json.hpp"
 #include "plot.hpp"
 #include "robustness_command.hpp"
-#include "syclop/hal/atomic_file.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/atomic_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/text_parse.hpp"
+#include "syclop/formats/truth_file.hpp"
 #include "syclop/hal/localizer_loader.hpp"
-#include "syclop/hal/text_parse.hpp"
-#include "syclop/hal/truth_file.hpp"
 
 namespace syclop::cli {
 

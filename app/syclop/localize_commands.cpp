@@ -11,12 +11,12 @@
 
 #include "cli_common.hpp"
 #include "locate_json.hpp"
-#include "syclop/hal/base_file.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/base_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 #include "syclop/hal/localizer_loader.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_parse.hpp"
 
 namespace syclop::cli {
 

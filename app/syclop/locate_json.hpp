@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "syclop/algo/localizer.hpp"
+#include "syclop/algo/localization/localizer.hpp"
 
 namespace syclop::cli {
 

@@ -20,14 +20,14 @@
 #include "cli_common.hpp"
 #include "locate_json.hpp"
 #include "plot.hpp"
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/algo/survey.hpp"
-#include "syclop/hal/atomic_file.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/algo/calibration/survey.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/formats/atomic_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/text_file.hpp"
 #include "syclop/hal/localizer_loader.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_file.hpp"
 
 namespace syclop::cli {
 

@@ -6,10 +6,10 @@
 #include <memory>
 
 #include "cli_common.hpp"
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/algo/virtual_model.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 
 namespace syclop::cli {
 

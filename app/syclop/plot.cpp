@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <limits>
 
-#include "syclop/hal/atomic_file.hpp"
+#include "syclop/formats/atomic_file.hpp"
 
 namespace syclop::cli {
 
@@ -38,12 +38,14 @@ double tickStep(double range) {
   return 10 * power;
 }
 
+}  // namespace
+
 void setColour(cairo_t* cr, Colour c) {
   cairo_set_source_rgb(cr, c.r, c.g, c.b);
 }
 
-void text(cairo_t* cr, double x, double y, const std::string& s, double size, bool bold,
-          double alignX = 0) {
+void drawText(cairo_t* cr, double x, double y, const std::string& s, double size, bool bold,
+              double alignX) {
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
                          bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, size);
@@ -52,6 +54,8 @@ void text(cairo_t* cr, double x, double y, const std::string& s, double size, bo
   cairo_move_to(cr, x - alignX * e.x_advance, y);
   cairo_show_text(cr, s.c_str());
 }
+
+namespace {
 
 void marker(cairo_t* cr, Marker m, double x, double y, double size) {
   const double r = size / 2;
@@ -209,7 +213,7 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
     cairo_stroke(cr);
     std::snprintf(label, sizeof label, "%g", std::abs(x) < 1e-9 * stepX ? 0.0 : x);
     setColour(cr, kPlotBlack);
-    text(cr, box.toX(x), box.top + box.height + 18, label, kFontPx - 1, false, 0.5);
+    drawText(cr, box.toX(x), box.top + box.height + 18, label, kFontPx - 1, false, 0.5);
   }
   const double stepY = tickStep(box.y1 - box.y0);
   for (double y = std::ceil(box.y0 / stepY) * stepY; y <= box.y1; y += stepY) {
@@ -219,21 +223,21 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
     cairo_stroke(cr);
     std::snprintf(label, sizeof label, "%g", std::abs(y) < 1e-9 * stepY ? 0.0 : y);
     setColour(cr, kPlotBlack);
-    text(cr, box.left - 6, box.toY(y) + 4, label, kFontPx - 1, false, 1);
+    drawText(cr, box.left - 6, box.toY(y) + 4, label, kFontPx - 1, false, 1);
   }
   setColour(cr, kPlotBlack);
   cairo_rectangle(cr, box.left, box.top, box.width, box.height);
   cairo_stroke(cr);
-  text(cr, box.left + box.width / 2, 30, title, kFontPx + 4, true, 0.5);
-  text(cr, box.left + box.width / 2, box.top + box.height + 42, xLabel, kFontPx, false, 0.5);
+  drawText(cr, box.left + box.width / 2, 30, title, kFontPx + 4, true, 0.5);
+  drawText(cr, box.left + box.width / 2, box.top + box.height + 42, xLabel, kFontPx, false, 0.5);
   cairo_save(cr);
   cairo_translate(cr, 22, box.top + box.height / 2);
   cairo_rotate(cr, -M_PI / 2);
-  text(cr, 0, 0, yLabel, kFontPx, false, 0.5);
+  drawText(cr, 0, 0, yLabel, kFontPx, false, 0.5);
   cairo_restore(cr);
   if (!note.empty()) {
     setColour(cr, kPlotGrey);
-    text(cr, box.left, height - 10, note, kFontPx - 2, false);
+    drawText(cr, box.left, height - 10, note, kFontPx - 2, false);
   }
 
   // The data, clipped to the axes box.
@@ -278,8 +282,8 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
   cairo_set_dash(cr, nullptr, 0, 0);
   for (size_t i = 0; i < texts.size(); ++i) {
     setColour(cr, textColours[i]);
-    text(cr, box.toX(texts[i].first.x()) + 5, box.toY(texts[i].first.y()) - 5, texts[i].second,
-         kFontPx - 2, false);
+    drawText(cr, box.toX(texts[i].first.x()) + 5, box.toY(texts[i].first.y()) - 5, texts[i].second,
+             kFontPx - 2, false);
   }
   cairo_restore(cr);
 
@@ -305,21 +309,21 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
     }
     cairo_set_dash(cr, nullptr, 0, 0);
     setColour(cr, kPlotBlack);
-    text(cr, x + 34, y + 10, s.label, kFontPx - 1, false);
+    drawText(cr, x + 34, y + 10, s.label, kFontPx - 1, false);
     y += 22;
   }
 }
 
 }  // namespace
 
-Status Plot::write(const std::string& stem, int widthPx, int heightPx) const {
+Status writeDrawing(const std::string& stem, int widthPx, int heightPx,
+                    const std::function<void(cairo_t*)>& draw) {
   std::string png;
   std::string svg;
   {
     cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, widthPx, heightPx);
     cairo_t* cr = cairo_create(surface);
-    drawPlot(cr, widthPx, heightPx, title_, xLabel_, yLabel_, note_, equalAspect_, series_, texts_,
-             textColours_);
+    draw(cr);
     const cairo_status_t drawn = cairo_status(cr);
     cairo_destroy(cr);
     const cairo_status_t encoded = drawn == CAIRO_STATUS_SUCCESS
@@ -327,26 +331,32 @@ Status Plot::write(const std::string& stem, int widthPx, int heightPx) const {
                                        : drawn;
     cairo_surface_destroy(surface);
     if (encoded != CAIRO_STATUS_SUCCESS)
-      return Error{stem + ".png: cannot draw the chart (" +
-                   std::string(cairo_status_to_string(encoded)) + ")"};
+      return Error{stem + ".png: cannot draw (" + std::string(cairo_status_to_string(encoded)) +
+                   ")"};
   }
   {
     cairo_surface_t* surface =
         cairo_svg_surface_create_for_stream(appendTo, &svg, widthPx, heightPx);
     cairo_t* cr = cairo_create(surface);
-    drawPlot(cr, widthPx, heightPx, title_, xLabel_, yLabel_, note_, equalAspect_, series_, texts_,
-             textColours_);
+    draw(cr);
     const cairo_status_t drawn = cairo_status(cr);
     cairo_destroy(cr);
     cairo_surface_finish(surface);
     const cairo_status_t finished = cairo_surface_status(surface);
     cairo_surface_destroy(surface);
     if (drawn != CAIRO_STATUS_SUCCESS || finished != CAIRO_STATUS_SUCCESS)
-      return Error{stem + ".svg: cannot draw the chart"};
+      return Error{stem + ".svg: cannot draw"};
   }
   const Status pngWritten = writeFileAtomically(stem + ".png", png);
   if (!pngWritten) return pngWritten;
   return writeFileAtomically(stem + ".svg", svg);
+}
+
+Status Plot::write(const std::string& stem, int widthPx, int heightPx) const {
+  return writeDrawing(stem, widthPx, heightPx, [&](cairo_t* cr) {
+    drawPlot(cr, widthPx, heightPx, title_, xLabel_, yLabel_, note_, equalAspect_, series_, texts_,
+             textColours_);
+  });
 }
 
 }  // namespace syclop::cli

@@ -2,12 +2,15 @@
 // a legend beside it (never over the data), written as PNG and as SVG.
 #pragma once
 
+#include <cairo.h>
+
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "syclop/algo/types.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/result.hpp"
+#include "syclop/algo/core/types.hpp"
 
 namespace syclop::cli {
 
@@ -67,5 +70,15 @@ class Plot {
   std::vector<std::pair<Vec2<double>, std::string>> texts_;
   std::vector<Colour> textColours_;
 };
+
+void setColour(cairo_t* cr, Colour c);
+// `s` at (x, y) pixels (its baseline), `alignX` 0 for left, 0.5 centred, 1 right-aligned.
+void drawText(cairo_t* cr, double x, double y, const std::string& s, double size, bool bold,
+              double alignX = 0);
+
+// Runs `draw` on a PNG and on an SVG surface of widthPx x heightPx and writes `stem`.png and
+// `stem`.svg, each through a temporary renamed into place.
+Status writeDrawing(const std::string& stem, int widthPx, int heightPx,
+                    const std::function<void(cairo_t*)>& draw);
 
 }  // namespace syclop::cli

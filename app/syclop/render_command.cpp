@@ -7,12 +7,12 @@
 #include <thread>
 
 #include "cli_common.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/hal/camera_file.hpp"
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
+#include "syclop/formats/camera_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 
 namespace syclop::cli {
 
@@ -125,7 +125,7 @@ void addRenderCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--camera", a->camera,
                   "Camera file (TOML, board/cameras/README.md) or built-in profile (" + profiles +
                       "); the options below given explicitly override it");
-  // In the order physics applies them (algo/include/syclop/algo/renderer.hpp).
+  // In the order physics applies them (algo/simulator/include/syclop/algo/simulator/renderer.hpp).
   cmd->add_option("--velocity", a->velocity,
                   "Linear velocity VX,VY,VZ of the sensor, mm/s, world frame, each -5000..5000 "
                   "(default 0,0,0)");

@@ -20,12 +20,12 @@
 #include "locate_json.hpp"
 #include "plot.hpp"
 #include "robustness_frames.hpp"
-#include "syclop/hal/atomic_file.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/atomic_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 #include "syclop/hal/localizer_loader.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/text_parse.hpp"
 
 namespace syclop::cli {
 

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/hal/camera_file.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/formats/camera_file.hpp"
 
 namespace syclop::cli {
 

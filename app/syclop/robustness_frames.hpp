@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/bvh.hpp"
-#include "syclop/algo/map.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/map.hpp"
+#include "syclop/algo/core/result.hpp"
+#include "syclop/algo/simulator/bvh.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 
 namespace syclop::cli {
 

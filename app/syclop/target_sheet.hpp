@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/map.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/map.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop::cli {
 

@@ -6,7 +6,7 @@
 #include <functional>
 #include <string>
 
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop::cli {
 

@@ -2,9 +2,9 @@
 // seen from the farthest range, every square must span at least kMinSquarePx pixels.
 #pragma once
 
-#include "syclop/algo/map.hpp"
-#include "syclop/algo/sensor.hpp"
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/map.hpp"
+#include "syclop/algo/core/result.hpp"
+#include "syclop/algo/sensor/sensor.hpp"
 
 namespace syclop::cli {
 

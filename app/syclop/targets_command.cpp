@@ -10,10 +10,10 @@
 #include <optional>
 
 #include "cli_common.hpp"
-#include "syclop/algo/image_base.hpp"
-#include "syclop/hal/atomic_file.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/algo/matching/image_base.hpp"
+#include "syclop/formats/atomic_file.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 #include "target_sheet.hpp"
 #include "target_size.hpp"
 

@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "../syclop/locate_json.hpp"
-#include "syclop/hal/can_group_assembler.hpp"
-#include "syclop/hal/can_protocol.hpp"
-#include "syclop/hal/candump_log.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/can/group_assembler.hpp"
+#include "syclop/can/protocol.hpp"
+#include "syclop/formats/truth_file.hpp"
 
 namespace {
 

@@ -5,9 +5,9 @@
 #include "localizer_factory.hpp"
 #include "syclop/drivers/socketcan_sink.hpp"
 #include "syclop/drivers/v4l2_camera.hpp"
+#include "syclop/formats/sensor_file.hpp"
 #include "syclop/hal/candump_sink.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
-#include "syclop/hal/sensor_file.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 #include "syclop/hal/watchdog.hpp"
 #ifdef SYCLOP_HAVE_LIBCAMERA

@@ -7,8 +7,8 @@
 
 #include "daemon_config.hpp"
 #include "pose_loop.hpp"
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/clock.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

@@ -9,7 +9,7 @@
 #include <set>
 #include <sstream>
 
-#include "syclop/hal/toml_text.hpp"
+#include "syclop/formats/toml_text.hpp"
 
 namespace syclop {
 

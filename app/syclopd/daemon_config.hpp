@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop {
 

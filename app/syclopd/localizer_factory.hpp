@@ -4,10 +4,10 @@
 #include <memory>
 #include <string>
 
-#include "syclop/algo/sensor.hpp"
+#include "syclop/algo/core/result.hpp"
+#include "syclop/algo/sensor/sensor.hpp"
 #include "syclop/hal/frame_localizer.hpp"
 #include "syclop/hal/log.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

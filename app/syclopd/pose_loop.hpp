@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "latency_histogram.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/protocol.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/frame_localizer.hpp"
 #include "syclop/hal/frame_source.hpp"

@@ -3,7 +3,7 @@
 
 #include <vector>
 
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop {
 

@@ -8,7 +8,7 @@
 #include <cstring>
 #include <ctime>
 
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
 
 namespace syclop {
 

@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <thread>
 
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop {
 

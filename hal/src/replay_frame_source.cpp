@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <system_error>
 
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/image_io.hpp"
 
 namespace syclop {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <random>
 
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop::test {
 

@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "model_fixtures.hpp"
-#include "syclop/algo/camera.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
 
 namespace syclop {
 namespace {

@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "model_fixtures.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
 
 namespace syclop {
 namespace {

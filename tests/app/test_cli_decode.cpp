@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "run_command.hpp"
-#include "syclop/hal/can_protocol.hpp"
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop {
 namespace {

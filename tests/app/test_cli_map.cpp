@@ -10,9 +10,9 @@
 #include <random>
 
 #include "run_command.hpp"
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/truth_file.hpp"
 
 namespace syclop {
 namespace {

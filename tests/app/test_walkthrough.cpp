@@ -14,8 +14,8 @@
 #include <sstream>
 
 #include "run_command.hpp"
-#include "syclop/algo/pose.hpp"
-#include "syclop/hal/map_file.hpp"
+#include "syclop/algo/core/pose.hpp"
+#include "syclop/formats/map_file.hpp"
 
 namespace syclop {
 namespace {

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "frame_timing.hpp"
-#include "syclop/algo/landmark_extractor.hpp"
+#include "syclop/algo/extraction/landmark_extractor.hpp"
 
 namespace syclop {
 namespace {

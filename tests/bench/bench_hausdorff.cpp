@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/hausdorff.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/matching/hausdorff.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
 
 namespace syclop {
 namespace {

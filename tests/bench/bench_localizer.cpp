@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "frame_timing.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/truth_file.hpp"
 #include "syclop/hal/localizer_loader.hpp"
-#include "syclop/hal/truth_file.hpp"
 
 namespace syclop {
 namespace {

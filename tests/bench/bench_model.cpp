@@ -5,8 +5,8 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
 
 namespace syclop {
 namespace {

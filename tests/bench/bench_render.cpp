@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "syclop/algo/renderer.hpp"
-#include "syclop/hal/map_file.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
+#include "syclop/formats/map_file.hpp"
 
 namespace syclop {
 namespace {

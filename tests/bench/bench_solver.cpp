@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "../algo/solver/trajectory_scene.hpp"
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/algo/pose_solver.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
+#include "syclop/algo/solving/pose_solver.hpp"
 
 namespace syclop {
 namespace {

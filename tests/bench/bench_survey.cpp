@@ -6,9 +6,9 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/algo/survey.hpp"
-#include "syclop/hal/map_file.hpp"
+#include "syclop/algo/calibration/survey.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/formats/map_file.hpp"
 
 namespace syclop {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/image.hpp"
+#include "syclop/algo/core/image.hpp"
 
 namespace syclop::bench {
 

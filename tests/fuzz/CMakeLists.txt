@@ -7,16 +7,16 @@ option(SYCLOP_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 set(SYCLOP_FUZZ_TARGETS candump can_decode floorplan)
 # The code under test is compiled into each libFuzzer binary so it carries coverage counters.
-set(SYCLOP_FUZZ_CAN_SOURCES ${PROJECT_SOURCE_DIR}/hal/src/can_protocol.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/can_group_assembler.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/candump_log.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
+set(SYCLOP_FUZZ_CAN_SOURCES ${PROJECT_SOURCE_DIR}/hal/can/src/protocol.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/can/src/group_assembler.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/can/src/candump_log.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/formats/src/text_file.cpp
+                            ${PROJECT_SOURCE_DIR}/hal/formats/src/text_parse.cpp)
 set(SYCLOP_FUZZ_SOURCES_candump ${SYCLOP_FUZZ_CAN_SOURCES})
 set(SYCLOP_FUZZ_SOURCES_can_decode ${SYCLOP_FUZZ_CAN_SOURCES})
-set(SYCLOP_FUZZ_SOURCES_floorplan ${PROJECT_SOURCE_DIR}/hal/src/floorplan_file.cpp
-                                  ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
-                                  ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
+set(SYCLOP_FUZZ_SOURCES_floorplan ${PROJECT_SOURCE_DIR}/hal/formats/src/floorplan_file.cpp
+                                  ${PROJECT_SOURCE_DIR}/hal/formats/src/text_file.cpp
+                                  ${PROJECT_SOURCE_DIR}/hal/formats/src/text_parse.cpp)
 
 foreach(target ${SYCLOP_FUZZ_TARGETS})
   add_executable(fuzz_replay_${target} fuzz_${target}.cpp replay_main.cpp)
@@ -31,7 +31,8 @@ foreach(target ${SYCLOP_FUZZ_TARGETS})
     endif()
     add_executable(fuzz_${target} fuzz_${target}.cpp ${SYCLOP_FUZZ_SOURCES_${target}})
     # algo for its headers (the map and scene types, Eigen); its code carries no counters.
-    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/hal/include)
+    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/hal/include
+                               ${PROJECT_SOURCE_DIR}/hal/formats/include ${PROJECT_SOURCE_DIR}/hal/can/include)
     target_link_libraries(fuzz_${target} PRIVATE syclop::algo)
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)

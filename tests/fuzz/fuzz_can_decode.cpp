@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "syclop/hal/can_group_assembler.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/group_assembler.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "syclop/hal/floorplan_file.hpp"
-#include "syclop/hal/map_file.hpp"
+#include "syclop/formats/floorplan_file.hpp"
+#include "syclop/formats/map_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

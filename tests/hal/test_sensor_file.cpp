@@ -6,7 +6,7 @@
 #include <fstream>
 #include <regex>
 
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop {
 namespace {

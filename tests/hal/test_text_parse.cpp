@@ -1,7 +1,7 @@
 // Number parsing for arguments and stdin lines: finite numbers only, exact field counts.
 #include <gtest/gtest.h>
 
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/formats/text_parse.hpp"
 
 namespace syclop {
 namespace {

@@ -5,9 +5,9 @@
 
 #include <memory>
 
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/pattern_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/pattern_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop::test {
 

@@ -5,9 +5,9 @@
 #include <array>
 #include <vector>
 
-#include "syclop/algo/calibrator.hpp"
-#include "syclop/algo/image.hpp"
-#include "syclop/algo/renderer.hpp"
+#include "syclop/algo/calibration/calibrator.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 
 namespace syclop::test {
 

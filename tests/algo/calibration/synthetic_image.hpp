@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/image.hpp"
+#include "syclop/algo/core/image.hpp"
 
 namespace syclop::test {
 

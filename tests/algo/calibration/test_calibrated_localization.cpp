@@ -11,10 +11,10 @@
 
 #include "../solver/trajectory_scene.hpp"
 #include "calib_fixture.hpp"
-#include "syclop/algo/image_base.hpp"
-#include "syclop/algo/localizer.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/algo/localization/localizer.hpp"
+#include "syclop/algo/matching/image_base.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop {
 namespace {

@@ -10,7 +10,7 @@
 #include <random>
 
 #include "calib_fixture.hpp"
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop {
 namespace {

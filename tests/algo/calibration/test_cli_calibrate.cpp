@@ -10,8 +10,8 @@
 
 #include "../../app/run_command.hpp"
 #include "calib_fixture.hpp"
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop {
 namespace {
@@ -85,16 +85,22 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
 
   for (int k = 0; k < test::kCalibImages; ++k) {
     const std::string overlay = report + "/" + "syclop-calib-" + std::to_string(getpid()) + "-img" +
-                                std::to_string(k) + "-overlay.png";
-    const auto img = readImage(overlay);
+                                std::to_string(k) + "-overlay";
+    const auto img = readImage(overlay + ".png");
     ASSERT_TRUE(img) << img.error().message;
     EXPECT_EQ(img->width(), 2 * 768);  // drawn twice the image size
-    std::remove(overlay.c_str());
+    EXPECT_NE(test::slurp(overlay + ".svg").find("<svg"), std::string::npos);
+    std::remove((overlay + ".png").c_str());
+    std::remove((overlay + ".svg").c_str());
   }
-  const auto plots = readImage(report + "/residuals.png");
-  ASSERT_TRUE(plots) << plots.error().message;
-  EXPECT_GT(plots->width(), 600);
-  std::remove((report + "/residuals.png").c_str());
+  for (const std::string chart : {"residuals", "residual-norm"}) {
+    const auto plot = readImage(report + "/" + chart + ".png");
+    ASSERT_TRUE(plot) << chart << ": " << plot.error().message;
+    EXPECT_GT(plot->width(), 600);
+    EXPECT_NE(test::slurp(report + "/" + chart + ".svg").find("<svg"), std::string::npos);
+    std::remove((report + "/" + chart + ".png").c_str());
+    std::remove((report + "/" + chart + ".svg").c_str());
+  }
   rmdir(report.c_str());
   for (int k = 0; k < test::kCalibImages; ++k)
     std::remove((dir + "-img" + std::to_string(k) + ".png").c_str());

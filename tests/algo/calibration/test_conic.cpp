@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/conic.hpp"
+#include "syclop/algo/calibration/conic.hpp"
 
 namespace syclop {
 namespace {

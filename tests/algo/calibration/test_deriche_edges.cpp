@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "syclop/algo/deriche_edges.hpp"
+#include "syclop/algo/calibration/deriche_edges.hpp"
 #include "synthetic_image.hpp"
 
 namespace syclop {

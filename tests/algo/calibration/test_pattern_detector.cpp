@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "calib_fixture.hpp"
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop {
 namespace {

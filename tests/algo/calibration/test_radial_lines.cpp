@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "syclop/algo/edge_corner.hpp"
-#include "syclop/algo/radial_lines.hpp"
+#include "syclop/algo/calibration/edge_corner.hpp"
+#include "syclop/algo/calibration/radial_lines.hpp"
 #include "synthetic_image.hpp"
 
 namespace syclop {

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "syclop/algo/camera.hpp"
+#include "syclop/algo/sensor/camera.hpp"
 
 namespace syclop::test {
 

@@ -6,9 +6,9 @@
 #include <random>
 #include <vector>
 
-#include "syclop/algo/image.hpp"
-#include "syclop/algo/landmark_extractor.hpp"
-#include "syclop/algo/sensor.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/extraction/landmark_extractor.hpp"
+#include "syclop/algo/sensor/sensor.hpp"
 
 namespace syclop::test {
 

@@ -9,8 +9,8 @@
 #include <random>
 
 #include "../localizer/localizer_fixture.hpp"
-#include "syclop/algo/camera.hpp"
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop {
 namespace {

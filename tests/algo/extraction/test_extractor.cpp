@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "syclop/algo/camera.hpp"
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 #include "synthetic_frames.hpp"
 
 namespace syclop {

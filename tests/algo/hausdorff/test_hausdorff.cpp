@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "syclop/algo/hausdorff.hpp"
+#include "syclop/algo/matching/hausdorff.hpp"
 
 namespace syclop {
 

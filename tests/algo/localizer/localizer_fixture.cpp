@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
 
 namespace syclop::test {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/localizer.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/algo/localization/localizer.hpp"
+#include "syclop/formats/truth_file.hpp"
 
 namespace syclop::test {
 

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "localizer_fixture.hpp"
-#include "syclop/hal/text_parse.hpp"
+#include "syclop/formats/text_parse.hpp"
 
 namespace syclop {
 namespace {

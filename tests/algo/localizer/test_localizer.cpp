@@ -8,7 +8,7 @@
 #include <random>
 
 #include "localizer_fixture.hpp"
-#include "syclop/algo/exact_model.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop {
 namespace {

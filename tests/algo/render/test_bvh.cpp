@@ -6,7 +6,7 @@
 
 #include <Eigen/Geometry>
 
-#include "syclop/algo/bvh.hpp"
+#include "syclop/algo/simulator/bvh.hpp"
 
 namespace syclop {
 namespace {

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <random>
 
-#include "syclop/algo/camera.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 
 namespace syclop {
 namespace {

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "syclop/algo/sensor_response.hpp"
+#include "syclop/algo/simulator/sensor_response.hpp"
 
 namespace syclop {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "syclop/algo/xcorner.hpp"
+#include "syclop/algo/extraction/xcorner.hpp"
 
 namespace syclop {
 namespace {

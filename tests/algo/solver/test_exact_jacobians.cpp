@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "../model_fixtures.hpp"
-#include "syclop/algo/camera.hpp"
-#include "syclop/algo/virtual_model.hpp"
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
 
 namespace syclop {
 namespace {

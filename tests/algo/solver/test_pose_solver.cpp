@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "../model_fixtures.hpp"
-#include "syclop/algo/pose_solver.hpp"
+#include "syclop/algo/solving/pose_solver.hpp"
 #include "trajectory_scene.hpp"
 
 namespace syclop {

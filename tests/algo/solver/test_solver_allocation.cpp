@@ -9,7 +9,7 @@
 
 #include "../model_fixtures.hpp"
 #include "alloc_counter.hpp"
-#include "syclop/algo/pose_solver.hpp"
+#include "syclop/algo/solving/pose_solver.hpp"
 #include "trajectory_scene.hpp"
 
 namespace syclop {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "../model_fixtures.hpp"
-#include "syclop/algo/survey.hpp"
+#include "syclop/algo/calibration/survey.hpp"
 #include "trajectory_scene.hpp"
 
 namespace syclop {

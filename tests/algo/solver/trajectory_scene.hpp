@@ -4,7 +4,7 @@
 
 #include <array>
 
-#include "syclop/algo/pose.hpp"
+#include "syclop/algo/core/pose.hpp"
 
 namespace syclop::test {
 

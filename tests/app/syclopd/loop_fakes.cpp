@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
 
 namespace syclop::test {
 

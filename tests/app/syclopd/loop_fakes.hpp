@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/image.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/can/protocol.hpp"
 #include "syclop/hal/frame_localizer.hpp"
 #include "syclop/hal/frame_source.hpp"
 #include "syclop/hal/pose_sink.hpp"

@@ -17,8 +17,8 @@
 #include "daemon_config.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
+#include "syclop/formats/image_io.hpp"
 #include "syclop/hal/candump_sink.hpp"
-#include "syclop/hal/image_io.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 
 namespace syclop::test {

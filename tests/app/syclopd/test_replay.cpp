@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "../../hal/can/dbc_reader.hpp"
-#include "syclop/hal/can_protocol.hpp"
-#include "syclop/hal/candump_log.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/can/protocol.hpp"
+#include "syclop/formats/truth_file.hpp"
 
 namespace syclop::test {
 namespace {

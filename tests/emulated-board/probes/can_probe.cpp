@@ -16,8 +16,8 @@
 
 #include "can_raw.hpp"
 #include "probe_util.hpp"
-#include "syclop/hal/can_frame.hpp"
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/can/frame.hpp"
 
 namespace syclop::board {
 namespace {

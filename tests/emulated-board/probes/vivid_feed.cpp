@@ -24,8 +24,8 @@
 
 #include "can_raw.hpp"
 #include "probe_util.hpp"
-#include "syclop/hal/image_io.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/formats/image_io.hpp"
+#include "syclop/formats/truth_file.hpp"
 #include "vivid.hpp"
 
 namespace syclop::board {

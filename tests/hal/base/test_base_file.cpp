@@ -7,7 +7,7 @@
 #include <functional>
 #include <iterator>
 
-#include "syclop/hal/base_file.hpp"
+#include "syclop/formats/base_file.hpp"
 
 namespace syclop {
 namespace {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <span>
 
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop::test {
 

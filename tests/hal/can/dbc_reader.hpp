@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "syclop/hal/result.hpp"
+#include "syclop/algo/core/result.hpp"
 
 namespace syclop::test {
 

@@ -13,7 +13,7 @@
 
 #include "can_test_support.hpp"
 #include "dbc_reader.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop::test {
 namespace {

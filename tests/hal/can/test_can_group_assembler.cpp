@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include "syclop/hal/can_group_assembler.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/group_assembler.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop::test {
 namespace {

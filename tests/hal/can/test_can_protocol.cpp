@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "can_test_support.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop::test {
 namespace {

@@ -8,8 +8,8 @@
 #include <random>
 #include <string>
 
-#include "syclop/hal/can_protocol.hpp"
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/can/protocol.hpp"
 
 namespace syclop {
 namespace {

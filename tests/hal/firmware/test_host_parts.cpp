@@ -9,9 +9,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "syclop/hal/candump_log.hpp"
+#include "syclop/can/candump_log.hpp"
+#include "syclop/formats/image_io.hpp"
 #include "syclop/hal/candump_sink.hpp"
-#include "syclop/hal/image_io.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 

@@ -7,9 +7,9 @@
 #include <map>
 #include <memory>
 
-#include "syclop/hal/map_file.hpp"
-#include "syclop/hal/sensor_file.hpp"
-#include "syclop/hal/truth_file.hpp"
+#include "syclop/formats/map_file.hpp"
+#include "syclop/formats/sensor_file.hpp"
+#include "syclop/formats/truth_file.hpp"
 
 namespace syclop::test {
 

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/map.hpp"
-#include "syclop/algo/pose.hpp"
-#include "syclop/algo/sensor.hpp"
+#include "syclop/algo/core/map.hpp"
+#include "syclop/algo/core/pose.hpp"
+#include "syclop/algo/sensor/sensor.hpp"
 
 namespace syclop::test {
 

@@ -9,8 +9,8 @@
 #include <set>
 
 #include "sim_fixtures.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/algo/xcorner.hpp"
+#include "syclop/algo/extraction/xcorner.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 
 namespace syclop {
 namespace {

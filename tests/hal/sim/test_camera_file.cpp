@@ -8,8 +8,8 @@
 #include <cstdio>
 
 #include "sim_fixtures.hpp"
-#include "syclop/algo/exact_model.hpp"
-#include "syclop/hal/camera_file.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/formats/camera_file.hpp"
 
 namespace syclop {
 namespace {

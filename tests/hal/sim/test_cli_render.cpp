@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/image_io.hpp"
 
 namespace syclop {
 namespace {

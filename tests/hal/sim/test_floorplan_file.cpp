@@ -10,10 +10,10 @@
 #include <numbers>
 
 #include "sim_fixtures.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/algo/xcorner.hpp"
-#include "syclop/hal/floorplan_file.hpp"
-#include "syclop/hal/map_file.hpp"
+#include "syclop/algo/extraction/xcorner.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
+#include "syclop/formats/floorplan_file.hpp"
+#include "syclop/formats/map_file.hpp"
 
 namespace syclop {
 namespace {

@@ -9,7 +9,7 @@
 #include <random>
 #include <sstream>
 
-#include "syclop/hal/image_io.hpp"
+#include "syclop/formats/image_io.hpp"
 
 namespace syclop {
 namespace {

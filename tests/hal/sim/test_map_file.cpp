@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "syclop/hal/map_file.hpp"
+#include "syclop/formats/map_file.hpp"
 
 namespace syclop {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "sim_fixtures.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/algo/xcorner.hpp"
+#include "syclop/algo/extraction/xcorner.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 
 namespace syclop {
 namespace {

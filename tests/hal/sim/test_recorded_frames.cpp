@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "sim_fixtures.hpp"
-#include "syclop/algo/renderer.hpp"
-#include "syclop/hal/image_io.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
+#include "syclop/formats/image_io.hpp"
 
 namespace syclop {
 namespace {

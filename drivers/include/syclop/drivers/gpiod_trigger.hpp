@@ -6,9 +6,9 @@
 #include <memory>
 #include <string>
 
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/log.hpp"
-#include "syclop/hal/result.hpp"
 #include "syclop/hal/trigger.hpp"
 
 namespace syclop {

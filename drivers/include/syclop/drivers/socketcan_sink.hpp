@@ -4,10 +4,10 @@
 #include <memory>
 #include <string>
 
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/log.hpp"
 #include "syclop/hal/pose_sink.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/frame_source.hpp"
 #include "syclop/hal/log.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

@@ -5,8 +5,8 @@
 #include <memory>
 #include <string>
 
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/pose_sink.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

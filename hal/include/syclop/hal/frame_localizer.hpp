@@ -6,9 +6,9 @@
 #include <array>
 #include <cstdint>
 
-#include "syclop/algo/image.hpp"
-#include "syclop/algo/pose.hpp"
-#include "syclop/hal/can_protocol.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/core/pose.hpp"
+#include "syclop/can/protocol.hpp"
 #include "syclop/hal/clock.hpp"
 
 namespace syclop {

@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "syclop/algo/image.hpp"
+#include "syclop/algo/core/image.hpp"
 #include "syclop/hal/clock.hpp"
 
 namespace syclop {

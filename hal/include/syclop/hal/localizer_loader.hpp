@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/localizer.hpp"
-#include "syclop/hal/base_file.hpp"
+#include "syclop/algo/core/result.hpp"
+#include "syclop/algo/localization/localizer.hpp"
+#include "syclop/formats/base_file.hpp"
 #include "syclop/hal/frame_localizer.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

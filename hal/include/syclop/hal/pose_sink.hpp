@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <span>
 
-#include "syclop/hal/can_frame.hpp"
+#include "syclop/can/frame.hpp"
 #include "syclop/hal/clock.hpp"
 
 namespace syclop {

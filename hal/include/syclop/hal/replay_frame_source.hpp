@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "syclop/algo/image.hpp"
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/core/result.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/frame_source.hpp"
-#include "syclop/hal/result.hpp"
 
 namespace syclop {
 

@@ -1,0 +1,259 @@
+// The localization method end to end (SPEC §7): X-corner extraction, image-base scan with the
+// partial Hausdorff distance, a fine search and the paper's refinement, then the robust LM solve
+// with the exact model. No heap allocation per frame.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "syclop/algo/core/image.hpp"
+#include "syclop/algo/extraction/landmark_extractor.hpp"
+#include "syclop/algo/matching/hausdorff.hpp"
+#include "syclop/algo/matching/image_base.hpp"
+#include "syclop/algo/solving/pose_solver.hpp"
+
+namespace syclop {
+
+// The solver's defaults, but a trusted pose needs 8 inliers: with 6 (exactly determined) or 7 a
+// wrong match among clutter can fit as well as a right one.
+inline PoseSolverOptions localizerSolverOptions() {
+  PoseSolverOptions o;
+  o.minInliers = 8;
+  return o;
+}
+
+// Absolute thresholds for well-exposed frames (200 grey levels between a target's squares):
+// the photometric terms off, so that the search examines only strong saddles.
+inline ExtractorConfig brightExtractorConfig() {
+  ExtractorConfig c;
+  c.minStrength = 300;
+  c.minContrast = 40;
+  c.minRelativeStrength = 0;
+  c.noiseStrength = 0;
+  c.noiseContrast = 0;
+  return c;
+}
+
+inline constexpr int kMaxWindows = 16;
+inline constexpr int kMaxBearingCandidates = 16;
+
+// The first solve from matches made by bearing alone: the image may be tens of pixels off
+// radially (a tilted or raised sensor), so a wide Huber loss, and no verdict (solveFrom gives
+// it after matching again from the result).
+inline PoseSolverOptions bearingSolverOptions(const PoseSolverOptions& base) {
+  PoseSolverOptions o = base;
+  o.loss = RobustLoss::kHuber;
+  o.lossScalePx = 20;
+  o.refitInliers = false;
+  o.inlierThresholdPx = 1e6;
+  o.maxRmsPx = 1e6;
+  return o;
+}
+
+// A grid of sensor poses about a centre: positions every stepMm within halfMm in x and y, each
+// with orientations every yawStepDeg within yawHalfDeg.
+struct SearchGrid {
+  double halfMm, stepMm, yawHalfDeg, yawStepDeg;
+};
+
+struct LocalizerConfig {
+  // Two extractions: the bright one first (absolute thresholds, the cheaper search of a
+  // well-exposed frame), then, when it leaves no trusted pose, the photometric one (thresholds
+  // relative to the frame's noise and each point's contrast: a dim, vignetted or clipped
+  // frame). Once a frame needed the second, the next frames start with it until one does not.
+  ExtractorConfig extractor = brightExtractorConfig();
+  ExtractorConfig dimExtractor;
+  bool dimFallback = true;
+  PoseSolverOptions solver = localizerSolverOptions();
+  int minPoints = 6;  // extracted points needed to try at all
+  int modelRank = 8;  // K of the partial distance base -> image (landmarks)
+  int imageRank = 8;  // K of image -> base (extracted points, clutter included)
+  // The base scan keeps the best orientation of each position in each of this many sectors,
+  // so that a wrong orientation scoring well cannot hide the right one of the same position.
+  int orientationSectors = 8;
+  int windows = 16;  // best base entries searched finely (<= kMaxWindows)
+  int verify = 6;    // best fine-search hypotheses refined and solved, at most
+  // About each window: the window plus a margin into its neighbours, and the orientations a
+  // position up to a window away can make the base's best orientation miss; a step fine
+  // enough that the best sample is within the refinement's first window (+-50 mm) of the
+  // pose even when clutter lets a neighbouring sample score a little better.
+  SearchGrid fine{300, 50, 15, 1};
+  // Correspondences further apart than this are not used: a wide gate from the start pose
+  // (refined, or the tracking prior), narrowing to a tight one over the solve's rounds.
+  double startGatePx = 20;
+  double matchGatePx = 3;
+  // Hypotheses scoring beyond this factor of the best are not tried once a pose is trusted.
+  double ambiguityRatio = 1.5;
+  double ambiguityMm = 100;     // two trusted poses further apart than this are ambiguous
+  double trackMaxStepMm = 150;  // tracking accepts a pose this close to the prior
+  // When the base search trusts no pose: a search by bearings alone over the lattice, for a
+  // sensor tilted by up to ~5 degrees or off the base's height by tens of millimetres (whose
+  // landmark images move radially, beyond the base's reach, but hardly turn). A landmark's
+  // bearing matches a point's within the tolerance; the best `bearingVerify` positions at
+  // least bearingApartMm apart are solved and judged like the base search's hypotheses.
+  bool bearingSearch = true;
+  double bearingToleranceDeg = 2.0;
+  double bearingApartMm = 150;
+  int bearingVerify = 8;  // <= kMaxBearingCandidates
+};
+
+enum class LocalizeStatus : std::uint8_t {
+  kOk,
+  kBadFrame,      // wrong size
+  kTooFewPoints,  // extraction found fewer than minPoints, or too few matched
+  kNoMatch,       // no base entry scores within bounds
+  kAmbiguous,     // two distant poses explain the points equally well
+  kDiverged,      // the solve did not converge or ran away
+  kHighRms,       // converged but the residuals are too large
+  kIllPosed,      // the matched landmarks do not fix the pose
+};
+const char* localizeStatusName(LocalizeStatus s);
+
+struct LocalizeResult {
+  bool valid = false;
+  LocalizeStatus status = LocalizeStatus::kNoMatch;
+  Pose<double> pose;  // mm, radians; cone frame in the world
+  Mat<double, 6, 6> covariance = Mat<double, 6, 6>::Zero();
+  double rmsPx = 0;
+  int inliers = 0;
+  int extracted = 0;
+  bool tracked = false;  // solved from the prior without the global search
+  bool dim = false;      // from the photometric extraction (LocalizerConfig::dimExtractor)
+  // Microseconds per stage: extraction, base scan + fine search, refinement, LM solve.
+  double extractUs = 0, searchUs = 0, refineUs = 0, solveUs = 0;
+  double scanUs = 0;  // of searchUs, the base scan alone
+};
+
+class Localizer {
+ public:
+  // All buffers are sized here; `base` must outlive the localizer. At most kEntryPoints
+  // landmarks, in the base's slot order.
+  Localizer(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+            const ImageBaseView& base, const LocalizerConfig& config);
+
+  // Localizes one 8-bit frame. `prior` (tracking): a recent trusted pose to start from; when
+  // that fails the global search runs.
+  LocalizeResult locate(const ImageView& frame, const Pose<double>* prior = nullptr);
+
+  // The same from points already extracted (pixels, image frame): for tests and for other
+  // extractors.
+  LocalizeResult locatePoints(std::span<const ImagePoint> points,
+                              const Pose<double>* prior = nullptr);
+
+  // The points extracted from the last frame.
+  std::span<const ImagePoint> lastPoints() const { return {points_.data(), size_t(nPoints_)}; }
+
+ private:
+  struct Hypothesis {
+    double x = 0, y = 0, rz = 0;
+    std::int32_t scoreSq = kNoMatchSq;
+  };
+  // The landmarks seen from one position at one orientation, about the apex image, in pixels
+  // scaled by normal_ (so that turning the sensor about its axis nearly turns them rigidly).
+  struct ModelView {
+    std::array<float, kEntryPoints> radius, angle;  // angle in radians
+    float rz = 0;                                   // the orientation seen from, radians
+    float turnSlack = 0;     // how far at most a rigid turn misplaces a landmark
+    std::uint32_t seen = 0;  // bit i: landmark i is seen
+  };
+  // A position to search: views[view], seen from x, y.
+  struct Candidate {
+    int view;
+    double x, y;
+  };
+  struct Polar {
+    float radius, angle;
+  };
+  // A position of the lattice and the image turn (radians) at which `score` landmarks' bearings
+  // meet extracted points.
+  struct BearingCandidate {
+    double x, y, turn;
+    int score;
+  };
+  // The best score and its turn (radians) of lattice position `cell` (see bearingCandidates).
+  int scoreBearings(int cell, int reach, double* turn);
+  // The best positions by bearing, best first; returns how many.
+  int bearingCandidates(std::span<BearingCandidate, kMaxBearingCandidates> out);
+  // Matches by bearing at `cand` and solves; false when too few match or the solve runs away.
+  bool solveFromBearings(const BearingCandidate& cand, Pose<double>* pose) const;
+  LocalizeResult locateFromPoints(LocalizeResult r, const Pose<double>* prior);
+  // Extraction with `extractor`, then locateFromPoints.
+  LocalizeResult locateWith(LandmarkExtractor* extractor, const ImageView& frame,
+                            const Pose<double>* prior);
+  // Landmark i seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
+  // (virtual model).
+  bool project(double x, double y, double cosRz, double sinRz, int i, Vec2<double>* px) const;
+  ModelView viewFrom(double x, double y, double rz) const;
+  // The largest misplacement of a landmark when `view` is turned rigidly instead of projected.
+  float measureTurnSlack(const ModelView& view, double x, double y) const;
+  // Turns k < count of a view: the sensor turned by firstRad + k stepRad about its axis from
+  // the view's orientation. The turns at which h_K(model -> image) can be within boundSq (bit
+  // k).
+  std::uint64_t turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                            std::int32_t boundSq) const;
+  // Writes the base entries (exact projections) of the turns in `turns` of a candidate, in
+  // order; returns how many.
+  int writeTurns(const Candidate& cand, const ModelView& view, double firstRad, double stepRad,
+                 std::uint64_t turns, BaseEntry16* out) const;
+  // The best pose within boundSq among candidates_[0, n), each at the orientations of `grid`
+  // about rz (kNoMatchSq when there is none).
+  Hypothesis bestOf(int n, const ModelView* views, double rz, const SearchGrid& grid,
+                    std::int32_t boundSq);
+  // The base entries that start the fine search, best first; returns how many.
+  int selectWindows(std::span<Hypothesis, kMaxWindows> windows);
+  Hypothesis fineSearch(const Hypothesis& window, std::int32_t boundSq);
+  int latticeIndex(double x, double y) const;  // of the lattice position nearest to x, y
+  // The fine search of every window: the `verify` best distinct hypotheses that score within
+  // ratio of the best of them, best first; returns how many.
+  int searchWindows(std::span<const Hypothesis> windows, double ratio,
+                    std::span<Hypothesis, kMaxWindows> hyps);
+  // The paper's refinement: every pose of each stage's grid about the best so far.
+  Hypothesis refine(const Hypothesis& start);
+  // Matches at `pose`, solves; fills result. Returns true when the solution is valid.
+  bool solveFrom(const Pose<double>& pose, LocalizeResult* result) const;
+  // Landmarks seen from `pose` whose nearest point lies between the match gate and three times
+  // it: what a pose a little off leaves.
+  int nearMisses(const Pose<double>& pose) const;
+
+  SensorModel<double> sensor_;
+  std::array<Landmark, kEntryPoints> landmarks_{};
+  int nLandmarks_ = 0;
+  ImageBaseView base_;
+  LocalizerConfig config_;
+  LandmarkExtractor extractor_;
+  LandmarkExtractor dimExtractor_;
+  bool dimFirst_ = false;  // the last trusted pose came from the photometric extraction
+  PoseSolver solver_;
+  PoseSolver bearingSolver_;
+  const HausdorffKernel* kernel_;
+  Vec2<double> apexPx_;
+  double imageTurn_ = 1;  // image rotation per unit rz about the apex image (+1 or -1)
+  // Pixel offsets times this are in units of the same size along u and v, s / au and s / av
+  // with s = sqrt(au av); normalMax_, the larger, bounds how they stretch a distance.
+  Vec2<double> normal_ = Vec2<double>::Ones();
+  double normalMax_ = 1;
+  float maxTurnSlack_ = 0;  // over the lattice
+  // Start-up: the views from a lattice of positions fine.stepMm apart over the base's area and
+  // the fine search's margin, at orientation 0 (the fine search turns them).
+  std::vector<ModelView> lattice_;
+  int latticeNx_ = 0, latticeNy_ = 0;
+  double latticeX0_ = 0, latticeY0_ = 0;
+  // Per frame: the extracted points about the apex image (in the views' units), by increasing
+  // radius; scratch.
+  std::array<Polar, kMaxSetPoints> polar_{};
+  // The bearing search's votes: per one-degree turn, the landmarks voting for it (bit i), and
+  // the turns written for the current position.
+  std::array<std::uint16_t, 360> bearingMask_{};
+  std::array<std::uint64_t, 360> bearingPoints_{};  // the points voting (bit j)
+  std::array<std::uint16_t, kEntryPoints * kMaxSetPoints> bearingTouched_{};
+  std::vector<Candidate> candidates_;
+  std::vector<ModelView> views_;  // the refinement's positions
+  std::vector<BaseEntry16> entries_;
+  std::array<ImagePoint, kMaxSetPoints> points_{};
+  int nPoints_ = 0;
+  ImagePoints image_;
+};
+
+}  // namespace syclop

@@ -1,0 +1,889 @@
+// The localization pipeline: extraction, base scan, fine search, refinement, LM (SPEC §7).
+#include "syclop/algo/localization/localizer.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+
+#include "syclop/algo/sensor/camera.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/algo/sensor/virtual_model.hpp"
+
+namespace syclop {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double microsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+LocalizeStatus statusOf(PoseRejection r) {
+  switch (r) {
+    case PoseRejection::kNone:
+      return LocalizeStatus::kOk;
+    case PoseRejection::kNotConverged:
+    case PoseRejection::kDiverged:
+      return LocalizeStatus::kDiverged;
+    case PoseRejection::kTooFewInliers:
+      return LocalizeStatus::kTooFewPoints;
+    case PoseRejection::kPointNotSeen:
+      return LocalizeStatus::kNoMatch;
+    case PoseRejection::kIllConditioned:
+      return LocalizeStatus::kIllPosed;
+    case PoseRejection::kRmsTooHigh:
+      return LocalizeStatus::kHighRms;
+  }
+  return LocalizeStatus::kDiverged;
+}
+
+// The paper's refinement (SPEC §7): a 100 mm window sampled every 25 mm, then a 50 mm window
+// every 12.5 mm about the best sample; at each sample only the orientation is optimised.
+constexpr SearchGrid kRefineStages[2] = {{50, 25, 1.0, 0.25}, {25, 12.5, 0.25, 0.0625}};
+
+// Samples each side of the centre, in x and y and in orientation (at most 63 orientations: the
+// search keeps sets of them in 64 bits).
+struct GridShape {
+  int n, nYaw;
+  explicit GridShape(const SearchGrid& g)
+      : n(int(std::lround(g.halfMm / g.stepMm))),
+        nYaw(std::min(int(std::lround(g.yawHalfDeg / g.yawStepDeg)), 31)) {}
+  int side() const { return 2 * n + 1; }
+  int yaws() const { return 2 * nYaw + 1; }
+};
+
+// A squared fixed-point distance plus px pixels: the slack between two approximations of one
+// score, e.g. the base's exact model and the search's virtual model with turned images.
+constexpr double kModelSlackPx = 1.0;
+std::int32_t widenedSq(std::int32_t distSq, double px) {
+  if (distSq >= kMaxDistSq) return kMaxDistSq;
+  const double d = std::sqrt(double(distSq)) + px * kFixedOne;
+  return std::int32_t(std::min(d * d, double(kMaxDistSq)));
+}
+
+// A squared distance times ratio^2, at most kMaxDistSq.
+constexpr double kUnlimited = 1e9;
+std::int32_t scaledSq(std::int32_t distSq, double ratio) {
+  return std::int32_t(std::min(double(distSq) * ratio * ratio, double(kMaxDistSq)));
+}
+
+// Inserts `item` into list[0, n), kept sorted by scoreSq (later equal scores after earlier ones)
+// and at most `cap` long; returns the new length.
+template <class T>
+int insertSorted(std::span<T> list, int n, int cap, const T& item) {
+  int at = std::min(n, cap);
+  while (at > 0 && list[at - 1].scoreSq > item.scoreSq) {
+    if (at < cap) list[at] = list[at - 1];
+    --at;
+  }
+  if (at == cap) return n;
+  list[at] = item;
+  return std::min(n + 1, cap);
+}
+
+}  // namespace
+
+const char* localizeStatusName(LocalizeStatus s) {
+  switch (s) {
+    case LocalizeStatus::kOk:
+      return "ok";
+    case LocalizeStatus::kBadFrame:
+      return "bad frame";
+    case LocalizeStatus::kTooFewPoints:
+      return "too few points";
+    case LocalizeStatus::kNoMatch:
+      return "no match";
+    case LocalizeStatus::kAmbiguous:
+      return "ambiguous";
+    case LocalizeStatus::kDiverged:
+      return "diverged";
+    case LocalizeStatus::kHighRms:
+      return "high rms";
+    case LocalizeStatus::kIllPosed:
+      return "ill-posed";
+  }
+  return "?";
+}
+
+Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                     const ImageBaseView& base, const LocalizerConfig& config)
+    : sensor_(sensor),
+      base_(base),
+      config_(config),
+      extractor_(sensor, config.extractor),
+      dimExtractor_(sensor, config.dimExtractor),
+      solver_(sensor, config.solver),
+      bearingSolver_(sensor, bearingSolverOptions(config.solver)),
+      kernel_(&HausdorffKernel::best()) {
+  nLandmarks_ = int(std::min<size_t>(landmarks.size(), kEntryPoints));
+  for (int i = 0; i < nLandmarks_; ++i) landmarks_[i] = landmarks[i];
+  projectPinhole(sensor.params(), sensor.params().ct, &apexPx_);
+  // Which way a turn of the sensor about its axis turns the image about the apex image: the
+  // sign depends on the camera looking up at a mirror (image mirrored), so measure it.
+  const Vec3<double> probe(1000, 0, -60);
+  Vec2<double> a, b;
+  Pose<double> p;
+  projectVirtual(sensor_, PoseTransform<double>(p), probe, &a);
+  p.r.z() = 0.01;
+  projectVirtual(sensor_, PoseTransform<double>(p), probe, &b);
+  const double angA = std::atan2(a.y() - apexPx_.y(), a.x() - apexPx_.x());
+  const double angB = std::atan2(b.y() - apexPx_.y(), b.x() - apexPx_.x());
+  imageTurn_ = std::remainder(angB - angA, 2 * kPi<double>) > 0 ? 1 : -1;
+  const double au = sensor.params().au, av = sensor.params().av, scale = std::sqrt(au * av);
+  normal_ = Vec2<double>(scale / au, scale / av);
+  normalMax_ = normal_.maxCoeff();
+  // The lattice covers the base's positions and the fine search's reach about them.
+  const GridShape fine(config_.fine);
+  const double step = config_.fine.stepMm;
+  latticeX0_ = base_.grid.x0 - fine.n * step, latticeY0_ = base_.grid.y0 - fine.n * step;
+  latticeNx_ = int(std::lround((base_.grid.nx - 1) * base_.grid.step / step)) + fine.side();
+  latticeNy_ = int(std::lround((base_.grid.ny - 1) * base_.grid.step / step)) + fine.side();
+  lattice_.resize(std::size_t(latticeNx_) * latticeNy_);
+  for (int i = 0; i < latticeNx_; ++i)
+    for (int j = 0; j < latticeNy_; ++j) {
+      const double x = latticeX0_ + i * step, y = latticeY0_ + j * step;
+      ModelView& v = lattice_[std::size_t(i) * latticeNy_ + j];
+      v = viewFrom(x, y, 0);
+      v.turnSlack = measureTurnSlack(v, x, y);
+      maxTurnSlack_ = std::max(maxTurnSlack_, v.turnSlack);
+    }
+  const int candidates = fine.side() * fine.side();
+  int yaws = fine.yaws(), views = 0;
+  for (const SearchGrid& stage : kRefineStages) {
+    const GridShape shape(stage);
+    views = std::max(views, shape.side() * shape.side());
+    yaws = std::max(yaws, shape.yaws());
+  }
+  candidates_.resize(std::size_t(std::max(candidates, views)));
+  views_.resize(std::size_t(views));
+  entries_.resize(std::size_t(yaws));
+}
+
+bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
+                        Vec2<double>* px) const {
+  const Vec3<double> d = landmarks_[i].position - Vec3<double>(x, y, base_.grid.z);
+  const Vec3<double> cone(cosRz * d.x() + sinRz * d.y(), -sinRz * d.x() + cosRz * d.y(), d.z());
+  return projectVirtualCone(sensor_, cone, px) == Visibility::kSeen;
+}
+
+Localizer::ModelView Localizer::viewFrom(double x, double y, double rz) const {
+  ModelView view;
+  view.rz = float(rz);
+  const double c = std::cos(rz), s = std::sin(rz);
+  for (int i = 0; i < nLandmarks_; ++i) {
+    Vec2<double> px;
+    if (!project(x, y, c, s, i, &px)) continue;
+    const Vec2<double> n = (px - apexPx_).cwiseProduct(normal_);
+    view.radius[i] = float(n.norm());
+    view.angle[i] = float(std::atan2(n.y(), n.x()));
+    view.seen |= 1u << i;
+  }
+  return view;
+}
+
+// Sampled every 30 degrees; the misplacement varies slowly with the turn, hence the margin.
+float Localizer::measureTurnSlack(const ModelView& view, double x, double y) const {
+  constexpr int kTurns = 12;
+  double worst = 0;
+  for (int k = 1; k < kTurns; ++k) {
+    const double a = view.rz + k * 2 * kPi<double> / kTurns;
+    const double c = std::cos(a), s = std::sin(a);
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      Vec2<double> px;
+      if (!project(x, y, c, s, i, &px)) continue;
+      const double turned = view.angle[i] + imageTurn_ * (a - view.rz);
+      const Vec2<double> rigid = view.radius[i] * Vec2<double>(std::cos(turned), std::sin(turned));
+      worst = std::max(worst, ((px - apexPx_).cwiseProduct(normal_) - rigid).norm());
+    }
+  }
+  return float(1.1 * worst + 0.1);
+}
+
+// Turning the sensor by a about its axis nearly turns the view rigidly about the apex image by
+// imageTurn_ a (in the view's units; the camera's tilt and offset from the axis and the
+// distortion make the difference, bounded by the view's turnSlack): one projection per
+// position then tells, for all its orientations at once, which can score within a bound.
+//
+// Landmark i (radius ri, angle ai in the view) lands within tau of an extracted point (rj, aj)
+// when (ri - rj)^2 + 4 ri rj sin^2(e / 2) <= tau^2, e = ai + imageTurn_ a - aj: for turns a
+// within w of imageTurn_ (aj - ai), 2 asin(x) = w, x^2 = (tau^2 - (ri - rj)^2) / (4 ri rj).
+// Taking w = 2 x / sqrt(1 - x^2) >= 2 asin(x) keeps every such turn (and a few more) without
+// a transcendental function. Counting, per turn, the landmarks that have a point so near tells
+// whether the K-th nearest can be; the counts live in bit planes, one bit per turn.
+// On x86-64 a clone for CPUs with SSE4.1 and POPCNT (x86-64-v2) rounds (ceil, floor, nearbyint)
+// and counts bits in one instruction each instead of a libm call or a bit-twiddling sequence:
+// the fine search takes 40 % less. That level has no FMA, so the clone computes exactly what
+// the default code does.
+#if defined(__x86_64__)
+__attribute__((target_clones("arch=x86-64-v2", "default")))
+#endif
+std::uint64_t
+Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                       std::int32_t boundSq) const {
+  const std::uint64_t all = count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+  const int seen = std::popcount(view.seen);
+  const int k = config_.modelRank == kRankAll ? seen : config_.modelRank;
+  if (k < 1 || k > seen) return 0;
+  if (boundSq >= kMaxDistSq) return all;
+  // In the view's units, with slack for the rigid turn and for the fixed point of the entries
+  // and the extracted points.
+  const float tau =
+      float(normalMax_) * (std::sqrt(float(boundSq)) + 2.0f) / kFixedOne + view.turnSlack;
+  const float invStep = float(1 / stepRad), twoPi = 2 * kPi<float>;
+  // Turn offsets from the first turn, centred on the range so that one wrap suffices.
+  const float centre = float(firstRad + 0.5 * (count - 1) * stepRad);
+  const float half = float(0.5 * (count - 1));
+  constexpr int kPlanes = 5;  // counters up to 31 >= kEntryPoints
+  std::array<std::uint64_t, kPlanes> plane{};
+  const Polar* const first = polar_.data();
+  const Polar* const last = first + nPoints_;
+  int missing = 0;  // landmarks with no point near at any turn
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const int i = std::countr_zero(m);
+    const float ri = view.radius[i];
+    std::uint64_t near = 0;
+    const Polar* q = std::lower_bound(first, last, ri - tau,
+                                      [](const Polar& p, float r) { return p.radius < r; });
+    for (; q != last && q->radius <= ri + tau && near != all; ++q) {
+      const float dr = ri - q->radius, x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
+      if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
+        near = all;
+        break;
+      }
+      const float w = 2 * std::sqrt(x2 / (1 - x2)) * invStep;
+      float d = imageTurn_ * (q->angle - view.angle[i]) - centre;
+      d -= twoPi * std::nearbyint(d / twoPi);
+      d = d * invStep + half;  // in turns from the first
+      const int lo = std::max(0, int(std::ceil(d - w)));
+      const int hi = std::min(count - 1, int(std::floor(d + w)));
+      if (lo <= hi)
+        near |= (hi - lo == 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << (hi - lo)) - 1) << lo;
+    }
+    if (near == 0 && ++missing > seen - k) return 0;
+    // Add `near` to the per-turn counters: bit b of plane p is bit p of turn b's count.
+    for (std::uint64_t& pl : plane) {
+      const std::uint64_t carry = pl & near;
+      pl ^= near, near = carry;
+    }
+  }
+  // Turns whose count >= k, comparing the bit planes with k from the top bit down.
+  std::uint64_t greater = 0, equal = all;
+  for (int p = kPlanes - 1; p >= 0; --p) {
+    if ((k >> p) & 1) {
+      equal &= plane[p];
+    } else {
+      greater |= equal & plane[p];
+      equal &= ~plane[p];
+    }
+  }
+  return (greater | equal) & all;
+}
+
+int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double firstRad,
+                          double stepRad, std::uint64_t turns, BaseEntry16* out) const {
+  // The same bounds as the base: a point off the image is not seen.
+  const double maxU = sensor_.params().width - 1, maxV = sensor_.params().height - 1;
+  int n = 0;
+  for (; turns != 0; turns &= turns - 1, ++n) {
+    const double rz = view.rz + firstRad + std::countr_zero(turns) * stepRad;
+    const double c = std::cos(rz), s = std::sin(rz);
+    BaseEntry16& e = out[n];
+    e = BaseEntry16{};
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      Vec2<double> px;
+      // quantizePoint inlined (the search's inner loop): the range is checked here.
+      if (project(cand.x, cand.y, c, s, i, &px) && px.x() >= 0 && px.y() >= 0 && px.x() <= maxU &&
+          px.y() <= maxV)
+        e.p[i] = {std::int16_t(px.x() * kFixedOne + 0.5), std::int16_t(px.y() * kFixedOne + 0.5)};
+    }
+  }
+  return n;
+}
+
+// Branch and bound: a candidate's turns are scored only where the filter lets them beat the
+// best so far. The result is that of scoring every pose.
+Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz,
+                                        const SearchGrid& grid, std::int32_t boundSq) {
+  const GridShape shape(grid);
+  const double stepRad = degToRad(grid.yawStepDeg), firstRad = rz - shape.nYaw * stepRad;
+  ScanParams sp;
+  sp.modelRank = config_.modelRank;
+  sp.imageRank = std::min(config_.imageRank, image_.size());
+  Hypothesis best;
+  for (int c = 0; c < n; ++c) {
+    const std::int32_t bound = std::min({boundSq, best.scoreSq - 1, kMaxDistSq});
+    if (bound < 0) break;
+    const Candidate& cand = candidates_[c];
+    const std::uint64_t turns =
+        turnsWithin(views[cand.view], firstRad, stepRad, shape.yaws(), bound);
+    if (turns == 0) continue;
+    const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries_.data());
+    sp.maxScoreSq = bound;
+    const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(count)}, image_.view(), sp);
+    if (scan.count == 0) continue;
+    std::uint64_t t = turns;  // the entry-th set bit is the turn
+    for (int e = 0; e < scan.best[0].entry; ++e) t &= t - 1;
+    best = {cand.x, cand.y, firstRad + std::countr_zero(t) * stepRad, scan.best[0].scoreSq};
+  }
+  return best;
+}
+
+int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
+  const int cap = std::clamp(config_.windows, 1, kMaxWindows);
+  const int perPosition = base_.grid.orientations;
+  const int sectors = std::clamp(config_.orientationSectors, 1, perPosition);
+  const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
+  ScanParams sp;
+  sp.modelRank = config_.modelRank;
+  sp.imageRank = std::min(config_.imageRank, image_.size());
+  int n = 0;
+  for (std::size_t pos = 0; (pos + 1) * perPosition <= base_.entries.size(); ++pos)
+    for (int sector = 0; sector < sectors; ++sector) {
+      const std::size_t begin = pos * perPosition + std::size_t(sector * perPosition / sectors);
+      const std::size_t end = pos * perPosition + std::size_t((sector + 1) * perPosition / sectors);
+      const std::span<const BaseEntry16> entries = base_.entries.subspan(begin, end - begin);
+      // Once the list is full, only entries that would get in are worth scoring.
+      sp.maxScoreSq = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
+      const ScanResult scan = kernel_->scan(entries, image_.view(), sp);
+      if (scan.count == 0) continue;
+      const Pose<double> p = base_.grid.pose(begin + std::size_t(scan.best[0].entry));
+      const Hypothesis w{p.t.x(), p.t.y(), p.r.z(), scan.best[0].scoreSq};
+      // A minimum at a sector boundary shows in both sectors: keep the better one only.
+      int same = 0;
+      while (same < n &&
+             !(windows[same].x == w.x && windows[same].y == w.y &&
+               std::abs(std::remainder(windows[same].rz - w.rz, 2 * kPi<double>)) < sameWindowRad))
+        ++same;
+      if (same < n) {
+        if (windows[same].scoreSq <= w.scoreSq) continue;
+        std::copy(windows.begin() + same + 1, windows.begin() + n, windows.begin() + same);
+        --n;
+      }
+      n = insertSorted(std::span<Hypothesis>(windows), n, cap, w);
+    }
+  return n;
+}
+
+int Localizer::latticeIndex(double x, double y) const {
+  const double step = config_.fine.stepMm;
+  const int i = std::clamp(int(std::lround((x - latticeX0_) / step)), 0, latticeNx_ - 1);
+  const int j = std::clamp(int(std::lround((y - latticeY0_) / step)), 0, latticeNy_ - 1);
+  return i * latticeNy_ + j;
+}
+
+// About a window's pose: the lattice positions within the fine grid, at its orientations. The
+// window's own pose is among them, so nothing worse than its score (plus the virtual model's
+// difference from the base's exact one) needs scoring.
+Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32_t boundSq) {
+  const GridShape shape(config_.fine);
+  const int ci = latticeIndex(window.x, window.y);
+  const int i0 = ci / latticeNy_, j0 = ci % latticeNy_;
+  int n = 0;
+  for (int i = std::max(i0 - shape.n, 0); i <= std::min(i0 + shape.n, latticeNx_ - 1); ++i)
+    for (int j = std::max(j0 - shape.n, 0); j <= std::min(j0 + shape.n, latticeNy_ - 1); ++j)
+      candidates_[n++] = {i * latticeNy_ + j, latticeX0_ + i * config_.fine.stepMm,
+                          latticeY0_ + j * config_.fine.stepMm};
+  return bestOf(n, lattice_.data(), window.rz, config_.fine,
+                std::min(boundSq, widenedSq(window.scoreSq, kModelSlackPx)));
+}
+
+int Localizer::searchWindows(std::span<const Hypothesis> windows, double ratio,
+                             std::span<Hypothesis, kMaxWindows> hyps) {
+  const int verify = std::clamp(config_.verify, 1, kMaxWindows);
+  const double sameRad = degToRad(2 * config_.fine.yawStepDeg);
+  int n = 0;
+  for (const Hypothesis& window : windows) {
+    // Only what would get into the list needs to be found.
+    std::int32_t boundSq = n == verify ? hyps[verify - 1].scoreSq - 1 : kMaxDistSq;
+    if (n > 0) boundSq = std::min(boundSq, scaledSq(hyps[0].scoreSq, ratio));
+    const Hypothesis h = fineSearch(window, boundSq);
+    if (h.scoreSq == kNoMatchSq) continue;
+    // Neighbouring windows often lead to one pose: keep it once.
+    bool known = false;
+    for (int k = 0; k < n && !known; ++k)
+      known = std::hypot(hyps[k].x - h.x, hyps[k].y - h.y) <= config_.fine.stepMm &&
+              std::abs(std::remainder(hyps[k].rz - h.rz, 2 * kPi<double>)) <= sameRad;
+    if (!known) n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
+  }
+  // Those found before a better one set the bound.
+  while (n > 0 && hyps[n - 1].scoreSq > scaledSq(hyps[0].scoreSq, ratio)) --n;
+  return n;
+}
+
+Localizer::Hypothesis Localizer::refine(const Hypothesis& start) {
+  Hypothesis best = start;
+  for (const SearchGrid& stage : kRefineStages) {
+    const GridShape shape(stage);
+    int n = 0;
+    for (int ix = -shape.n; ix <= shape.n; ++ix)
+      for (int iy = -shape.n; iy <= shape.n; ++iy, ++n) {
+        const double x = best.x + ix * stage.stepMm, y = best.y + iy * stage.stepMm;
+        views_[n] = viewFrom(x, y, best.rz);
+        views_[n].turnSlack = maxTurnSlack_;
+        candidates_[n] = {n, x, y};
+      }
+    // The centre pose is among the samples; from other approximations, though.
+    const Hypothesis h = bestOf(n, views_.data(), 0, stage, widenedSq(best.scoreSq, kModelSlackPx));
+    if (h.scoreSq != kNoMatchSq) best = {h.x, h.y, best.rz + h.rz, h.scoreSq};
+  }
+  return best;
+}
+
+bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) const {
+  Pose<double> pose = start;
+  // Match, solve, and match again from the solution: landmarks too far off at the start to be
+  // matched come in on the later rounds. The gate narrows geometrically from the start gate to
+  // the match gate, which the last two rounds keep.
+  constexpr int kRounds = 4;
+  for (int round = 0; round < kRounds; ++round) {
+    const bool narrowing = round < kRounds - 2;
+    const double gatePx =
+        narrowing ? config_.startGatePx * std::pow(config_.matchGatePx / config_.startGatePx,
+                                                   double(round) / (kRounds - 2))
+                  : config_.matchGatePx;
+    const std::int32_t gateSq = pixelsToDistSq(gatePx);
+    std::array<Point16, kEntryPoints> model;
+    model.fill(kNotSeen);
+    const PoseTransform<double> tf(pose);
+    for (int i = 0; i < nLandmarks_; ++i) {
+      Vec2<double> px;
+      if (projectExact(sensor_, tf, landmarks_[i].position, &px) == Visibility::kSeen)
+        quantizePoint(px.x(), px.y(), &model[i]);
+    }
+    std::array<ModelMatch, kEntryPoints> matches;
+    matchModelPoints(PointSet16{model.data(), kEntryPoints}, image_.view(), matches);
+    std::array<Correspondence, kEntryPoints> corr;
+    int n = 0;
+    for (int i = 0; i < nLandmarks_; ++i) {
+      const ModelMatch& m = matches[i];
+      if (m.image < 0 || !m.mutual || m.distSq > gateSq) continue;
+      corr[n++] = {Vec2<double>(points_[m.image].u, points_[m.image].v), landmarks_[i].position};
+    }
+    // Six matches (twelve residuals) let a round move towards the pose; a trusted one needs the
+    // solver's minimum.
+    if (n < (narrowing ? 6 : config_.solver.minInliers)) {
+      result->status = LocalizeStatus::kTooFewPoints;
+      return false;
+    }
+    const PoseSolution sol = solver_.solve(std::span<const Correspondence>(corr.data(), n), pose);
+    result->pose = sol.pose;
+    result->covariance = sol.covariance;
+    result->rmsPx = sol.rmsPx;
+    result->inliers = sol.inliers;
+    result->valid = sol.valid;
+    result->status = statusOf(sol.rejection);
+    // A round from a rough start may stop short (iteration limit, too few inliers) yet land
+    // near the pose: matching again from there is what the next round is for. Only the last
+    // round's verdict counts, and a run-away round ends it.
+    if (sol.rejection == PoseRejection::kDiverged) return false;
+    if (round == kRounds - 1) return sol.valid;
+    pose = sol.pose;
+  }
+  return false;
+}
+
+int Localizer::nearMisses(const Pose<double>& pose) const {
+  const PoseTransform<double> tf(pose);
+  const double inner = config_.matchGatePx * config_.matchGatePx;
+  const double outer = 9 * inner;
+  int misses = 0;
+  for (int i = 0; i < nLandmarks_; ++i) {
+    Vec2<double> px;
+    if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+    double nearest = outer;
+    for (int j = 0; j < nPoints_; ++j)
+      nearest = std::min(nearest, (Vec2<double>(points_[j].u, points_[j].v) - px).squaredNorm());
+    if (nearest > inner && nearest < outer) ++misses;
+  }
+  return misses;
+}
+
+namespace {
+
+constexpr int kBearingBins = 360;  // a degree each
+constexpr double kBinRad = 2 * kPi<double> / kBearingBins;
+constexpr double kBearingClearanceMm = 250;  // no sensor position this close to a landmark
+constexpr int kMinBearingPairs = 6;
+constexpr double kBearingRoundGatePx = 40;
+
+int bearingBin(double angle) {
+  int b = int(std::floor(angle / kBinRad)) % kBearingBins;
+  return b < 0 ? b + kBearingBins : b;
+}
+
+}  // namespace
+
+int Localizer::scoreBearings(int cell, int reach, double* turn) {
+  // Each pair (landmark i, point j) votes for the turn that puts the landmark's image angle on
+  // the point's; the score of a turn is the number of distinct landmarks voting within `reach`
+  // bins of it, bounded by the number of distinct points among those votes (so that landmarks
+  // crowded in one direction, as seen from near a wall, do not all count on one point).
+  const ModelView& view = lattice_[size_t(cell)];
+  int touched = 0;
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const int i = std::countr_zero(m);
+    for (int j = 0; j < nPoints_; ++j) {
+      const int b = bearingBin(polar_[j].angle - view.angle[i]);
+      if (bearingMask_[b] == 0) bearingTouched_[touched++] = std::uint16_t(b);
+      bearingMask_[b] |= std::uint16_t(1u << i);
+      bearingPoints_[b] |= std::uint64_t(1) << j;
+    }
+  }
+  int bestScore = 0;
+  int bestBin = 0;
+  for (int t = 0; t < touched; ++t) {
+    const int b = bearingTouched_[t];
+    std::uint32_t landmarks = 0;
+    std::uint64_t points = 0;
+    for (int d = -reach; d <= reach; ++d) {
+      const int k = (b + d + kBearingBins) % kBearingBins;
+      landmarks |= bearingMask_[k];
+      points |= bearingPoints_[k];
+    }
+    const int score = std::min(std::popcount(landmarks), std::popcount(points));
+    if (score > bestScore) {
+      bestScore = score;
+      bestBin = b;
+    }
+  }
+  for (int t = 0; t < touched; ++t) {
+    bearingMask_[bearingTouched_[t]] = 0;
+    bearingPoints_[bearingTouched_[t]] = 0;
+  }
+  *turn = (bestBin + 0.5) * kBinRad;
+  return bestScore;
+}
+
+int Localizer::bearingCandidates(std::span<BearingCandidate, kMaxBearingCandidates> out) {
+  // The angle of a landmark's image about the apex image is its bearing from the sensor, which
+  // neither the height nor a few degrees of tilt change much (a tilt tau moves a landmark seen
+  // at elevation e by about tau tan e). Coarse first: every other lattice position, with the
+  // tolerance widened by what half a coarse step does to the bearing of a landmark 2 m away
+  // and more; then the fine positions about each coarse candidate.
+  const double tolDeg = config_.bearingToleranceDeg;
+  const int fineReach = std::max(1, int(std::lround(tolDeg)));
+  const int coarseReach = fineReach + 2;
+  const double minApartSq = config_.bearingApartMm * config_.bearingApartMm;
+  const int want = std::clamp(config_.bearingVerify, 1, kMaxBearingCandidates);
+  const auto cellAt = [&](int i, int j) { return i * latticeNy_ + j; };
+  const auto candidateAt = [&](int i, int j, double turn, int score) {
+    return BearingCandidate{latticeX0_ + i * config_.fine.stepMm,
+                            latticeY0_ + j * config_.fine.stepMm, turn, score};
+  };
+  // Positions where the sensor can be: the base's floor area, and not at a landmark (a target
+  // hangs on a wall).
+  const BaseGrid& g = base_.grid;
+  const auto onFloor = [&](int i, int j) {
+    const double x = latticeX0_ + i * config_.fine.stepMm;
+    const double y = latticeY0_ + j * config_.fine.stepMm;
+    if (x < g.x0 - 1e-9 || y < g.y0 - 1e-9 || x > g.x0 + (g.nx - 1) * g.step + 1e-9 ||
+        y > g.y0 + (g.ny - 1) * g.step + 1e-9)
+      return false;
+    for (int l = 0; l < nLandmarks_; ++l)
+      if ((landmarks_[l].position.head<2>() - Vec2<double>(x, y)).squaredNorm() <
+          kBearingClearanceMm * kBearingClearanceMm)
+        return false;
+    return true;
+  };
+  int n = 0;
+  for (int i = 0; i < latticeNx_; i += 2)
+    for (int j = 0; j < latticeNy_; j += 2) {
+      if (std::popcount(lattice_[size_t(cellAt(i, j))].seen) < config_.solver.minInliers ||
+          !onFloor(i, j))
+        continue;
+      double turn = 0;
+      const int score = scoreBearings(cellAt(i, j), coarseReach, &turn);
+      if (score < config_.solver.minInliers) continue;
+      const BearingCandidate cand = candidateAt(i, j, turn, score);
+      // One candidate per neighbourhood: a better one replaces the one near it.
+      int nearIndex = -1;
+      for (int k = 0; k < n && nearIndex < 0; ++k)
+        if (Vec2<double>(out[k].x - cand.x, out[k].y - cand.y).squaredNorm() < minApartSq)
+          nearIndex = k;
+      if (nearIndex >= 0) {
+        if (out[nearIndex].score >= cand.score) continue;
+        for (int k = nearIndex; k + 1 < n; ++k) out[k] = out[k + 1];
+        --n;
+      }
+      int at = n;
+      while (at > 0 && out[at - 1].score < cand.score) --at;
+      if (at >= want) continue;
+      for (int k = std::min(n, want - 1); k > at; --k) out[k] = out[k - 1];
+      out[at] = cand;
+      n = std::min(n + 1, want);
+    }
+  // Fine: the best lattice position within a coarse step and a half of each.
+  for (int k = 0; k < n; ++k) {
+    const double step = config_.fine.stepMm;
+    const int ci = int(std::lround((out[k].x - latticeX0_) / step));
+    const int cj = int(std::lround((out[k].y - latticeY0_) / step));
+    BearingCandidate best{out[k].x, out[k].y, out[k].turn, 0};
+    for (int i = std::max(0, ci - 2); i <= std::min(latticeNx_ - 1, ci + 2); ++i)
+      for (int j = std::max(0, cj - 2); j <= std::min(latticeNy_ - 1, cj + 2); ++j) {
+        if (!onFloor(i, j)) continue;
+        double turn = 0;
+        const int score = scoreBearings(cellAt(i, j), fineReach, &turn);
+        if (score > best.score) best = candidateAt(i, j, turn, score);
+      }
+    out[k] = best;
+  }
+  // Two coarse candidates may refine to one position.
+  int kept = 0;
+  for (int k = 0; k < n; ++k) {
+    bool twin = false;
+    for (int q = 0; q < kept && !twin; ++q)
+      twin = Vec2<double>(out[q].x - out[k].x, out[q].y - out[k].y).squaredNorm() < 1;
+    if (!twin) out[kept++] = out[k];
+  }
+  return kept;
+}
+
+bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* pose) const {
+  // Each seen landmark paired with the point nearest in angle to its turned image within the
+  // tolerance, when no other landmark is nearer to that point; then a 6-DOF solve from the
+  // level pose at the base height, with a loss wide enough for the radial offsets of a tilted
+  // or raised sensor. solveFrom then matches and judges from its result.
+  const ModelView& view = lattice_[size_t(latticeIndex(cand.x, cand.y))];
+  // The scoring's window (its reach plus half a bin), then again about the mean turn of the
+  // pairs found, which the bin only approximates.
+  const double tolerance = (std::max(1.0, std::round(config_.bearingToleranceDeg)) + 0.5) * kBinRad;
+  std::array<int, kEntryPoints> pointOf;
+  std::array<double, kEntryPoints> offBy{};
+  double turn = cand.turn;
+  for (int pass = 0; pass < 2; ++pass) {
+    pointOf.fill(-1);
+    double sumOff = 0;
+    int paired = 0;
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const int i = std::countr_zero(m);
+      double best = tolerance;
+      double signedBest = 0;
+      for (int j = 0; j < nPoints_; ++j) {
+        const double off = std::remainder(polar_[j].angle - view.angle[i] - turn, 2 * kPi<double>);
+        if (std::abs(off) <= best) {
+          best = std::abs(off);
+          signedBest = off;
+          pointOf[i] = j;
+        }
+      }
+      offBy[i] = best;
+      if (pointOf[i] >= 0) {
+        sumOff += signedBest;
+        ++paired;
+      }
+    }
+    if (paired > 0) turn += sumOff / paired;
+  }
+  std::array<Correspondence, kEntryPoints> corr;
+  int n = 0;
+  for (int i = 0; i < nLandmarks_; ++i) {
+    const int j = pointOf[i];
+    if (j < 0) continue;
+    bool mutual = true;
+    for (int k = 0; k < nLandmarks_ && mutual; ++k)
+      if (k != i && pointOf[k] == j && offBy[k] < offBy[i]) mutual = false;
+    if (!mutual) continue;
+    const float angle = polar_[j].angle;
+    const float radius = polar_[j].radius;
+    const Vec2<double> px(apexPx_.x() + radius * std::cos(angle) / normal_.x(),
+                          apexPx_.y() + radius * std::sin(angle) / normal_.y());
+    corr[n++] = {px, landmarks_[i].position};
+  }
+  // Six pairs make twelve residuals for the six unknowns with room to spare; solveFrom asks
+  // for the solver's minimum before it trusts anything.
+  if (n < kMinBearingPairs) return false;
+  Pose<double> start;
+  start.t << cand.x, cand.y, base_.grid.z;
+  start.r << 0, 0, imageTurn_ * turn;
+  PoseSolution sol = bearingSolver_.solve(std::span<const Correspondence>(corr.data(), n), start);
+  // One wide round by position: a wrong bearing pair can leave the first solve tens of
+  // millimetres off, beyond solveFrom's start gate.
+  if (sol.rejection != PoseRejection::kDiverged && sol.pose.t.allFinite()) {
+    const PoseTransform<double> tf(sol.pose);
+    n = 0;
+    for (int i = 0; i < nLandmarks_; ++i) {
+      Vec2<double> px;
+      if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+      int nearest = -1;
+      double best = kBearingRoundGatePx * kBearingRoundGatePx;
+      for (int j = 0; j < nPoints_; ++j) {
+        const double d = (Vec2<double>(points_[j].u, points_[j].v) - px).squaredNorm();
+        if (d < best) {
+          best = d;
+          nearest = j;
+        }
+      }
+      if (nearest >= 0)
+        corr[n++] = {Vec2<double>(points_[nearest].u, points_[nearest].v), landmarks_[i].position};
+    }
+    if (n >= kMinBearingPairs)
+      sol = bearingSolver_.solve(std::span<const Correspondence>(corr.data(), n), sol.pose);
+  }
+  if (sol.rejection == PoseRejection::kDiverged || !sol.pose.t.allFinite()) return false;
+  *pose = sol.pose;
+  return true;
+}
+
+LocalizeResult Localizer::locate(const ImageView& frame, const Pose<double>* prior) {
+  const bool both = config_.dimFallback;
+  LandmarkExtractor* first = both && dimFirst_ ? &dimExtractor_ : &extractor_;
+  LandmarkExtractor* second = first == &extractor_ ? &dimExtractor_ : &extractor_;
+  LocalizeResult r = locateWith(first, frame, prior);
+  if (r.valid || r.status == LocalizeStatus::kBadFrame || !both) {
+    if (r.valid) dimFirst_ = first == &dimExtractor_;
+    return r;
+  }
+  LocalizeResult again = locateWith(second, frame, prior);
+  again.extractUs += r.extractUs;
+  again.searchUs += r.searchUs;
+  again.refineUs += r.refineUs;
+  again.solveUs += r.solveUs;
+  again.scanUs += r.scanUs;
+  if (again.valid) {
+    dimFirst_ = second == &dimExtractor_;
+    return again;
+  }
+  // Neither trusted: the reason of the extraction that suits the frame (more points found).
+  return again.extracted > r.extracted ? again : r;
+}
+
+LocalizeResult Localizer::locateWith(LandmarkExtractor* extractor, const ImageView& frame,
+                                     const Pose<double>* prior) {
+  LocalizeResult r;
+  r.dim = extractor == &dimExtractor_;
+  auto t0 = Clock::now();
+  nPoints_ = extractor->extract(frame, points_);
+  r.extractUs = microsSince(t0);
+  if (nPoints_ < 0) {
+    nPoints_ = 0;
+    r.status = LocalizeStatus::kBadFrame;
+    return r;
+  }
+  return locateFromPoints(r, prior);
+}
+
+LocalizeResult Localizer::locatePoints(std::span<const ImagePoint> points,
+                                       const Pose<double>* prior) {
+  nPoints_ = int(std::min(points.size(), points_.size()));
+  std::copy_n(points.begin(), nPoints_, points_.begin());
+  return locateFromPoints(LocalizeResult{}, prior);
+}
+
+LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>* prior) {
+  r.extracted = nPoints_;
+  image_.clear();
+  for (int i = 0; i < nPoints_; ++i) image_.push(points_[i].u, points_[i].v);
+  if (nPoints_ < config_.minPoints) {
+    r.status = LocalizeStatus::kTooFewPoints;
+    return r;
+  }
+  auto t0 = Clock::now();
+
+  if (prior != nullptr) {
+    LocalizeResult tr = r;
+    const bool ok = solveFrom(*prior, &tr);
+    tr.solveUs = microsSince(t0);
+    if (ok && (tr.pose.t - prior->t).norm() <= config_.trackMaxStepMm) {
+      tr.tracked = true;
+      return tr;
+    }
+  }
+
+  // Global search: the base scan gives candidate windows; each is searched finely; the best
+  // hypotheses are refined and solved in turn. The Hausdorff score ranks them, the solve decides
+  // (a pose explaining more landmarks, then a lower RMS, wins). Once a pose is trusted, the
+  // hypotheses scoring beyond the ambiguity ratio of the best are not tried: so the first pass
+  // searches only for those within it, and only when none is trusted does a second pass search
+  // for the rest. Two trusted poses far apart that explain about as many landmarks are
+  // ambiguous.
+  t0 = Clock::now();
+  std::array<Hypothesis, kMaxWindows> windows, hyps;
+  const int nWindows = selectWindows(windows);
+  r.scanUs = microsSince(t0);
+  for (int i = 0; i < nPoints_; ++i) {
+    const float du = float(normal_.x()) * (points_[i].u - float(apexPx_.x()));
+    const float dv = float(normal_.y()) * (points_[i].v - float(apexPx_.y()));
+    polar_[i] = {std::hypot(du, dv), std::atan2(dv, du)};
+  }
+  std::sort(polar_.begin(), polar_.begin() + nPoints_,
+            [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
+  r.searchUs = microsSince(t0);
+  LocalizeResult best = r, runnerUp = r;
+  best.valid = runnerUp.valid = false;
+  best.status = LocalizeStatus::kNoMatch;
+  bool tried = false;
+  // Solves from `start` and keeps the result if it explains more landmarks (then a lower RMS)
+  // than the best so far.
+  const auto consider = [&](const Pose<double>& start) {
+    LocalizeResult trial = r;
+    solveFrom(start, &trial);
+    // A trusted pose that leaves a visible landmark with a point just beyond the match gate
+    // may be a near miss that fits most landmarks at the edge of the gate: solve again from it,
+    // and keep whichever explains more.
+    if (trial.valid && nearMisses(trial.pose) > 0) {
+      LocalizeResult again = r;
+      if (solveFrom(trial.pose, &again) && again.inliers > trial.inliers) trial = again;
+    }
+    const bool better =
+        trial.valid && (!best.valid || trial.inliers > best.inliers ||
+                        (trial.inliers == best.inliers && trial.rmsPx < best.rmsPx));
+    if (better) {
+      if (best.valid) runnerUp = best;
+      best = trial;
+    } else if (trial.valid && !runnerUp.valid) {
+      runnerUp = trial;
+    }
+    if (!tried && !best.valid) best = trial;  // keep the first failure's reason
+    tried = true;
+  };
+  std::int32_t triedSq = -1;  // the first pass's hypotheses score within this
+  for (const double ratio : {config_.ambiguityRatio, kUnlimited}) {
+    t0 = Clock::now();
+    const int nHyps = searchWindows({windows.data(), std::size_t(nWindows)}, ratio, hyps);
+    r.searchUs += microsSince(t0);
+    for (int h = 0; h < nHyps; ++h) {
+      if (hyps[h].scoreSq <= triedSq) continue;
+      if (best.valid && hyps[h].scoreSq > scaledSq(hyps[0].scoreSq, config_.ambiguityRatio)) break;
+      t0 = Clock::now();
+      const Hypothesis refined = refine(hyps[h]);
+      r.refineUs += microsSince(t0);
+      t0 = Clock::now();
+      Pose<double> start;
+      start.t << refined.x, refined.y, base_.grid.z;
+      start.r << 0, 0, refined.rz;
+      consider(start);
+      r.solveUs += microsSince(t0);
+    }
+    // The unlimited pass can only add hypotheses scoring worse than ratio x the best, and a
+    // full list already had `verify` of them within it: those again, all tried.
+    if (best.valid || nHyps == 0 || nHyps == std::clamp(config_.verify, 1, kMaxWindows)) break;
+    triedSq = scaledSq(hyps[0].scoreSq, ratio);
+  }
+  // Nothing trusted: the sensor may be tilted or off the base's height, which moves every
+  // landmark's image radially by tens of pixels but hardly turns it. Search by bearings alone.
+  if (!best.valid && config_.bearingSearch) {
+    t0 = Clock::now();
+    std::array<BearingCandidate, kMaxBearingCandidates> cands;
+    const int nCands = bearingCandidates(cands);
+    r.searchUs += microsSince(t0);
+    for (int c = 0; c < nCands; ++c) {
+      t0 = Clock::now();
+      Pose<double> start;
+      if (solveFromBearings(cands[c], &start)) consider(start);
+      r.solveUs += microsSince(t0);
+    }
+  }
+  best.extractUs = r.extractUs, best.searchUs = r.searchUs, best.scanUs = r.scanUs;
+  best.refineUs = r.refineUs, best.solveUs = r.solveUs;
+  if (best.valid && runnerUp.valid && runnerUp.inliers + 1 >= best.inliers &&
+      (runnerUp.pose.t - best.pose.t).head<2>().norm() > config_.ambiguityMm) {
+    best.valid = false;
+    best.status = LocalizeStatus::kAmbiguous;
+  }
+  return best;
+}
+
+}  // namespace syclop

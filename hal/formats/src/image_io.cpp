@@ -1,0 +1,137 @@
+// PGM (P5) by hand and PNG through libpng's simplified API, which reports errors as text
+// instead of longjmp-ing through C++ frames.
+#include "syclop/formats/image_io.hpp"
+
+#include <png.h>
+
+#include <cctype>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "syclop/formats/atomic_file.hpp"
+
+namespace syclop {
+
+namespace {
+
+constexpr int kMaxSide = 16384;
+constexpr unsigned char kPngSignature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
+
+bool isSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+bool endsWith(const std::string& s, const char* suffix) {
+  const size_t n = std::strlen(suffix);
+  if (s.size() < n) return false;
+  for (size_t i = 0; i < n; ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - n + i])) != suffix[i]) return false;
+  return true;
+}
+
+Result<Image> decodePng(const std::string& bytes, const std::string& name) {
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_memory(&png, bytes.data(), bytes.size()))
+    return Error{name + ": bad PNG: " + png.message};
+  if (png.width < 1 || png.height < 1 || png.width > kMaxSide || png.height > kMaxSide) {
+    const std::string size = std::to_string(png.width) + "x" + std::to_string(png.height);
+    png_image_free(&png);
+    return Error{name + ": PNG size " + size + " out of range (1.." + std::to_string(kMaxSide) +
+                 ")"};
+  }
+  png.format = PNG_FORMAT_GRAY;
+  Image img(int(png.width), int(png.height));
+  if (!png_image_finish_read(&png, nullptr, img.data(), png_int_32(png.width), nullptr))
+    return Error{name + ": bad PNG: " + png.message};
+  return img;
+}
+
+}  // namespace
+
+std::string encodePgm(const Image& image) {
+  std::string out =
+      "P5\n" + std::to_string(image.width()) + " " + std::to_string(image.height()) + "\n255\n";
+  out.append(reinterpret_cast<const char*>(image.data()),
+             size_t(image.width()) * size_t(image.height()));
+  return out;
+}
+
+Result<Image> decodePgm(const std::string& bytes, const std::string& name) {
+  if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '5')
+    return Error{name + ": not a binary PGM (P5)"};
+  // Header: three decimal fields separated by blanks and '#' comments, then one blank.
+  size_t pos = 2;
+  long fields[3];
+  for (long& f : fields) {
+    for (;;) {
+      while (pos < bytes.size() && isSpace(bytes[pos])) ++pos;
+      if (pos < bytes.size() && bytes[pos] == '#') {
+        while (pos < bytes.size() && bytes[pos] != '\n') ++pos;
+        continue;
+      }
+      break;
+    }
+    const size_t start = pos;
+    f = 0;
+    while (pos < bytes.size() && bytes[pos] >= '0' && bytes[pos] <= '9' && pos - start < 9)
+      f = f * 10 + (bytes[pos++] - '0');
+    if (pos == start || pos >= bytes.size() || !isSpace(bytes[pos]))
+      return Error{name + ": bad PGM header (expected width, height and maxval)"};
+  }
+  ++pos;  // the single blank after maxval
+  const long w = fields[0], h = fields[1], maxval = fields[2];
+  if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide)
+    return Error{name + ": PGM size " + std::to_string(w) + "x" + std::to_string(h) +
+                 " out of range (1.." + std::to_string(kMaxSide) + ")"};
+  if (maxval != 255)
+    return Error{name + ": PGM maxval " + std::to_string(maxval) +
+                 " not supported (8-bit images only, maxval 255)"};
+  const size_t need = size_t(w) * size_t(h);
+  const size_t have = bytes.size() - pos;
+  if (have < need)
+    return Error{name + ": truncated PGM (" + std::to_string(have) + " of " + std::to_string(need) +
+                 " pixel bytes)"};
+  Image img{int(w), int(h)};
+  std::memcpy(img.data(), bytes.data() + pos, need);
+  return img;
+}
+
+Result<Image> readImage(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open image file"};
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  if (in.bad()) return Error{path + ": read error"};
+  const std::string bytes = buf.str();
+  if (bytes.size() >= 8 && std::memcmp(bytes.data(), kPngSignature, 8) == 0)
+    return decodePng(bytes, path);
+  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == '5') return decodePgm(bytes, path);
+  return Error{path + ": not a PGM (P5) or PNG image"};
+}
+
+Status writeImage(const std::string& path, const Image& image) {
+  if (endsWith(path, ".pgm")) return writeFileAtomically(path, encodePgm(image));
+  if (!endsWith(path, ".png"))
+    return Error{path + ": unknown image format (the name must end in .pgm or .png)"};
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  png.width = png_uint_32(image.width());
+  png.height = png_uint_32(image.height());
+  png.format = PNG_FORMAT_GRAY;
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.data(), image.width(), nullptr))
+    return Error{path + ": cannot encode PNG: " + png.message};
+  std::string bytes(size, '\0');
+  if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.data(), image.width(),
+                                 nullptr))
+    return Error{path + ": cannot encode PNG: " + png.message};
+  bytes.resize(size);
+  return writeFileAtomically(path, bytes);
+}
+
+}  // namespace syclop
