@@ -1,4 +1,4 @@
-// The one place the firmware builds its localization engine: the algo adapter plugs in here.
+// The one place the firmware builds its localization engine (the algo engine behind its adapter).
 #pragma once
 
 #include <memory>
@@ -17,9 +17,8 @@ struct LocalizerSetup {
   std::string baseFile;         // map.base
 };
 
-// Builds the engine with all its memory (image base mapped, workspaces sized). Until the algo
-// engine's adapter lands, this returns a NullFrameLocalizer and says so in the log: the daemon
-// runs, and every group is invalid with InternalError rather than a pose nobody computed.
+// Builds the engine with all its memory (image base mapped, workspaces sized): loadLocalizer()
+// behind AlgoFrameLocalizer; the loader's error for a map or base it cannot use.
 Result<std::unique_ptr<FrameLocalizer>> createLocalizer(const LocalizerSetup& setup, Log& log);
 
 }  // namespace syclop

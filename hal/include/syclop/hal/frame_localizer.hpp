@@ -68,18 +68,4 @@ class FrameLocalizer {
   virtual int height() const = 0;
 };
 
-// Stand-in while no engine is linked: every frame is refused with InternalError, so the loop,
-// the bus and the tests of everything around the engine still run, and the bus says honestly
-// that there is no pose.
-class NullFrameLocalizer final : public FrameLocalizer {
- public:
-  NullFrameLocalizer(int width, int height) : width_(width), height_(height) {}
-  FrameLocalization localize(const ImageView& frame, const PoseHint* prior) override;
-  int width() const override { return width_; }
-  int height() const override { return height_; }
-
- private:
-  int width_, height_;
-};
-
 }  // namespace syclop
