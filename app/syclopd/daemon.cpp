@@ -103,8 +103,8 @@ Result<std::unique_ptr<Trigger>> createTrigger(const DaemonConfig& c, Clock& clo
   return Error{"trigger.mode: unknown"};
 }
 
-Result<std::unique_ptr<PoseSink>> createSink(const DaemonConfig& c, const std::string& canLog,
-                                             Clock& clock, Log& log) {
+Result<std::unique_ptr<CanSink>> createCanSink(const DaemonConfig& c, const std::string& canLog,
+                                               Clock& clock, Log& log) {
   if (!canLog.empty() || c.sink == SinkKind::kCandump) {
     const std::string& path = canLog.empty() ? c.logFile : canLog;
     if (path.empty())
@@ -112,13 +112,13 @@ Result<std::unique_ptr<PoseSink>> createSink(const DaemonConfig& c, const std::s
                    ": key 'can.log' is required with can.sink = \"candump\" (or --can-log)"};
     Result<std::unique_ptr<CandumpSink>> r = CandumpSink::create(path, c.interface);
     if (!r) return r.error();
-    return std::unique_ptr<PoseSink>(std::move(*r));
+    return std::unique_ptr<CanSink>(std::move(*r));
   }
   SocketCanOptions o;
   o.interface = c.interface;
   Result<std::unique_ptr<SocketCanSink>> r = SocketCanSink::create(o, log, clock);
   if (!r) return r.error();
-  return std::unique_ptr<PoseSink>(std::move(*r));
+  return std::unique_ptr<CanSink>(std::move(*r));
 }
 
 }  // namespace
@@ -130,7 +130,6 @@ LoopOptions loopOptions(const DaemonConfig& c) {
   o.timing.maxLatencyNs = msToNs(c.maxLatencyMs);
   o.timing.startupGraceNs = msToNs(c.startupGraceMs);
   o.timing.statusPeriodNs = msToNs(c.statusPeriodMs);
-  o.baseId = c.baseId;
   o.tracking = c.tracking;
   o.trackingMaxAgeNs = msToNs(c.trackingMaxAgeMs);
   return o;
@@ -156,9 +155,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   if (!trigger) return trigger.error();
   d->trigger_ = std::move(*trigger);
 
-  Result<std::unique_ptr<PoseSink>> sink = createSink(config, canLog, d->clock_, log);
-  if (!sink) return sink.error();
-  d->sink_ = std::move(*sink);
+  Result<std::unique_ptr<CanSink>> canSink = createCanSink(config, canLog, d->clock_, log);
+  if (!canSink) return canSink.error();
+  d->canSink_ = std::move(*canSink);
+  d->canOutput_ = std::make_unique<CanOutput>(*d->canSink_, config.baseId, log);
 
 #ifdef SYCLOP_HAVE_SYSTEMD
   d->watchdog_ = SystemdWatchdog::create();
@@ -166,7 +166,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   d->watchdog_ = std::make_unique<NullWatchdog>();
 #endif
 
-  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->sink_,
+  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->canOutput_,
                   *d->watchdog_, log};
   d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
   return d;

@@ -7,6 +7,7 @@
 
 #include "daemon_config.hpp"
 #include "pose_loop.hpp"
+#include "syclop/hal/can_output.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/result.hpp"
 
@@ -30,12 +31,13 @@ class Daemon {
   std::unique_ptr<FrameSource> source_;
   std::unique_ptr<Trigger> trigger_;
   std::unique_ptr<FrameLocalizer> localizer_;
-  std::unique_ptr<PoseSink> sink_;
+  std::unique_ptr<CanSink> canSink_;
+  std::unique_ptr<CanOutput> canOutput_;
   std::unique_ptr<Watchdog> watchdog_;
   std::unique_ptr<PoseLoop> loop_;
 };
 
-// The loop's options from the configuration's [loop], [tracking], [trigger] and [can] keys.
+// The loop's options from the configuration's [loop], [tracking] and [trigger] keys.
 LoopOptions loopOptions(const DaemonConfig& config);
 
 }  // namespace syclop

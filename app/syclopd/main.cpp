@@ -112,9 +112,9 @@ int main(int argc, char** argv) {
   d.watchdog().ready();
   d.watchdog().status("running");
   log.printf(syclop::LogLevel::kNotice, "running: CAN base 0x%03X", unsigned(config->baseId));
-  const std::uint64_t groups = d.loop().run(&gStop, &gReport);
+  const std::uint64_t reports = d.loop().run(&gStop, &gReport);
   d.loop().report();
-  log.printf(syclop::LogLevel::kNotice, "stopped after %llu groups",
-             static_cast<unsigned long long>(groups));
+  log.printf(syclop::LogLevel::kNotice, "stopped after %llu reports",
+             static_cast<unsigned long long>(reports));
   return 0;
 }

@@ -1,5 +1,5 @@
-// The firmware loop. Every fault becomes an invalid group with its reason, never a stall: the
-// bus hears from syclopd at least once per cycle deadline while it runs (board/can/README.md).
+// The firmware loop. Every fault becomes an invalid report with its status, never a stall: the
+// outputs hear from syclopd at least once per cycle deadline while it runs (board/can/README.md).
 #include "pose_loop.hpp"
 
 #include <cinttypes>
@@ -33,8 +33,8 @@ const char* loopStageName(LoopStage stage) {
       return "refine";
     case LoopStage::kLocalize:
       return "localize";
-    case LoopStage::kSend:
-      return "send";
+    case LoopStage::kPublish:
+      return "publish";
     case LoopStage::kTotal:
       return "total";
   }
@@ -42,13 +42,12 @@ const char* loopStageName(LoopStage stage) {
 }
 
 PoseLoop::PoseLoop(const LoopParts& parts, const LoopOptions& options)
-    : parts_(parts), options_(options), encoder_(options.baseId) {
+    : parts_(parts), options_(options) {
   startNs_ = parts_.clock.now();
-  lastGroupNs_ = startNs_;
+  lastReportNs_ = startNs_;
   lastKickNs_ = startNs_;
   lastStatusNs_ = startNs_;
   lastResets_ = parts_.source.counters().resets;
-  lastBusState_ = parts_.sink.state();
 }
 
 void PoseLoop::countSequence(std::uint32_t seq, bool countGaps) {
@@ -78,29 +77,29 @@ PoseLoop::Outcome PoseLoop::fromStatus(FrameStatus status, const Frame& frame, M
     case FrameStatus::kCorrupt:
       countSequence(frame.seq, parts_.trigger == nullptr);
       ++counters_.dropped;
-      o.reason = can::Reason::kCorruptFrame;
+      o.status = PoseStatus::kCorruptFrame;
       return o;
     case FrameStatus::kTimeout:
-      o.reason = !haveFrameEver_ && now - startNs_ < options_.timing.startupGraceNs
-                     ? can::Reason::kStarting
-                     : can::Reason::kNoFrame;
+      o.status = !haveFrameEver_ && now - startNs_ < options_.timing.startupGraceNs
+                     ? PoseStatus::kStarting
+                     : PoseStatus::kNoFrame;
       return o;
     case FrameStatus::kLost:
-      // The source answers at once while it resets; keep the bus at the deadline rate.
-      parts_.clock.sleepUntil(lastGroupNs_ + options_.timing.cycleDeadlineNs);
-      o.reason = can::Reason::kCameraLost;
+      // The source answers at once while it resets; keep the outputs at the deadline rate.
+      parts_.clock.sleepUntil(lastReportNs_ + options_.timing.cycleDeadlineNs);
+      o.status = PoseStatus::kCameraLost;
       return o;
     case FrameStatus::kEnd:
       ended_ = true;
-      o.reason = can::Reason::kStopping;
+      o.status = PoseStatus::kStopping;
       return o;
   }
-  o.reason = can::Reason::kInternalError;
+  o.status = PoseStatus::kInternalError;
   return o;
 }
 
 PoseLoop::Outcome PoseLoop::obtainFreeRunning(MonoNs now) {
-  const MonoNs deadline = std::max(lastGroupNs_ + options_.timing.cycleDeadlineNs, now);
+  const MonoNs deadline = std::max(lastReportNs_ + options_.timing.cycleDeadlineNs, now);
   Frame frame;
   const FrameStatus status = parts_.source.acquire(deadline, &frame);
   Outcome o = fromStatus(status, frame, parts_.clock.now());
@@ -123,15 +122,15 @@ PoseLoop::Outcome PoseLoop::obtainFreeRunning(MonoNs now) {
 }
 
 PoseLoop::Outcome PoseLoop::obtainTriggered(MonoNs now) {
-  const MonoNs deadline = std::max(lastGroupNs_ + options_.timing.cycleDeadlineNs, now);
+  const MonoNs deadline = std::max(lastReportNs_ + options_.timing.cycleDeadlineNs, now);
   TriggerEvent edge;
   const TriggerStatus ts = parts_.trigger->wait(deadline, &edge);
   if (ts != TriggerStatus::kEdge) {
     if (ts == TriggerStatus::kError) parts_.clock.sleepUntil(deadline);
     Outcome o;
-    o.reason = !haveFrameEver_ && parts_.clock.now() - startNs_ < options_.timing.startupGraceNs
-                   ? can::Reason::kStarting
-                   : can::Reason::kNoFrame;
+    o.status = !haveFrameEver_ && parts_.clock.now() - startNs_ < options_.timing.startupGraceNs
+                   ? PoseStatus::kStarting
+                   : PoseStatus::kNoFrame;
     return o;
   }
   counters_.missedEdges += edge.missed;
@@ -152,22 +151,22 @@ PoseLoop::Outcome PoseLoop::obtainTriggered(MonoNs now) {
     }
     if (s == FrameStatus::kTimeout) {
       Outcome o;
-      o.reason = can::Reason::kTriggerTimeout;
+      o.status = PoseStatus::kTriggerTimeout;
       return o;
     }
     return fromStatus(s, frame, parts_.clock.now());
   }
   Outcome o;
-  o.reason = can::Reason::kTriggerTimeout;
+  o.status = PoseStatus::kTriggerTimeout;
   return o;
 }
 
-void PoseLoop::localize(const Frame& frame, can::PoseGroup* g) {
+void PoseLoop::localize(const Frame& frame, PoseReport* report) {
   const MonoNs t0 = parts_.clock.now();
   const bool usePrior = options_.tracking && havePrior_ &&
                         frame.captureNs - prior_.captureNs <= options_.trackingMaxAgeNs;
   FrameLocalization r = parts_.localizer.localize(frame.image, usePrior ? &prior_ : nullptr);
-  if (!r.valid && usePrior && r.reason != can::Reason::kCorruptFrame &&
+  if (!r.valid && usePrior && r.status != PoseStatus::kCorruptFrame &&
       !parts_.localizer.fallsBackItself()) {
     ++counters_.fallbacks;
     r = parts_.localizer.localize(frame.image, nullptr);
@@ -178,80 +177,70 @@ void PoseLoop::localize(const Frame& frame, can::PoseGroup* g) {
   record(LoopStage::kMatch, r.stageNs[1]);
   record(LoopStage::kRefine, r.stageNs[2]);
 
-  bool valid = r.valid && r.reason == can::Reason::kOk;
-  can::Reason reason =
-      valid ? can::Reason::kOk
-            : (r.reason == can::Reason::kOk ? can::Reason::kInternalError : r.reason);
-  if (valid && !finitePose(r.pose)) valid = false, reason = can::Reason::kInternalError;
-  if (valid && t1 - frame.captureNs > options_.timing.maxLatencyNs)
-    valid = false, reason = can::Reason::kOverrun;
+  // A valid result must say Ok, and an invalid one must not: either slip is the engine's bug.
+  PoseStatus status = PoseStatus::kOk;
+  if (!r.valid || r.status != PoseStatus::kOk)
+    status = r.status == PoseStatus::kOk ? PoseStatus::kInternalError : r.status;
+  if (status == PoseStatus::kOk && !finitePose(r.pose)) status = PoseStatus::kInternalError;
+  if (status == PoseStatus::kOk && t1 - frame.captureNs > options_.timing.maxLatencyNs)
+    status = PoseStatus::kOverrun;
 
-  g->status.valid = valid;
-  g->status.reason = reason;
-  g->quality.reprojRmsPx = r.rmsPx;
-  g->quality.inliers = std::uint32_t(std::max(r.inliers, 0));
-  if (valid) {
-    g->xy = {r.pose.t.x(), r.pose.t.y()};
-    g->zRz = {r.pose.t.z(), radToDeg(r.pose.r.z())};
-    g->tilt = {radToDeg(r.pose.r.x()), radToDeg(r.pose.r.y())};
-    g->sigmaPos = {r.sigma(0), r.sigma(1), r.sigma(2)};
-    g->sigmaRot = {radToDeg(r.sigma(3)), radToDeg(r.sigma(4)), radToDeg(r.sigma(5))};
+  report->status = status;
+  report->haveFrame = true;
+  report->captureNs = frame.captureNs;
+  report->localizeMs = nsToMs(t1 - t0);
+  report->reprojRmsPx = r.rmsPx;
+  report->inliers = std::max(r.inliers, 0);
+  if (status == PoseStatus::kOk) {
+    report->pose = r.pose;
+    report->covariance = r.covariance;
     prior_.pose = r.pose;
     prior_.captureNs = frame.captureNs;
     havePrior_ = true;
   }
 }
 
-void PoseLoop::send(can::PoseGroup& g, const Frame* frame) {
-  if (parts_.sink.takeRecovered()) {
-    // Frames queued before the bus-off may be gone: one marked group to resynchronise on.
-    g.status.valid = false;
-    g.status.reason = can::Reason::kBusRecovered;
-  }
-  if (!g.status.valid && g.status.reason == can::Reason::kOk)
-    g.status.reason = can::Reason::kInternalError;
-  g.status.frameSeq = std::uint32_t(counters_.framesSeen ? counters_.framesSeen - 1 : 0);
-  g.quality.droppedFrames = std::uint32_t(std::min<std::uint64_t>(counters_.dropped, 0xFFFFFFFFu));
+void PoseLoop::publish(PoseReport& report) {
+  report.frameSeq = counters_.framesSeen ? counters_.framesSeen - 1 : 0;
+  report.droppedFrames = counters_.dropped;
 
   const MonoNs t0 = parts_.clock.now();
-  if (frame != nullptr) g.status.latencyMs = nsToMs(t0 - frame->captureNs);
-  const std::array<CanFrame, can::kMessageCount> frames = encoder_.encode(g);
-  parts_.sink.send(frames);
+  if (report.haveFrame) report.latencyMs = nsToMs(t0 - report.captureNs);
+  parts_.output.publish(report);
   const MonoNs t1 = parts_.clock.now();
-  record(LoopStage::kSend, t1 - t0);
-  if (frame != nullptr) record(LoopStage::kTotal, t0 - frame->captureNs);
+  record(LoopStage::kPublish, t1 - t0);
+  if (report.haveFrame) record(LoopStage::kTotal, t0 - report.captureNs);
 
-  ++counters_.groups;
-  if (g.status.valid) ++counters_.validGroups;
-  ++counters_.reasons[static_cast<std::size_t>(g.status.reason) & 15];
-  noteReason(g.status.reason);
-  lastGroupNs_ = t1;
+  ++counters_.reports;
+  if (report.valid()) ++counters_.validReports;
+  const std::size_t index = static_cast<std::size_t>(report.status);
+  if (index < counters_.statuses.size()) ++counters_.statuses[index];
+  noteStatus(report.status);
+  lastReportNs_ = t1;
 }
 
-void PoseLoop::noteReason(can::Reason reason) {
-  if (reason == lastReason_) {
-    ++sameReasonGroups_;
+void PoseLoop::noteStatus(PoseStatus status) {
+  if (status == lastStatus_) {
+    ++sameStatusReports_;
     return;
   }
-  const char* was = can::reasonName(lastReason_);
-  const char* now = can::reasonName(reason);
-  if (reason == can::Reason::kOk) {
-    parts_.log.printf(LogLevel::kNotice, "pose valid (after %" PRIu64 " groups of %s)",
-                      sameReasonGroups_ + 1, was ? was : "?");
+  const char* was = poseStatusName(lastStatus_);
+  const char* now = poseStatusName(status);
+  if (status == PoseStatus::kOk) {
+    parts_.log.printf(LogLevel::kNotice, "pose valid (after %" PRIu64 " reports of %s)",
+                      sameStatusReports_ + 1, was);
   } else {
     const char* detail = "";
-    if (reason == can::Reason::kCameraLost || reason == can::Reason::kCorruptFrame)
+    if (status == PoseStatus::kCameraLost || status == PoseStatus::kCorruptFrame)
       detail = parts_.source.lastError();
-    else if (reason == can::Reason::kBusRecovered)
-      detail = parts_.sink.lastError();
-    else if (reason == can::Reason::kNoFrame && parts_.trigger != nullptr)
+    else if (status == PoseStatus::kNoFrame && parts_.trigger != nullptr)
       detail = parts_.trigger->lastError();
-    parts_.log.printf(LogLevel::kWarning, "no pose: %s%s%s (frame %" PRIu64 ")", now ? now : "?",
+    parts_.log.printf(LogLevel::kWarning, "no pose: %s%s%s (frame %" PRIu64 ")", now,
                       detail[0] ? ": " : "", detail,
                       counters_.framesSeen ? counters_.framesSeen - 1 : 0);
   }
-  lastReason_ = reason;
-  sameReasonGroups_ = 0;
+  lastStatus_ = status;
+  sameStatusReports_ = 0;
 }
 
 void PoseLoop::tickWatchdog(MonoNs now) {
@@ -272,41 +261,33 @@ PoseLoop::StepResult PoseLoop::step() {
   if (ended_ || finished_) return StepResult::kEnd;
   ++counters_.steps;
   const MonoNs now = parts_.clock.now();
-  parts_.sink.poll(now);
-  const BusState bus = parts_.sink.state();
-  if (bus != lastBusState_) {
-    const char* detail = parts_.sink.lastError();
-    parts_.log.printf(bus == BusState::kActive ? LogLevel::kNotice : LogLevel::kWarning,
-                      "CAN bus %s%s%s", busStateName(bus), detail[0] ? ": " : "", detail);
-    lastBusState_ = bus;
-  }
+  parts_.output.poll(now);
 
   Outcome o = parts_.trigger != nullptr ? obtainTriggered(now) : obtainFreeRunning(now);
   if (ended_) return StepResult::kEnd;
 
-  can::PoseGroup g;
+  PoseReport report;
   if (o.haveFrame) {
     haveFrameEver_ = true;
-    localize(o.frame, &g);
-    const Frame done = o.frame;
-    parts_.source.release(o.frame);  // back to the driver before the bus work
-    send(g, &done);
+    localize(o.frame, &report);
+    parts_.source.release(o.frame);  // back to the driver before the output's work
   } else {
-    g.status.valid = false;
-    g.status.reason = o.reason;
-    g.quality.inliers = 0;
-    send(g, nullptr);
+    report.status = o.status;
   }
+  publish(report);
   tickWatchdog(parts_.clock.now());
+  if (parts_.output.fatalError()[0] != '\0') {
+    ended_ = true;
+    return StepResult::kEnd;
+  }
   return StepResult::kContinue;
 }
 
-void PoseLoop::finish(can::Reason reason) {
+void PoseLoop::finish(PoseStatus status) {
   if (finished_) return;
-  can::PoseGroup g;
-  g.status.valid = false;
-  g.status.reason = reason;
-  send(g, nullptr);
+  PoseReport report;
+  report.status = status;
+  publish(report);
   parts_.watchdog.stopping();
   finished_ = true;
 }
@@ -320,21 +301,21 @@ std::uint64_t PoseLoop::run(const volatile std::sig_atomic_t* stop,
     }
     if (step() == StepResult::kEnd) break;
   }
-  finish(can::Reason::kStopping);
-  return counters_.groups;
+  finish(PoseStatus::kStopping);
+  return counters_.reports;
 }
 
 void PoseLoop::formatStatus(char* out, std::size_t size) const {
   const LatencyHistogram& total = latency(LoopStage::kTotal);
-  const char* reason = can::reasonName(lastReason_);
+  char outputState[120];
+  parts_.output.formatState(outputState, sizeof outputState);
   std::snprintf(
       out, size,
-      "%s; %" PRIu64 " groups, %.1f%% valid; latency p50 %.1f p99 %.1f ms; dropped %" PRIu64
-      "; bus %s",
-      reason ? reason : "?", counters_.groups,
-      counters_.groups ? 100.0 * double(counters_.validGroups) / double(counters_.groups) : 0.0,
-      nsToMs(total.quantile(0.5)), nsToMs(total.quantile(0.99)), counters_.dropped,
-      busStateName(parts_.sink.state()));
+      "%s; %" PRIu64 " reports, %.1f%% valid; latency p50 %.1f p99 %.1f ms; dropped %" PRIu64
+      "; %s",
+      poseStatusName(lastStatus_), counters_.reports,
+      counters_.reports ? 100.0 * double(counters_.validReports) / double(counters_.reports) : 0.0,
+      nsToMs(total.quantile(0.5)), nsToMs(total.quantile(0.99)), counters_.dropped, outputState);
 }
 
 void PoseLoop::report() {
@@ -350,13 +331,12 @@ void PoseLoop::report() {
                       nsToMs(h.max()));
   }
   const FrameSourceCounters fc = parts_.source.counters();
-  const PoseSinkCounters sc = parts_.sink.counters();
   parts_.log.printf(LogLevel::kInfo,
                     "frames %" PRIu64 " seen, %" PRIu64 " dropped, %" PRIu64 " stale, %" PRIu64
-                    " corrupt, %" PRIu64 " camera resets; %" PRIu64 " fallbacks; CAN %" PRIu64
-                    " sent, %" PRIu64 " dropped, %" PRIu64 " bus-off",
+                    " corrupt, %" PRIu64 " camera resets; %" PRIu64 " fallbacks",
                     counters_.framesSeen, counters_.dropped, counters_.staleFrames, fc.corrupt,
-                    fc.resets, counters_.fallbacks, sc.sent, sc.dropped, sc.busOffs);
+                    fc.resets, counters_.fallbacks);
+  parts_.output.report(parts_.log);
 }
 
 }  // namespace syclop

@@ -1,4 +1,4 @@
-// SocketCAN pose sink: a non-blocking raw socket that drops rather than waits, and follows the
+// SocketCAN sink: a non-blocking raw socket that drops rather than waits, and follows the
 // controller through error-passive, bus-off and restart by its error frames and link flags.
 #include "syclop/drivers/socketcan_sink.hpp"
 

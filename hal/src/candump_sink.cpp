@@ -1,4 +1,4 @@
-// The candump-log pose sink: one write(2) per group of lines, wall-clock stamps like candump's.
+// The candump-log CAN sink: one write(2) per group of lines, wall-clock stamps like candump's.
 #include "syclop/hal/candump_sink.hpp"
 
 #include <fcntl.h>

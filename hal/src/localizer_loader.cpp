@@ -91,33 +91,33 @@ std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
 
 namespace syclop {
 
-can::Reason canReason(LocalizeStatus s) {
-  switch (s) {
+PoseStatus poseStatusOf(LocalizeStatus status) {
+  switch (status) {
     case LocalizeStatus::kOk:
-      return can::Reason::kOk;
+      return PoseStatus::kOk;
     case LocalizeStatus::kBadFrame:
-      return can::Reason::kCorruptFrame;
+      return PoseStatus::kCorruptFrame;
     case LocalizeStatus::kTooFewPoints:
-      return can::Reason::kTooFewPoints;
+      return PoseStatus::kTooFewPoints;
     case LocalizeStatus::kNoMatch:
-      return can::Reason::kNoMatch;
+      return PoseStatus::kNoMatch;
     case LocalizeStatus::kAmbiguous:
-      return can::Reason::kAmbiguous;
+      return PoseStatus::kAmbiguous;
     case LocalizeStatus::kDiverged:
     case LocalizeStatus::kIllPosed:
-      return can::Reason::kDiverged;
+      return PoseStatus::kDiverged;
     case LocalizeStatus::kHighRms:
-      return can::Reason::kHighRms;
+      return PoseStatus::kHighRms;
   }
-  return can::Reason::kInternalError;
+  return PoseStatus::kInternalError;
 }
 
 FrameLocalization AlgoFrameLocalizer::localize(const ImageView& frame, const PoseHint* prior) {
   const LocalizeResult r = engine_->localizer->locate(frame, prior ? &prior->pose : nullptr);
   FrameLocalization f;
   f.valid = r.valid;
-  f.reason = r.valid ? can::Reason::kOk : canReason(r.status);
-  if (!r.valid && f.reason == can::Reason::kOk) f.reason = can::Reason::kInternalError;
+  f.status = r.valid ? PoseStatus::kOk : poseStatusOf(r.status);
+  if (!r.valid && f.status == PoseStatus::kOk) f.status = PoseStatus::kInternalError;
   f.pose = r.pose;
   f.covariance = r.covariance;
   f.rmsPx = r.rmsPx;

@@ -1,5 +1,5 @@
-# syclopd: the loop under faults, its allocations, and the Table 4 replay. Each binary is one
-# ctest test named as the issue names them.
+# syclopd: the loop under faults, its outputs, its allocations, and the Table 4 replay. Each
+# binary is one ctest test named as the issue names them.
 add_library(syclopd_test_fakes STATIC loop_fakes.cpp)
 target_link_libraries(syclopd_test_fakes PUBLIC syclop::syclopd_core GTest::gtest)
 
@@ -13,6 +13,7 @@ function(syclopd_test name)
 endfunction()
 
 syclopd_test(syclopd_faults SOURCES test_faults.cpp LIBS syclopd_test_fakes)
+syclopd_test(syclopd_outputs SOURCES test_outputs.cpp LIBS syclopd_test_fakes)
 # Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test
 # is listed but not built or run (the release build runs it).
 if(NOT SYCLOP_SANITIZE)

@@ -33,7 +33,7 @@ FrameLocalization FakeFrameLocalizer::localize(const ImageView& frame, const Pos
   if (prior != nullptr) ++callsWithPrior;
   FrameLocalization r;
   if (frame.width != width_ || frame.height != height_) {
-    r.reason = can::Reason::kCorruptFrame;
+    r.status = PoseStatus::kCorruptFrame;
     return r;
   }
   const std::uint32_t id = frameId(frame);
@@ -42,19 +42,19 @@ FrameLocalization FakeFrameLocalizer::localize(const ImageView& frame, const Pos
   if (prior != nullptr) {
     const auto t = trackingFailures.find(id);
     if (t != trackingFailures.end()) {
-      r.reason = t->second;
+      r.status = t->second;
       return r;
     }
   }
   const auto f = failures.find(id);
   if (f != failures.end()) {
-    r.reason = f->second;
+    r.status = f->second;
     r.inliers = 3;
     r.rmsPx = 4.5;
     return r;
   }
   r.valid = true;
-  r.reason = can::Reason::kOk;
+  r.status = PoseStatus::kOk;
   r.pose = fakePose(id);
   r.covariance.setZero();
   r.covariance.diagonal() << 4.0, 4.0, 1.0, 1e-6, 1e-6, 4e-6;  // 2 mm, 2 mm, 1 mm, ...
@@ -96,17 +96,17 @@ FrameStatus ScriptedSource::acquire(MonoNs deadline, Frame* frame) {
   return FrameStatus::kFrame;
 }
 
-BusState ScriptedSink::state() const {
+BusState ScriptedCanSink::state() const {
   return calls_ >= offFrom && calls_ < offUntil ? BusState::kBusOff : BusState::kActive;
 }
 
-bool ScriptedSink::takeRecovered() {
+bool ScriptedCanSink::takeRecovered() {
   const bool r = recoveredPending_ && state() == BusState::kActive;
   if (r) recoveredPending_ = false;
   return r;
 }
 
-SendResult ScriptedSink::send(std::span<const CanFrame> frames) {
+SendResult ScriptedCanSink::send(std::span<const CanFrame> frames) {
   SendResult r;
   if (state() == BusState::kBusOff) {
     r.dropped = int(frames.size());

@@ -1,5 +1,5 @@
 // Fakes for the loop tests whose behaviour the test scripts: a localizer that reads a frame id
-// from the pixels, a frame source with scripted camera faults, a sink with scripted bus-off,
+// from the pixels, a frame source with scripted camera faults, a CAN sink with scripted bus-off,
 // a trigger with scripted edges; and a reader that turns a candump log back into groups.
 #pragma once
 
@@ -10,9 +10,9 @@
 
 #include "syclop/algo/image.hpp"
 #include "syclop/hal/can_protocol.hpp"
+#include "syclop/hal/can_sink.hpp"
 #include "syclop/hal/frame_localizer.hpp"
 #include "syclop/hal/frame_source.hpp"
-#include "syclop/hal/pose_sink.hpp"
 #include "syclop/hal/trigger.hpp"
 
 namespace syclop::test {
@@ -24,7 +24,7 @@ Image makeFrame(int width, int height, std::uint32_t id);
 // The pose the fake localizer gives frame `id`: 50 mm steps along x, 10 mm along y.
 Pose<double> fakePose(std::uint32_t id);
 
-// Localizes by reading the frame id. `failures` maps an id to the reason it is refused with;
+// Localizes by reading the frame id. `failures` maps an id to the status it is refused with;
 // `trackingFailures` are refused only when a prior is given (so the global fallback succeeds).
 // Allocates nothing in localize().
 class FakeFrameLocalizer final : public FrameLocalizer {
@@ -34,8 +34,8 @@ class FakeFrameLocalizer final : public FrameLocalizer {
   int width() const override { return width_; }
   int height() const override { return height_; }
 
-  std::map<std::uint32_t, can::Reason> failures;
-  std::map<std::uint32_t, can::Reason> trackingFailures;
+  std::map<std::uint32_t, PoseStatus> failures;
+  std::map<std::uint32_t, PoseStatus> trackingFailures;
   int calls = 0, callsWithPrior = 0;
 
  private:
@@ -71,14 +71,15 @@ class ScriptedSource final : public FrameSource {
 // Records the frames that reach "the wire"; between groups `offFrom` and `offUntil` (counted in
 // send() calls, 0-based) the bus is off and frames are dropped; after it comes back,
 // takeRecovered() is true once.
-class ScriptedSink final : public PoseSink {
+class ScriptedCanSink final : public CanSink {
  public:
   SendResult send(std::span<const CanFrame> frames) override;
   void poll(MonoNs) override {}
   BusState state() const override;
   bool takeRecovered() override;
-  PoseSinkCounters counters() const override { return counters_; }
+  CanSinkCounters counters() const override { return counters_; }
   const char* lastError() const override { return state() == BusState::kBusOff ? "bus-off" : ""; }
+  const char* fatalError() const override { return ""; }
 
   int offFrom = -1, offUntil = -1;
   std::vector<CanFrame> wire;
@@ -86,7 +87,7 @@ class ScriptedSink final : public PoseSink {
  private:
   int calls_ = 0;
   bool recoveredPending_ = false;
-  PoseSinkCounters counters_;
+  CanSinkCounters counters_;
 };
 
 // Edges at the given times (ns on the test's clock).

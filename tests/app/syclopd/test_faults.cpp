@@ -17,6 +17,7 @@
 #include "daemon_config.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
+#include "syclop/hal/can_output.hpp"
 #include "syclop/hal/candump_sink.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
@@ -81,13 +82,14 @@ LoopOptions testOptions() {
 struct Rig {
   ManualClock clock{1000 * kNsPerSecond};
   FakeFrameLocalizer localizer{kW, kH};
-  ScriptedSink sink;
+  ScriptedCanSink sink;
+  CanOutput output{sink, can::kDefaultBaseId, log};
   NullWatchdog watchdog;
   NullLog log;
 
   std::vector<ReceivedGroup> run(FrameSource& source, Trigger* trigger = nullptr,
                                  int maxSteps = 10000) {
-    PoseLoop loop({clock, source, trigger, localizer, sink, watchdog, log}, testOptions());
+    PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, testOptions());
     for (int i = 0; i < maxSteps && loop.step() == PoseLoop::StepResult::kContinue; ++i) {
     }
     loop.finish();
@@ -232,8 +234,8 @@ TEST(SyclopdFaults, SilentTriggerAndTriggerWithoutFrame) {
 TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   using S = ScriptedSource::Step;
   Rig rig;
-  rig.localizer.trackingFailures[2] = can::Reason::kNoMatch;
-  rig.localizer.failures[4] = can::Reason::kTooFewPoints;
+  rig.localizer.trackingFailures[2] = PoseStatus::kNoMatch;
+  rig.localizer.failures[4] = PoseStatus::kTooFewPoints;
   ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(6, S::kFrame));
   const std::vector<ReceivedGroup> g = rig.run(source);
   EXPECT_EQ(reasonNames(g), (Names{"Ok", "Ok", "Ok", "Ok", "TooFewPoints", "Ok", "Stopping"}));

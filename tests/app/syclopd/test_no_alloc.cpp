@@ -13,6 +13,7 @@
 #include "alloc_counter.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
+#include "syclop/hal/can_output.hpp"
 #include "syclop/hal/candump_sink.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
@@ -45,22 +46,23 @@ std::vector<ReplayEntry> ring() {
 
 struct Counted {
   long allocations;
-  std::uint64_t groups;
+  std::uint64_t reports;
   LoopCounters counters;
 };
 
 Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   FakeFrameLocalizer localizer(kW, kH);
-  localizer.failures[7] = can::Reason::kNoMatch;
-  localizer.trackingFailures[9] = can::Reason::kNoMatch;
+  localizer.failures[7] = PoseStatus::kNoMatch;
+  localizer.trackingFailures[9] = PoseStatus::kNoMatch;
   const int fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
   Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0");
   EXPECT_TRUE(sink.ok());
   NullWatchdog watchdog;
   NullLog log;
+  CanOutput output(**sink, can::kDefaultBaseId, log);
   LoopOptions options;
   options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
-  PoseLoop loop({clock, source, trigger, localizer, **sink, watchdog, log}, options);
+  PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, options);
 
   // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
   // locale data), which are start-up too.
@@ -72,14 +74,14 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   }
   const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
-  return {allocations, loop.counters().groups, loop.counters()};
+  return {allocations, loop.counters().reports, loop.counters()};
 }
 
 // The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
 void expectAllPaths(const LoopCounters& c) {
-  EXPECT_GT(c.validGroups, 500u);
-  EXPECT_GT(c.reasons[std::size_t(can::Reason::kCorruptFrame)], 50u);
-  EXPECT_GT(c.reasons[std::size_t(can::Reason::kNoMatch)], 50u);
+  EXPECT_GT(c.validReports, 500u);
+  EXPECT_GT(c.statuses[std::size_t(PoseStatus::kCorruptFrame)], 50u);
+  EXPECT_GT(c.statuses[std::size_t(PoseStatus::kNoMatch)], 50u);
   EXPECT_GT(c.fallbacks, 50u);
 }
 
@@ -93,7 +95,7 @@ TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
   ASSERT_TRUE(source.ok()) << source.error().message;
   const Counted c = runLoop(clock, **source, nullptr);
   EXPECT_EQ(c.allocations, 0);
-  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
 }
 
@@ -108,7 +110,7 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
   TimerTrigger trigger(clock, 40 * kNsPerMs);
   const Counted c = runLoop(clock, **source, &trigger);
   EXPECT_EQ(c.allocations, 0);
-  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
   EXPECT_GT(c.counters.staleFrames, 0u);
 }

@@ -1,12 +1,12 @@
-// The pose sink on a real bus: SocketCAN raw socket, non-blocking, error frames watched.
+// The CAN sink on a real bus: SocketCAN raw socket, non-blocking, error frames watched.
 #pragma once
 
 #include <memory>
 #include <string>
 
+#include "syclop/hal/can_sink.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/log.hpp"
-#include "syclop/hal/pose_sink.hpp"
 #include "syclop/hal/result.hpp"
 
 namespace syclop {
@@ -21,7 +21,7 @@ struct SocketCanOptions {
 // States: kDown (no socket, or the interface is not up) -> kActive <-> kPassive -> kBusOff ->
 // (controller restart seen, or the link running again) -> kActive with takeRecovered() once.
 // A full transmit queue (ENOBUFS / EAGAIN) drops the frame and counts it: never blocks.
-class SocketCanSink final : public PoseSink {
+class SocketCanSink final : public CanSink {
  public:
   // Only an unusable name is an error; an interface that is not there yet starts as kDown.
   static Result<std::unique_ptr<SocketCanSink>> create(const SocketCanOptions& options, Log& log,
@@ -34,8 +34,10 @@ class SocketCanSink final : public PoseSink {
   void poll(MonoNs now) override;
   BusState state() const override { return state_; }
   bool takeRecovered() override;
-  PoseSinkCounters counters() const override { return counters_; }
+  CanSinkCounters counters() const override { return counters_; }
   const char* lastError() const override { return error_; }
+  // A bus comes back (or the interface reappears): never fatal.
+  const char* fatalError() const override { return ""; }
 
  private:
   SocketCanSink(const SocketCanOptions& options, Log& log, Clock& clock);
@@ -54,7 +56,7 @@ class SocketCanSink final : public PoseSink {
   bool recovered_ = false;
   bool everUp_ = false;
   MonoNs backoffNs_ = 0, retryAt_ = 0, lastLinkCheck_ = 0;
-  PoseSinkCounters counters_;
+  CanSinkCounters counters_;
   char error_[160] = {};
 };
 

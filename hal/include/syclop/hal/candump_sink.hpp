@@ -1,16 +1,16 @@
-// A pose sink writing the can-utils log format, "(sec.usec) can0 ID#DATA" per frame, to a file:
+// A CAN sink writing the can-utils log format, "(sec.usec) can0 ID#DATA" per frame, to a file:
 // the host's bus. canplayer replays the log onto a real bus; cantools and the tests decode it.
 #pragma once
 
 #include <memory>
 #include <string>
 
-#include "syclop/hal/pose_sink.hpp"
+#include "syclop/hal/can_sink.hpp"
 #include "syclop/hal/result.hpp"
 
 namespace syclop {
 
-class CandumpSink final : public PoseSink {
+class CandumpSink final : public CanSink {
  public:
   // Creates (truncates) `path`; `interface` names the bus in every line ("can0").
   static Result<std::unique_ptr<CandumpSink>> create(const std::string& path,
@@ -26,15 +26,16 @@ class CandumpSink final : public PoseSink {
   void poll(MonoNs) override {}
   BusState state() const override { return BusState::kActive; }
   bool takeRecovered() override { return false; }
-  PoseSinkCounters counters() const override { return counters_; }
+  CanSinkCounters counters() const override { return counters_; }
   const char* lastError() const override { return lastError_; }
+  const char* fatalError() const override { return ""; }
 
  private:
   CandumpSink(int fd, const std::string& interface) : fd_(fd), interface_(interface) {}
 
   int fd_;
   std::string interface_;
-  PoseSinkCounters counters_;
+  CanSinkCounters counters_;
   const char* lastError_ = "";
 };
 

@@ -8,8 +8,8 @@
 
 #include "syclop/algo/image.hpp"
 #include "syclop/algo/pose.hpp"
-#include "syclop/hal/can_protocol.hpp"
 #include "syclop/hal/clock.hpp"
+#include "syclop/hal/pose_status.hpp"
 
 namespace syclop {
 
@@ -29,9 +29,9 @@ inline constexpr int kLocalizeStages = 3;
 
 struct FrameLocalization {
   bool valid = false;
-  // kOk exactly when valid; otherwise why not, with the CAN protocol's codes (TooFewPoints,
-  // NoMatch, Ambiguous, Diverged, HighRms, OutOfRange, CorruptFrame, InternalError).
-  can::Reason reason = can::Reason::kInternalError;
+  // kOk exactly when valid; otherwise why not (TooFewPoints, NoMatch, Ambiguous, Diverged,
+  // HighRms, CorruptFrame, InternalError).
+  PoseStatus status = PoseStatus::kInternalError;
   Pose<double> pose;  // cone frame in the world: x y z mm, rx ry rz radians (R = Rz Ry Rx)
   // Covariance of (x y z rx ry rz): mm^2, mm rad, rad^2. Meaningful when valid.
   Mat<double, 6, 6> covariance = Mat<double, 6, 6>::Zero();
@@ -40,9 +40,6 @@ struct FrameLocalization {
   int extracted = 0;     // landmarks found in the frame
   bool tracked = false;  // came from the tracking path (a hint was used), not a global search
   std::array<MonoNs, kLocalizeStages> stageNs{};
-
-  // 1-sigma of parameter i (sqrt of the diagonal): mm for 0..2, radians for 3..5.
-  double sigma(int i) const;
 };
 
 // Contract:

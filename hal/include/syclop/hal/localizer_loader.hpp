@@ -57,7 +57,7 @@ class AlgoFrameLocalizer final : public FrameLocalizer {
   std::unique_ptr<LoadedLocalizer> engine_;
 };
 
-// The CAN reason for a localizer status.
-can::Reason canReason(LocalizeStatus s);
+// The report status for a localizer status.
+PoseStatus poseStatusOf(LocalizeStatus status);
 
 }  // namespace syclop

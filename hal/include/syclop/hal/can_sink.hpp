@@ -1,4 +1,4 @@
-// Where the pose groups go: the CAN bus (SocketCAN) on the robot, a candump log on the host.
+// Where the CAN output's frames go: the bus (SocketCAN) on the robot, a candump log on the host.
 #pragma once
 
 #include <cstdint>
@@ -19,7 +19,7 @@ enum class BusState : std::uint8_t {
 
 const char* busStateName(BusState state);
 
-struct PoseSinkCounters {
+struct CanSinkCounters {
   std::uint64_t sent = 0;         // frames handed to the bus
   std::uint64_t dropped = 0;      // frames not sent (queue full, bus-off, down): never waited for
   std::uint64_t errorFrames = 0;  // error frames reported by the controller
@@ -35,19 +35,21 @@ struct SendResult {
 
 // Contract: send() never blocks and never allocates: a frame the bus cannot take now is dropped
 // and counted, because a stale pose is worth less than the next one. poll() reads the
-// controller's error reports and tries a reconnect when due; the loop calls it once per cycle.
-// When the bus comes back after kBusOff or kDown, takeRecovered() is true once, so the next group
-// can say so (Reason BusRecovered).
-class PoseSink {
+// controller's error reports and tries a reconnect when due; the CAN output calls it once per
+// cycle. When the bus comes back after kBusOff or kDown, takeRecovered() is true once, so the
+// next group can say so (Reason BusRecovered). fatalError() is empty while frames can still go
+// out; a sink that never can again (a log file that cannot be written) says why in one line.
+class CanSink {
  public:
-  virtual ~PoseSink() = default;
+  virtual ~CanSink() = default;
 
   virtual SendResult send(std::span<const CanFrame> frames) = 0;
   virtual void poll(MonoNs now) = 0;
   virtual BusState state() const = 0;
   virtual bool takeRecovered() = 0;
-  virtual PoseSinkCounters counters() const = 0;
+  virtual CanSinkCounters counters() const = 0;
   virtual const char* lastError() const = 0;
+  virtual const char* fatalError() const = 0;
 };
 
 }  // namespace syclop

@@ -1,5 +1,5 @@
 // Names of bus states, for logs and status lines.
-#include "syclop/hal/pose_sink.hpp"
+#include "syclop/hal/can_sink.hpp"
 
 namespace syclop {
 
