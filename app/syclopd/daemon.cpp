@@ -159,6 +159,16 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   if (!canSink) return canSink.error();
   d->canSink_ = std::move(*canSink);
   d->canOutput_ = std::make_unique<CanOutput>(*d->canSink_, config.baseId, log);
+  d->outputs_.add(*d->canOutput_);
+  if (config.udp) {
+    UdpOutputOptions udp;
+    udp.address = config.udpAddress;
+    udp.port = std::uint16_t(config.udpPort);
+    Result<std::unique_ptr<UdpOutput>> output = UdpOutput::create(udp, log);
+    if (!output) return output.error();
+    d->udpOutput_ = std::move(*output);
+    d->outputs_.add(*d->udpOutput_);
+  }
 
 #ifdef SYCLOP_HAVE_SYSTEMD
   d->watchdog_ = SystemdWatchdog::create();
@@ -166,7 +176,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   d->watchdog_ = std::make_unique<NullWatchdog>();
 #endif
 
-  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->canOutput_,
+  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, d->outputs_,
                   *d->watchdog_, log};
   d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
   return d;

@@ -7,6 +7,8 @@
 
 #include "daemon_config.hpp"
 #include "pose_loop.hpp"
+#include "pose_outputs.hpp"
+#include "syclop/drivers/udp_output.hpp"
 #include "syclop/hal/can_output.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/result.hpp"
@@ -33,6 +35,8 @@ class Daemon {
   std::unique_ptr<FrameLocalizer> localizer_;
   std::unique_ptr<CanSink> canSink_;
   std::unique_ptr<CanOutput> canOutput_;
+  std::unique_ptr<UdpOutput> udpOutput_;  // null without [output.udp]
+  PoseOutputs outputs_;
   std::unique_ptr<Watchdog> watchdog_;
   std::unique_ptr<PoseLoop> loop_;
 };

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "syclop/drivers/udp_output.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -117,27 +118,37 @@ class Reader {
     if (failed_) return;
     for (const auto& [section, node] : root_) {
       const toml::table* t = node.as_table();
-      if (t == nullptr || !sections_.count(std::string(section.str()))) {
+      if (t == nullptr || !tables_.count(std::string(section.str()))) {
         failed_ = true;
         error_ = Error{where(node) + ": unknown section '" + std::string(section.str()) + "'"};
         return;
       }
-      for (const auto& [key, value] : *t) {
-        const std::string dotted = std::string(section.str()) + "." + std::string(key.str());
-        if (!known_.count(dotted)) {
-          failed_ = true;
-          error_ = Error{where(value) + ": unknown key '" + dotted + "'"};
-          return;
-        }
-      }
+      refuseUnknownIn(*t, std::string(section.str()));
+      if (failed_) return;
     }
   }
 
  private:
+  // The keys of table `name` ("output.udp"); a sub-table is known when a key was asked for in it.
+  void refuseUnknownIn(const toml::table& table, const std::string& name) {
+    for (const auto& [key, value] : table) {
+      const std::string dotted = name + "." + std::string(key.str());
+      const toml::table* sub = value.as_table();
+      if (sub != nullptr && tables_.count(dotted)) {
+        refuseUnknownIn(*sub, dotted);
+      } else if (sub != nullptr || !known_.count(dotted)) {
+        failed_ = true;
+        error_ = Error{where(value) + ": unknown " + (sub ? "section '" : "key '") + dotted + "'"};
+      }
+      if (failed_) return;
+    }
+  }
+
   const toml::node* find(const char* key, bool required) {
     const std::string k = key;
     known_.insert(k);
-    sections_.insert(k.substr(0, k.find('.')));
+    for (std::size_t dot = k.find('.'); dot != std::string::npos; dot = k.find('.', dot + 1))
+      tables_.insert(k.substr(0, dot));
     if (failed_) return nullptr;
     const toml::node* n = root_.at_path(key).node();
     if (n == nullptr && required) {
@@ -165,7 +176,8 @@ class Reader {
   const std::string& text_;
   std::string name_;
   std::filesystem::path dir_;
-  std::set<std::string> known_, sections_;
+  std::set<std::string> known_;   // dotted keys asked for
+  std::set<std::string> tables_;  // the tables that hold them ("camera", "output", "output.udp")
   bool failed_ = false;
   Error error_;
 };
@@ -218,6 +230,10 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   c.baseId = std::uint32_t(base);
   r.path("can.log", &c.logFile);
 
+  c.udp = root.at_path("output.udp").is_table();
+  r.str("output.udp.address", &c.udpAddress);
+  r.integer("output.udp.port", &c.udpPort, 1, 65535);
+
   r.number("loop.cycle_deadline_ms", &c.cycleDeadlineMs, 1, 60000);
   r.number("loop.max_latency_ms", &c.maxLatencyMs, 1, 60000);
   r.number("loop.startup_grace_ms", &c.startupGraceMs, 0, 600000);
@@ -241,6 +257,10 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
             "trigger.line", "(or trigger.chip with trigger.offset) is required with mode \"gpio\"");
   r.require(c.interface.size() >= 1 && c.interface.size() <= 15, "can.interface",
             "must be 1 .. 15 characters");
+  r.require(!c.udp || !c.udpAddress.empty(), "output.udp.address", "is required in [output.udp]");
+  r.require(!c.udp || c.udpPort != 0, "output.udp.port", "is required in [output.udp]");
+  r.require(c.udpAddress.empty() || isNumericAddress(c.udpAddress), "output.udp.address",
+            "must be a numeric IPv4 or IPv6 address");
   if (r.failed()) return r.error();
   return c;
 }

@@ -50,6 +50,11 @@ struct DaemonConfig {
   std::uint32_t baseId = 0x680;
   std::string logFile;  // candump: the log to write
 
+  // [output.udp]: the JSON pose stream for a navigation computer; off without the section.
+  bool udp = false;
+  std::string udpAddress;  // numeric IPv4 or IPv6 address
+  int udpPort = 0;         // 1 .. 65535
+
   // [loop]
   double cycleDeadlineMs = 120;
   double maxLatencyMs = 200;

@@ -363,5 +363,41 @@ TEST(SyclopdFaults, ConfigurationErrorsNameTheKey) {
             "t.toml:10: key 'can.base_id' = 0x7FF: must be 0 .. 2041");
 }
 
+// [output.udp]: both keys required once the section is there, a numeric address, a real port;
+// misspelt keys and sections are named as for every other table.
+TEST(SyclopdFaults, UdpOutputConfigurationErrorsNameTheKey) {
+  auto parse = [](const std::string& udp) {
+    return parseDaemonConfig(
+        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n[camera]\n"
+        "source = \"replay\"\nreplay_dir = \"f\"\n[can]\nsink = \"socketcan\"\n" +
+            udp,
+        "t.toml");
+  };
+  auto error = [&](const std::string& udp) {
+    Result<DaemonConfig> c = parse(udp);
+    return c.ok() ? std::string("ok") : c.error().message;
+  };
+  Result<DaemonConfig> none = parse("");
+  ASSERT_TRUE(none.ok()) << none.error().message;
+  EXPECT_FALSE(none->udp);
+  Result<DaemonConfig> good = parse("[output.udp]\naddress = \"192.168.1.20\"\nport = 5005\n");
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  EXPECT_TRUE(good->udp);
+  EXPECT_EQ(good->udpAddress, "192.168.1.20");
+  EXPECT_EQ(good->udpPort, 5005);
+  EXPECT_EQ(error("[output.udp]\naddress = \"nav.local\"\nport = 5005\n"),
+            "t.toml:11: key 'output.udp.address' = \"nav.local\": must be a numeric IPv4 or IPv6 "
+            "address");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\nport = 70000\n"),
+            "t.toml:12: key 'output.udp.port' = 70000: must be 1 .. 65535");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\n"),
+            "t.toml: key 'output.udp.port' is required in [output.udp]");
+  EXPECT_EQ(error("[output.udp]\nport = 5005\n"),
+            "t.toml: key 'output.udp.address' is required in [output.udp]");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\nport = 5005\nprot = 1\n"),
+            "t.toml:13: unknown key 'output.udp.prot'");
+  EXPECT_EQ(error("[output.tcp]\naddress = \"::1\"\n"), "t.toml:10: unknown section 'output.tcp'");
+}
+
 }  // namespace
 }  // namespace syclop::test

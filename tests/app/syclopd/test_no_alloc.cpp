@@ -1,20 +1,29 @@
 // syclopd_no_alloc: after start-up the loop allocates nothing. This binary links the tests'
 // counting allocation functions (tests/support/alloc_counter: operator new/delete and
 // malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
-// source over frames in memory, fake localizer, candump sink on a pre-opened descriptor), and
-// counts allocations over 1,000 iterations in each mode, faults and latency reports included.
+// source over frames in memory, fake localizer, both outputs: CAN into a candump sink on a
+// pre-opened descriptor and the UDP JSON stream to a loopback socket), and counts allocations
+// over 1,000 iterations in each mode, faults and latency reports included. The JSON line of any
+// numbers is counted too.
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdlib>
+#include <limits>
 #include <new>
 
 #include "alloc_counter.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
+#include "pose_outputs.hpp"
+#include "syclop/drivers/udp_output.hpp"
 #include "syclop/hal/can_output.hpp"
 #include "syclop/hal/candump_sink.hpp"
+#include "syclop/hal/pose_json.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 
@@ -44,6 +53,23 @@ std::vector<ReplayEntry> ring() {
   return entries;
 }
 
+// A UDP socket on an ephemeral loopback port, never read: the first datagrams are taken, then its
+// buffer is full and the output's drop path runs too.
+struct LoopbackPort {
+  int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  std::uint16_t port = 0;
+  LoopbackPort() {
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof address;
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), length), 0);
+    EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length), 0);
+    port = ntohs(address.sin_port);
+  }
+  ~LoopbackPort() { ::close(fd); }
+};
+
 struct Counted {
   long allocations;
   std::uint64_t reports;
@@ -59,7 +85,13 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   EXPECT_TRUE(sink.ok());
   NullWatchdog watchdog;
   NullLog log;
-  CanOutput output(**sink, can::kDefaultBaseId, log);
+  CanOutput can(**sink, can::kDefaultBaseId, log);
+  LoopbackPort receiver;
+  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port}, log);
+  EXPECT_TRUE(udp.ok());
+  PoseOutputs output;
+  output.add(can);
+  output.add(**udp);
   LoopOptions options;
   options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
   PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, options);
@@ -74,6 +106,7 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   }
   const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
+  EXPECT_GT((*udp)->counters().sent, 100u);     // the datagrams really went out
   return {allocations, loop.counters().reports, loop.counters()};
 }
 
@@ -113,6 +146,27 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
   EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
   EXPECT_GT(c.counters.staleFrames, 0u);
+}
+
+// The JSON line allocates nothing whatever the numbers (printf's long-number paths included).
+TEST(SyclopdNoAlloc, JsonLineOfAnyNumbersAllocatesNothing) {
+  std::array<char, kPoseJsonMax> line{};
+  PoseReport report;
+  report.status = PoseStatus::kOk;
+  report.haveFrame = true;
+  std::size_t written = 0;
+  const AllocCounts before = allocationCounts();
+  for (double v : {std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
+                   -1e300, 1234.5678, std::numeric_limits<double>::quiet_NaN()}) {
+    report.latencyMs = v;
+    report.reprojRmsPx = v;
+    report.pose.t = {v, v, v};
+    report.pose.r = {v, v, v};
+    report.covariance.setConstant(v);
+    written += formatPoseJson(report, 7, line);
+  }
+  EXPECT_EQ(allocationsSince(before), 0);
+  EXPECT_GT(written, 0u);
 }
 
 // The counter itself works: an allocation inside the window is seen.

@@ -1,0 +1,124 @@
+// UDP pose stream: a datagram socket opened at start-up, one sendto(2) per report with
+// MSG_DONTWAIT, the JSON line formatted into a member buffer (no heap in the loop).
+#include "syclop/drivers/udp_output.hpp"
+
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+
+#include "fd_util.hpp"
+
+namespace syclop {
+
+namespace {
+
+// The address for `text`, or false when it is not a numeric IPv4 or IPv6 address.
+bool parseAddress(const std::string& text, std::uint16_t port, sockaddr_storage* address,
+                  socklen_t* length) {
+  *address = {};
+  sockaddr_in* v4 = reinterpret_cast<sockaddr_in*>(address);
+  if (::inet_pton(AF_INET, text.c_str(), &v4->sin_addr) == 1) {
+    v4->sin_family = AF_INET;
+    v4->sin_port = htons(port);
+    *length = sizeof(sockaddr_in);
+    return true;
+  }
+  sockaddr_in6* v6 = reinterpret_cast<sockaddr_in6*>(address);
+  if (::inet_pton(AF_INET6, text.c_str(), &v6->sin6_addr) == 1) {
+    v6->sin6_family = AF_INET6;
+    v6->sin6_port = htons(port);
+    *length = sizeof(sockaddr_in6);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool isNumericAddress(const std::string& address) {
+  sockaddr_storage storage;
+  socklen_t length = 0;
+  return parseAddress(address, 1, &storage, &length);
+}
+
+Result<std::unique_ptr<UdpOutput>> UdpOutput::create(const UdpOutputOptions& options, Log& log) {
+  sockaddr_storage address;
+  socklen_t length = 0;
+  if (!parseAddress(options.address, options.port, &address, &length))
+    return Error{"output.udp.address '" + options.address +
+                 "': must be a numeric IPv4 or IPv6 address"};
+  if (options.port == 0) return Error{"output.udp.port 0: must be 1 .. 65535"};
+  const int fd = ::socket(address.ss_family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) {
+    char message[160];
+    formatError(message, sizeof message, "socket", errno);
+    return Error{"output.udp: " + std::string(message)};
+  }
+  std::unique_ptr<UdpOutput> output(new UdpOutput(fd, address, length, log));
+  if (address.ss_family == AF_INET6)
+    std::snprintf(output->destination_, sizeof output->destination_, "[%s]:%u",
+                  options.address.c_str(), unsigned(options.port));
+  else
+    std::snprintf(output->destination_, sizeof output->destination_, "%s:%u",
+                  options.address.c_str(), unsigned(options.port));
+  log.printf(LogLevel::kNotice, "output: UDP JSON lines to %s", output->destination_);
+  return output;
+}
+
+UdpOutput::UdpOutput(int fd, const sockaddr_storage& address, socklen_t length, Log& log)
+    : fd_(fd), address_(address), addressLength_(length), log_(log) {}
+
+UdpOutput::~UdpOutput() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void UdpOutput::publish(const PoseReport& report) {
+  const std::size_t length = formatPoseJson(report, reportSeq_, line_);
+  ++reportSeq_;
+  if (length == 0) {
+    // Cannot happen within kPoseJsonMax (tested with extreme values); never send a cut line.
+    ++counters_.dropped;
+    ++counters_.errors;
+    return;
+  }
+  ssize_t sent = -1;
+  do {
+    sent = ::sendto(fd_, line_.data(), length, MSG_DONTWAIT | MSG_NOSIGNAL,
+                    reinterpret_cast<const sockaddr*>(&address_), addressLength_);
+  } while (sent < 0 && errno == EINTR);
+  if (sent == ssize_t(length)) {
+    ++counters_.sent;
+    if (failing_) {
+      log_.printf(LogLevel::kNotice, "UDP %s: sending again", destination_);
+      failing_ = false;
+    }
+    return;
+  }
+  ++counters_.dropped;
+  const int err = sent < 0 ? errno : EMSGSIZE;
+  if (err == EAGAIN || err == EWOULDBLOCK || err == ENOBUFS) return;  // full: drop, not an error
+  ++counters_.errors;
+  if (!failing_) {
+    formatError(error_, sizeof error_, "sendto", err);
+    log_.printf(LogLevel::kWarning, "UDP %s: %s; datagrams dropped until it works", destination_,
+                error_);
+    failing_ = true;
+  }
+}
+
+void UdpOutput::formatState(char* out, std::size_t size) const {
+  std::snprintf(out, size, "udp %s %s", destination_, failing_ ? "failing" : "ok");
+}
+
+void UdpOutput::report(Log& log) const {
+  log.printf(LogLevel::kInfo,
+             "UDP %s: %" PRIu64 " sent, %" PRIu64 " dropped, %" PRIu64 " errors%s%s", destination_,
+             counters_.sent, counters_.dropped, counters_.errors, error_[0] ? "; last: " : "",
+             error_);
+}
+
+}  // namespace syclop
