@@ -22,7 +22,7 @@ add_library(syclop::syclopd_core ALIAS syclopd_core)
 target_include_directories(syclopd_core PUBLIC syclopd)
 target_link_libraries(syclopd_core PUBLIC syclop::drivers PRIVATE tomlplusplus::tomlplusplus)
 add_executable(syclopd syclopd/main.cpp)
-target_link_libraries(syclopd PRIVATE syclopd_core)
+target_link_libraries(syclopd PRIVATE syclopd_core CLI11::CLI11)
 
 # Decodes a candump log of the bus into verified groups (and errors against a truth file); its
 # JSON numbers go through the same rounding helper as syclop's.

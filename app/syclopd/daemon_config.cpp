@@ -265,6 +265,27 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   return c;
 }
 
+Result<UdpDestination> parseUdpDestination(const std::string& text) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos)
+    return Error{"'" + text + "': must be ADDRESS:PORT (an IPv6 address in brackets)"};
+  UdpDestination destination;
+  destination.address = text.substr(0, colon);
+  if (destination.address.size() >= 2 && destination.address.front() == '[' &&
+      destination.address.back() == ']')
+    destination.address = destination.address.substr(1, destination.address.size() - 2);
+  if (!isNumericAddress(destination.address))
+    return Error{"'" + text + "': '" + destination.address +
+                 "' is not a numeric IPv4 or IPv6 address (IPv6 in brackets: [::1]:5005)"};
+  const std::string port = text.substr(colon + 1);
+  const bool digits = !port.empty() && port.size() <= 5 &&
+                      port.find_first_not_of("0123456789") == std::string::npos;
+  destination.port = digits ? std::stoi(port) : 0;
+  if (destination.port < 1 || destination.port > 65535)
+    return Error{"'" + text + "': port '" + port + "' must be 1 .. 65535"};
+  return destination;
+}
+
 Result<DaemonConfig> loadDaemonConfig(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot read configuration file"};

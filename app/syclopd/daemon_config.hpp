@@ -71,6 +71,14 @@ struct DaemonConfig {
   std::vector<int> cpus;  // CPU affinity; empty: any
 };
 
+// "ADDRESS:PORT" ("127.0.0.1:5005", "[fd00::20]:5005") as [output.udp]'s address and port, for
+// syclopd --udp; the error says what is wrong with `text`.
+struct UdpDestination {
+  std::string address;
+  int port = 0;
+};
+Result<UdpDestination> parseUdpDestination(const std::string& text);
+
 // Reads and checks the file. Every key is known, typed and in range or the result is one line
 // "<file>:<line>: key '<section.key>' = <value>: <what is wrong>".
 Result<DaemonConfig> loadDaemonConfig(const std::string& path);

@@ -1,11 +1,10 @@
 // syclopd: the robot's localization daemon. Start-up (all allocation), real-time set-up,
 // READY to systemd, then the loop until SIGTERM (or the end of a replay).
-#include <getopt.h>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <string>
 
 #include "daemon.hpp"
@@ -14,6 +13,9 @@
 #include "syclop/hal/log.hpp"
 
 namespace {
+
+// Exit status of a command line that cannot be parsed (as before CLI11, and as syclop-decode).
+constexpr int kUsage = 2;
 
 volatile std::sig_atomic_t gStop = 0;
 volatile std::sig_atomic_t gReport = 0;
@@ -39,48 +41,37 @@ void installHandlers() {
   sigaction(SIGPIPE, &sa, nullptr);
 }
 
-void usage(std::FILE* out) {
-  std::fputs(
-      "usage: syclopd --config FILE [--can-log OUT.log] [--check]\n"
-      "  --config FILE    the TOML configuration (board/config/syclopd.toml on the robot)\n"
-      "  --can-log FILE   write the bus to a candump log instead of can.sink\n"
-      "  --check          load and check the configuration, then exit\n"
-      "signals: SIGTERM/SIGINT stop cleanly (last group: Stopping); SIGUSR1 logs latencies\n",
-      out);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string configPath, canLog;
+  CLI::App app{"syclopd: the SYCLOP localization daemon (camera -> pose on CAN and UDP)"};
+  app.footer(
+      "signals: SIGTERM/SIGINT stop cleanly (last report: Stopping); SIGUSR1 logs latencies\n");
+  std::string configPath;
+  std::string canLog;
+  std::string udp;
   bool checkOnly = false;
-  static const option kOptions[] = {{"config", required_argument, nullptr, 'c'},
-                                    {"can-log", required_argument, nullptr, 'l'},
-                                    {"check", no_argument, nullptr, 'k'},
-                                    {"help", no_argument, nullptr, 'h'},
-                                    {nullptr, 0, nullptr, 0}};
-  for (int c; (c = getopt_long(argc, argv, "c:l:kh", kOptions, nullptr)) != -1;) {
-    switch (c) {
-      case 'c':
-        configPath = optarg;
-        break;
-      case 'l':
-        canLog = optarg;
-        break;
-      case 'k':
-        checkOnly = true;
-        break;
-      case 'h':
-        usage(stdout);
-        return 0;
-      default:
-        usage(stderr);
-        return 2;
-    }
-  }
-  if (configPath.empty() || optind != argc) {
-    usage(stderr);
-    return 2;
+  app.add_option("--config", configPath,
+                 "the TOML configuration (board/config/syclopd.toml on the robot)")
+      ->required()
+      ->type_name("FILE");
+  app.add_option("--can-log", canLog, "write the bus to this candump log instead of can.sink")
+      ->type_name("FILE");
+  app.add_option("--udp", udp,
+                 "send the JSON pose stream to ADDRESS:PORT ([::1]:PORT for IPv6) instead of "
+                 "[output.udp]")
+      ->type_name("ADDRESS:PORT")
+      ->check([](const std::string& text) {
+        const syclop::Result<syclop::UdpDestination> destination =
+            syclop::parseUdpDestination(text);
+        return destination ? std::string() : destination.error().message;
+      });
+  app.add_flag("--check", checkOnly, "load and check the configuration, then exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kUsage;
   }
 
   // Under systemd stderr goes to the journal, which reads "<N>" level prefixes.
@@ -89,6 +80,12 @@ int main(int argc, char** argv) {
   if (!config) {
     std::fprintf(stderr, "syclopd: %s\n", config.error().message.c_str());
     return 1;
+  }
+  if (!udp.empty()) {
+    const syclop::Result<syclop::UdpDestination> destination = syclop::parseUdpDestination(udp);
+    config->udp = true;
+    config->udpAddress = destination->address;
+    config->udpPort = destination->port;
   }
   installHandlers();
   syclop::Result<std::unique_ptr<syclop::Daemon>> daemon =

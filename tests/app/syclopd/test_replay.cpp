@@ -1,14 +1,20 @@
 // syclopd_replay: the real daemon over the recorded Table 4 frames (board/config/
 // replay-table4.toml) into a candump log, decoded with the DBC (tests/hal/can's reader, apart
 // from the production codec); every frame must give a valid pose within the localization
-// issue's accuracy of truth.csv.
+// issue's accuracy of truth.csv. With --udp to a loopback port, the UDP stream must bring one
+// JSON datagram per report with the poses of the CAN log.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -38,34 +44,32 @@ double wrapDeg(double d) {
   return std::fmod(d + 540.0, 360.0) - 180.0;
 }
 
-TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
-  ASSERT_TRUE(std::filesystem::exists(kFrames + "/truth.csv")) << kFrames << ": no recorded frames";
-  Result<std::vector<TruthPose>> rows = loadTruth(kFrames);
-  ASSERT_TRUE(rows.ok()) << rows.error().message;
-  std::map<long, Row> truth;
-  for (const TruthPose& t : *rows)
-    truth[t.frame] = {{t.pose.t.x(), t.pose.t.y(), t.pose.t.z(), radToDeg(t.pose.r.x()),
-                       radToDeg(t.pose.r.y()), radToDeg(t.pose.r.z())}};
-  ASSERT_FALSE(truth.empty());
+// A fresh path in the temporary folder (ctest runs test binaries in parallel).
+std::string tempPath(const char* name) {
+  return (std::filesystem::temp_directory_path() /
+          ("syclopd_replay_" + std::to_string(::getpid()) + "_" + name))
+      .string();
+}
 
-  const std::string log = (std::filesystem::temp_directory_path() /
-                           ("syclopd_replay_" + std::to_string(::getpid()) + ".log"))
-                              .string();
+// syclopd over replay-table4.toml into `log`, with `extra` options; its exit status.
+int runSyclopd(const std::string& log, const std::string& extra = "") {
   const std::string cmd = std::string(SYCLOPD) +
                           " --config " SYCLOP_SOURCE_DIR
                           "/board/config/replay-table4.toml --can-log " +
-                          log + " 2>/dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+                          log + " " + extra + " 2>/dev/null";
+  return std::system(cmd.c_str());
+}
 
-  Result<Dbc> dbc = loadDbc(SYCLOP_SOURCE_DIR "/board/can/syclop.dbc");
-  ASSERT_TRUE(dbc.ok()) << dbc.error().message;
-  Result<std::vector<CandumpRecord>> records = loadCandumpLog(log);
-  ASSERT_TRUE(records.ok()) << records.error().message;
-  std::filesystem::remove(log);
-
-  // Decode every frame with the DBC; a group is Status .. Quality.
-  std::map<std::string, double> group;
+// Every group of the log decoded with the DBC (signal name -> physical value, NaN for the
+// "Invalid" value); a group is Status .. Quality.
+std::vector<std::map<std::string, double>> decodeGroups(const std::string& log) {
   std::vector<std::map<std::string, double>> groups;
+  Result<Dbc> dbc = loadDbc(SYCLOP_SOURCE_DIR "/board/can/syclop.dbc");
+  EXPECT_TRUE(dbc.ok()) << dbc.error().message;
+  Result<std::vector<CandumpRecord>> records = loadCandumpLog(log);
+  EXPECT_TRUE(records.ok()) << records.error().message;
+  if (!dbc || !records) return groups;
+  std::map<std::string, double> group;
   for (const CandumpRecord& r : *records) {
     for (const DbcMessage& m : dbc->messages) {
       if (m.id != r.frame.id) continue;
@@ -80,6 +84,24 @@ TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
       if (m.name == "SYCLOP_Quality") groups.push_back(group);
     }
   }
+  return groups;
+}
+
+TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
+  ASSERT_TRUE(std::filesystem::exists(kFrames + "/truth.csv")) << kFrames << ": no recorded frames";
+  Result<std::vector<TruthPose>> rows = loadTruth(kFrames);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  std::map<long, Row> truth;
+  for (const TruthPose& t : *rows)
+    truth[t.frame] = {{t.pose.t.x(), t.pose.t.y(), t.pose.t.z(), radToDeg(t.pose.r.x()),
+                       radToDeg(t.pose.r.y()), radToDeg(t.pose.r.z())}};
+  ASSERT_FALSE(truth.empty());
+
+  const std::string log = tempPath("table4.log");
+  ASSERT_EQ(runSyclopd(log), 0);
+  const std::vector<std::map<std::string, double>> groups = decodeGroups(log);
+  std::filesystem::remove(log);
+
   const long first = truth.begin()->first;
   std::map<long, bool> seen;
   double sumSq = 0;
@@ -103,6 +125,80 @@ TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
   EXPECT_EQ(seen.size(), truth.size()) << "every recorded frame must give a valid pose";
   ASSERT_GT(n, 0);
   EXPECT_LE(std::sqrt(sumSq / n), kMaxPlanarRmsMm);
+}
+
+// The acceptance of issue 15's UDP output: syclopd --udp 127.0.0.1:PORT beside --can-log gives
+// one datagram per report (the 21 frames and Stopping), each one JSON line, numbered without a
+// gap, with the status, frame sequence and pose of the CAN group of the same report: within the
+// CAN signals' resolution (0.1 mm, 0.01 degree; half of it from rounding), since the JSON line
+// carries the unrounded pose.
+TEST(SyclopdReplay, UdpStreamCarriesTheCanLogsPoses) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof address;
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), length), 0);
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length), 0);
+  const std::string port = std::to_string(ntohs(address.sin_port));
+
+  const std::string log = tempPath("udp.log");
+  ASSERT_EQ(runSyclopd(log, "--udp 127.0.0.1:" + port), 0);
+  const std::vector<std::map<std::string, double>> groups = decodeGroups(log);
+  std::filesystem::remove(log);
+
+  // The datagrams wait in the socket's buffer (22 of about 600 bytes).
+  std::vector<std::string> datagrams;
+  pollfd p{fd, POLLIN, 0};
+  while (::poll(&p, 1, 200) == 1) {
+    char buffer[65536];
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    ASSERT_GT(n, 0);
+    datagrams.emplace_back(buffer, std::size_t(n));
+  }
+  ::close(fd);
+
+  ASSERT_EQ(groups.size(), 22u);
+  ASSERT_EQ(datagrams.size(), groups.size());
+  double worstMm = 0;
+  double worstDeg = 0;
+  std::size_t longest = 0;
+  for (std::size_t i = 0; i < datagrams.size(); ++i) {
+    const std::string& d = datagrams[i];
+    longest = std::max(longest, d.size());
+    ASSERT_EQ(d.find('\n'), d.size() - 1) << "datagram " << i << ": one line";
+    const nlohmann::json j = nlohmann::json::parse(d);  // strict: throws on anything else
+    const std::map<std::string, double>& g = groups[i];
+    EXPECT_EQ(j["report_seq"], i);
+    EXPECT_EQ(j["frame_seq"].get<std::uint64_t>() & 0xFFFF, std::uint64_t(g.at("FrameSeq")));
+    const char* reason = can::reasonName(can::Reason(int(g.at("Reason"))));
+    ASSERT_NE(reason, nullptr);
+    EXPECT_EQ(j["status"], reason) << "datagram " << i;
+    EXPECT_EQ(j["valid"], g.at("Valid") == 1) << "datagram " << i;
+    EXPECT_EQ(j["inliers"], g.at("Inliers")) << "datagram " << i;
+    if (g.at("Valid") != 1) {
+      EXPECT_TRUE(j["x_mm"].is_null());
+      continue;
+    }
+    for (const auto& [field, signal] :
+         std::map<std::string, std::string>{{"x_mm", "X"}, {"y_mm", "Y"}, {"z_mm", "Z"}}) {
+      const double difference = std::abs(j[field].get<double>() - g.at(signal));
+      EXPECT_LE(difference, 0.05 + 1e-9) << field << " of datagram " << i;
+      worstMm = std::max(worstMm, difference);
+    }
+    for (const auto& [field, signal] :
+         std::map<std::string, std::string>{{"rx_deg", "Rx"}, {"ry_deg", "Ry"}, {"rz_deg", "Rz"}}) {
+      const double difference = std::abs(wrapDeg(j[field].get<double>() - g.at(signal)));
+      EXPECT_LE(difference, 0.005 + 1e-9) << field << " of datagram " << i;
+      worstDeg = std::max(worstDeg, difference);
+    }
+    const nlohmann::json& covariance = j["covariance"];
+    EXPECT_NEAR(std::sqrt(covariance[0].get<double>()), g.at("SigmaX"), 0.05 + 1e-6);
+    EXPECT_NEAR(std::sqrt(covariance[35].get<double>()), g.at("SigmaRz"), 0.005 + 1e-6);
+  }
+  std::printf("%zu datagrams, longest %zu bytes; JSON vs CAN: worst %.4f mm, %.5f deg\n",
+              datagrams.size(), longest, worstMm, worstDeg);
 }
 
 }  // namespace
