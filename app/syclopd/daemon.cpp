@@ -103,13 +103,19 @@ Result<std::unique_ptr<Trigger>> createTrigger(const DaemonConfig& c, Clock& clo
   return Error{"trigger.mode: unknown"};
 }
 
-Result<std::unique_ptr<CanSink>> createCanSink(const DaemonConfig& c, const std::string& canLog,
+// Null in check mode for a candump log, which is then only checked.
+Result<std::unique_ptr<CanSink>> createCanSink(const DaemonConfig& c, const DaemonOptions& options,
                                                Clock& clock, Log& log) {
-  if (!canLog.empty() || c.sink == SinkKind::kCandump) {
-    const std::string& path = canLog.empty() ? c.logFile : canLog;
+  if (!options.canLog.empty() || c.sink == SinkKind::kCandump) {
+    const std::string& path = options.canLog.empty() ? c.logFile : options.canLog;
     if (path.empty())
       return Error{c.path +
                    ": key 'can.log' is required with can.sink = \"candump\" (or --can-log)"};
+    if (options.checkOnly) {
+      const Status target = CandumpSink::checkTarget(path);
+      if (!target) return target.error();
+      return std::unique_ptr<CanSink>();
+    }
     Result<std::unique_ptr<CandumpSink>> r = CandumpSink::create(path, c.interface);
     if (!r) return r.error();
     return std::unique_ptr<CanSink>(std::move(*r));
@@ -136,7 +142,7 @@ LoopOptions loopOptions(const DaemonConfig& c) {
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
-                                               const std::string& canLog, Log& log) {
+                                               const DaemonOptions& options, Log& log) {
   std::unique_ptr<Daemon> d(new Daemon(config));
   Result<SensorParams<double>> sensor = loadSensorFile(config.sensorFile);
   if (!sensor) return Error{"sensor.file: " + sensor.error().message};
@@ -155,11 +161,13 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   if (!trigger) return trigger.error();
   d->trigger_ = std::move(*trigger);
 
-  Result<std::unique_ptr<CanSink>> canSink = createCanSink(config, canLog, d->clock_, log);
+  Result<std::unique_ptr<CanSink>> canSink = createCanSink(config, options, d->clock_, log);
   if (!canSink) return canSink.error();
   d->canSink_ = std::move(*canSink);
-  d->canOutput_ = std::make_unique<CanOutput>(*d->canSink_, config.baseId, log);
-  d->outputs_.add(*d->canOutput_);
+  if (d->canSink_ != nullptr) {
+    d->canOutput_ = std::make_unique<CanOutput>(*d->canSink_, config.baseId, log);
+    d->outputs_.add(*d->canOutput_);
+  }
   if (config.udp) {
     UdpOutputOptions udp;
     udp.address = config.udpAddress;
@@ -169,6 +177,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
     d->udpOutput_ = std::move(*output);
     d->outputs_.add(*d->udpOutput_);
   }
+
+  if (options.checkOnly) return d;
 
 #ifdef SYCLOP_HAVE_SYSTEMD
   d->watchdog_ = SystemdWatchdog::create();

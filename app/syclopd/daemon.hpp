@@ -15,12 +15,19 @@
 
 namespace syclop {
 
+struct DaemonOptions {
+  std::string canLog;      // non-empty: the bus to this candump log instead of can.sink
+  bool checkOnly = false;  // --check: build and check every part, write nothing, build no loop
+};
+
 class Daemon {
  public:
-  // `canLog` non-empty: write the bus to that candump log instead of can.sink (--can-log).
+  // With options.checkOnly a candump log is checked (CandumpSink::checkTarget), not created or
+  // truncated: a check only checks.
   static Result<std::unique_ptr<Daemon>> create(const DaemonConfig& config,
-                                                const std::string& canLog, Log& log);
+                                                const DaemonOptions& options, Log& log);
 
+  // Not in check mode.
   PoseLoop& loop() { return *loop_; }
   Watchdog& watchdog() { return *watchdog_; }
   const DaemonConfig& config() const { return config_; }

@@ -88,8 +88,11 @@ int main(int argc, char** argv) {
     config->udpPort = destination->port;
   }
   installHandlers();
+  syclop::DaemonOptions options;
+  options.canLog = canLog;
+  options.checkOnly = checkOnly;
   syclop::Result<std::unique_ptr<syclop::Daemon>> daemon =
-      syclop::Daemon::create(*config, canLog, log);
+      syclop::Daemon::create(*config, options, log);
   if (!daemon) {
     std::fprintf(stderr, "syclopd: %s\n", daemon.error().message.c_str());
     return 1;
@@ -111,6 +114,13 @@ int main(int argc, char** argv) {
   log.printf(syclop::LogLevel::kNotice, "running: CAN base 0x%03X", unsigned(config->baseId));
   const std::uint64_t reports = d.loop().run(&gStop, &gReport);
   d.loop().report();
+  // An output that can never deliver again (a CAN log on a full disk) ended the loop: an error,
+  // said last, in one line.
+  const char* fatal = d.loop().fatalError();
+  if (fatal[0] != '\0') {
+    std::fprintf(stderr, "syclopd: %s\n", fatal);
+    return 1;
+  }
   log.printf(syclop::LogLevel::kNotice, "stopped after %llu reports",
              static_cast<unsigned long long>(reports));
   return 0;

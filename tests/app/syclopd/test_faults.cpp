@@ -2,6 +2,7 @@
 // the wrong size, camera unplugged, bus-off, a silent trigger, a trigger without its frame) must
 // each give invalid groups with the right reason, and the loop must return to valid poses on its
 // own when the fault goes. Timing runs on a manual clock, so the group sequence is exact.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -246,6 +247,26 @@ TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   EXPECT_EQ(rig.localizer.calls, 8);
 }
 
+// A CAN log that cannot be written (a full disk) ends the loop after the first report, with the
+// log's name and the reason as the loop's fatal error, rather than a run that writes nothing
+// and ends well.
+TEST(SyclopdFaults, AnUnwritableCanLogEndsTheLoop) {
+  using S = ScriptedSource::Step;
+  Rig rig;
+  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  Result<std::unique_ptr<CandumpSink>> full = CandumpSink::fromFd(fd, "can0", "/dev/full");
+  ASSERT_TRUE(full.ok());
+  CanOutput output(**full, can::kDefaultBaseId, rig.log);
+  ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(10, S::kFrame));
+  PoseLoop loop({rig.clock, source, nullptr, rig.localizer, output, rig.watchdog, rig.log},
+                testOptions());
+  EXPECT_STREQ(loop.fatalError(), "");
+  EXPECT_EQ(loop.run(nullptr, nullptr), 2u);  // the first frame's report, then Stopping
+  EXPECT_EQ(loop.counters().steps, 1u);
+  EXPECT_STREQ(loop.fatalError(), "/dev/full: cannot write the CAN log: No space left on device");
+}
+
 // The same file faults through the real daemon and engine: configuration file, assembly, replay
 // source, localizer, candump sink, real clock. The good frames are recorded Table 4 frames, so
 // they give poses before and after the faults: the loop recovers by itself.
@@ -277,7 +298,7 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
       dir, "source = \"replay\"\nreplay_dir = \"" + dir.path.string() + "\"\nrate_hz = 25\n", 60);
   ASSERT_TRUE(c.ok()) << c.error().message;
   NullLog quiet;
-  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, quiet);
+  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, {log, false}, quiet);
   ASSERT_TRUE(d.ok()) << d.error().message;
   (*d)->loop().run(nullptr, nullptr);
   const std::vector<ReceivedGroup> g = receiveLog(log);
@@ -319,7 +340,7 @@ TEST(SyclopdFaults, LibcameraWithoutACameraReportsCameraLost) {
   Result<DaemonConfig> c = daemonConfig(dir, "source = \"libcamera\"\n", 50);
   ASSERT_TRUE(c.ok()) << c.error().message;
   RecordingLog messages;
-  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, messages);
+  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, {log, false}, messages);
   ASSERT_TRUE(d.ok()) << d.error().message;
   volatile std::sig_atomic_t stop = 0;
   std::thread loop([&] { (*d)->loop().run(&stop, nullptr); });

@@ -81,7 +81,7 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   localizer.failures[7] = PoseStatus::kNoMatch;
   localizer.trackingFailures[9] = PoseStatus::kNoMatch;
   const int fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0");
+  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0", "/dev/null");
   EXPECT_TRUE(sink.ok());
   NullWatchdog watchdog;
   NullLog log;

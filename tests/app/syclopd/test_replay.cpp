@@ -8,11 +8,15 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -199,6 +203,61 @@ TEST(SyclopdReplay, UdpStreamCarriesTheCanLogsPoses) {
   }
   std::printf("%zu datagrams, longest %zu bytes; JSON vs CAN: worst %.4f mm, %.5f deg\n",
               datagrams.size(), longest, worstMm, worstDeg);
+}
+
+// `command` run through the shell; its exit status and what it wrote on stderr.
+struct CommandResult {
+  int status = -1;
+  std::vector<std::string> errorLines;
+};
+CommandResult runCommand(const std::string& command) {
+  const std::string errors = tempPath("stderr.txt");
+  CommandResult run;
+  const int raw = std::system((command + " 2>" + errors).c_str());
+  run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::ifstream in(errors);
+  for (std::string line; std::getline(in, line);) run.errorLines.push_back(line);
+  std::filesystem::remove(errors);
+  return run;
+}
+
+// --check checks the CAN log it is given and leaves it as it is (issue 16: it used to truncate
+// it); a log it could not create is the error the real run would give.
+TEST(SyclopdCommandLine, CheckLeavesTheCanLogAlone) {
+  const std::string log = tempPath("kept.log");
+  const std::string content = "(1.000000) can0 680#0000000000000000\n";
+  std::ofstream(log) << content;
+  const std::string check = std::string(SYCLOPD) +
+                            " --config " SYCLOP_SOURCE_DIR
+                            "/board/config/replay-table4.toml --check --can-log ";
+  EXPECT_EQ(runCommand(check + log).status, 0);
+  std::ifstream in(log);
+  const std::string after((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(after, content);
+  std::filesystem::remove(log);
+
+  const std::string lost = tempPath("no-such-folder") + "/x.log";
+  const CommandResult bad = runCommand(check + lost);
+  EXPECT_EQ(bad.status, 1);
+  ASSERT_FALSE(bad.errorLines.empty());
+  EXPECT_EQ(bad.errorLines.back(),
+            "syclopd: " + lost + ": cannot create CAN log: No such file or directory");
+}
+
+// A CAN log that cannot be written is an error: exit status 1 and one line naming the log and
+// the reason, last on stderr (issue 16: --can-log /dev/full used to exit 0 with a count).
+TEST(SyclopdCommandLine, AnUnwritableCanLogIsAnError) {
+  const CommandResult run = runCommand(std::string(SYCLOPD) + " --config " SYCLOP_SOURCE_DIR
+                                                              "/board/config/replay-table4.toml "
+                                                              "--can-log /dev/full");
+  EXPECT_EQ(run.status, 1);
+  ASSERT_FALSE(run.errorLines.empty());
+  EXPECT_EQ(run.errorLines.back(),
+            "syclopd: /dev/full: cannot write the CAN log: No space left on device");
+  const long mentions = std::count_if(
+      run.errorLines.begin(), run.errorLines.end(),
+      [](const std::string& line) { return line.find("cannot write") != std::string::npos; });
+  EXPECT_EQ(mentions, 1);
 }
 
 }  // namespace

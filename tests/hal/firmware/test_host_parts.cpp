@@ -141,11 +141,14 @@ TEST(CandumpSink, WritesWhatTheParserReadsBack) {
   EXPECT_FALSE(CandumpSink::create(path, "can 0").ok());
 }
 
-TEST(CandumpSink, AFailedWriteDropsAndCounts) {
+// A write that fails (a full disk) drops the frames, counts them and is fatal, with one line
+// naming the log and the system's reason; the first failure's line is kept.
+TEST(CandumpSink, AFailedWriteDropsCountsAndIsFatal) {
   const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
   ASSERT_GE(fd, 0);
-  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0");
+  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0", "/dev/full");
   ASSERT_TRUE(sink.ok());
+  EXPECT_STREQ((*sink)->fatalError(), "");
   CanFrame f;
   f.id = 0x680;
   f.len = 8;
@@ -154,6 +157,36 @@ TEST(CandumpSink, AFailedWriteDropsAndCounts) {
   EXPECT_EQ(r.dropped, 1);
   EXPECT_EQ((*sink)->counters().dropped, 1u);
   EXPECT_EQ((*sink)->counters().errors, 1u);
+  EXPECT_STREQ((*sink)->fatalError(),
+               "/dev/full: cannot write the CAN log: No space left on device");
+  (*sink)->send(std::span<const CanFrame>(&f, 1));
+  EXPECT_EQ((*sink)->counters().dropped, 2u);
+  EXPECT_STREQ((*sink)->fatalError(),
+               "/dev/full: cannot write the CAN log: No space left on device");
+}
+
+// checkTarget() creates and truncates nothing: an existing log keeps its bytes, a missing one is
+// not created; a folder, or a log in a folder that does not exist, is the error create() gives.
+TEST(CandumpSink, CheckTargetTouchesNothing) {
+  TempDir dir;
+  const std::string existing = (dir.path / "old.log").string();
+  std::ofstream(existing) << "(1.000000) can0 680#0000000000000000\n";
+  const auto sizeBefore = fs::file_size(existing);
+  EXPECT_TRUE(CandumpSink::checkTarget(existing).ok());
+  EXPECT_EQ(fs::file_size(existing), sizeBefore);
+
+  const std::string fresh = (dir.path / "new.log").string();
+  EXPECT_TRUE(CandumpSink::checkTarget(fresh).ok());
+  EXPECT_FALSE(fs::exists(fresh));
+
+  const Status folder = CandumpSink::checkTarget(dir.path.string());
+  ASSERT_FALSE(folder.ok());
+  EXPECT_EQ(folder.error().message, dir.path.string() + ": cannot create CAN log: Is a directory");
+  const std::string lost = (dir.path / "no-such-folder" / "x.log").string();
+  const Status missing = CandumpSink::checkTarget(lost);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().message, lost + ": cannot create CAN log: No such file or directory");
+  EXPECT_EQ(missing.error().message, CandumpSink::create(lost, "can0").error().message);
 }
 
 }  // namespace
