@@ -152,7 +152,7 @@ TEST(SyclopdReplay, UdpStreamCarriesTheCanLogsPoses) {
   const std::vector<std::map<std::string, double>> groups = decodeGroups(log);
   std::filesystem::remove(log);
 
-  // The datagrams wait in the socket's buffer (22 of about 600 bytes).
+  // The datagrams wait in the socket's buffer (22 of about 760 bytes).
   std::vector<std::string> datagrams;
   pollfd p{fd, POLLIN, 0};
   while (::poll(&p, 1, 200) == 1) {

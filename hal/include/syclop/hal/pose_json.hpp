@@ -13,7 +13,7 @@ namespace syclop {
 
 // The longest line formatPoseJson() writes (newline included), whatever the report holds
 // (tests/app/syclopd/test_outputs.cpp bounds it): a datagram of this size is never fragmented on
-// Ethernet (1500 bytes less the IPv6 and UDP headers). A usual line is about 600 bytes.
+// Ethernet (1500 bytes less the IPv6 and UDP headers). A valid pose's line is about 760 bytes.
 inline constexpr std::size_t kPoseJsonMax = 1452;
 
 // Writes the line for `report`, the `reportSeq`-th report since start-up (0-based; a gap tells
