@@ -25,7 +25,7 @@ else()
 endif()
 
 syclopd_test(syclopd_replay SOURCES test_replay.cpp ../../hal/can/dbc_reader.cpp
-             LIBS syclop::hal nlohmann_json::nlohmann_json)
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
 target_compile_definitions(syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>")
 add_dependencies(syclopd_replay syclopd)
 set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")

@@ -1,7 +1,12 @@
 // Scripted fakes of the hal interfaces and a candump-log receiver for the loop tests.
 #include "loop_fakes.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "syclop/hal/candump_log.hpp"
 
@@ -194,6 +199,48 @@ std::vector<std::string> reasonNames(const std::vector<ReceivedGroup>& groups) {
     names.push_back(n ? n : "?");
   }
   return names;
+}
+
+LoopbackReceiver::LoopbackReceiver(int family) {
+  const int fd = ::socket(family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return;
+  sockaddr_storage address{};
+  socklen_t length = 0;
+  if (family == AF_INET) {
+    sockaddr_in* v4 = reinterpret_cast<sockaddr_in*>(&address);
+    v4->sin_family = AF_INET;
+    v4->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    length = sizeof *v4;
+  } else {
+    sockaddr_in6* v6 = reinterpret_cast<sockaddr_in6*>(&address);
+    v6->sin6_family = AF_INET6;
+    v6->sin6_addr = in6addr_loopback;
+    length = sizeof *v6;
+  }
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), length) < 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) < 0) {
+    ::close(fd);
+    return;
+  }
+  fd_ = fd;
+  port_ = ntohs(family == AF_INET ? reinterpret_cast<sockaddr_in*>(&address)->sin_port
+                                  : reinterpret_cast<sockaddr_in6*>(&address)->sin6_port);
+}
+
+LoopbackReceiver::~LoopbackReceiver() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::vector<std::string> LoopbackReceiver::receive(int quietMs) {
+  std::vector<std::string> datagrams;
+  pollfd p{fd_, POLLIN, 0};
+  while (fd_ >= 0 && ::poll(&p, 1, quietMs) == 1) {
+    char buffer[65536];
+    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n < 0) break;
+    datagrams.emplace_back(buffer, std::size_t(n));
+  }
+  return datagrams;
 }
 
 }  // namespace syclop::test

@@ -1,6 +1,7 @@
 // Fakes for the loop tests whose behaviour the test scripts: a localizer that reads a frame id
 // from the pixels, a frame source with scripted camera faults, a CAN sink with scripted bus-off,
-// a trigger with scripted edges; and a reader that turns a candump log back into groups.
+// a trigger with scripted edges; a reader that turns a candump log back into groups; and a UDP
+// socket on a loopback port, as a navigation computer would listen.
 #pragma once
 
 #include <cstdint>
@@ -117,5 +118,24 @@ std::vector<ReceivedGroup> receiveLog(const std::string& path);
 
 // Reasons in order, as DBC names ("Ok", "NoFrame", ...), for readable test failures.
 std::vector<std::string> reasonNames(const std::vector<ReceivedGroup>& groups);
+
+// A datagram socket bound to an ephemeral port of the loopback address of `family` (AF_INET,
+// AF_INET6). fd < 0 when that cannot be done (a machine without IPv6).
+class LoopbackReceiver {
+ public:
+  explicit LoopbackReceiver(int family);
+  ~LoopbackReceiver();
+  LoopbackReceiver(const LoopbackReceiver&) = delete;
+  LoopbackReceiver& operator=(const LoopbackReceiver&) = delete;
+
+  int fd() const { return fd_; }
+  std::uint16_t port() const { return port_; }
+  // The datagrams that arrive, until none has for `quietMs`.
+  std::vector<std::string> receive(int quietMs = 300);
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+};
 
 }  // namespace syclop::test

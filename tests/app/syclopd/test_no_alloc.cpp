@@ -5,10 +5,8 @@
 // pre-opened descriptor and the UDP JSON stream to a loopback socket), and counts allocations
 // over 1,000 iterations in each mode, faults and latency reports included. The JSON line of any
 // numbers is counted too.
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -53,23 +51,6 @@ std::vector<ReplayEntry> ring() {
   return entries;
 }
 
-// A UDP socket on an ephemeral loopback port, never read: the first datagrams are taken, then its
-// buffer is full and the output's drop path runs too.
-struct LoopbackPort {
-  int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  std::uint16_t port = 0;
-  LoopbackPort() {
-    sockaddr_in address{};
-    address.sin_family = AF_INET;
-    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t length = sizeof address;
-    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), length), 0);
-    EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length), 0);
-    port = ntohs(address.sin_port);
-  }
-  ~LoopbackPort() { ::close(fd); }
-};
-
 struct Counted {
   long allocations;
   std::uint64_t reports;
@@ -86,8 +67,10 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   NullWatchdog watchdog;
   NullLog log;
   CanOutput can(**sink, can::kDefaultBaseId, log);
-  LoopbackPort receiver;
-  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port}, log);
+  // Never read: the first datagrams are taken, then its buffer is full and the drop path runs.
+  LoopbackReceiver receiver(AF_INET);
+  EXPECT_GE(receiver.fd(), 0);
+  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port()}, log);
   EXPECT_TRUE(udp.ok());
   PoseOutputs output;
   output.add(can);

@@ -3,12 +3,8 @@
 // after a bus recovery says so. UDP: every report is one line of strict JSON (checked with
 // nlohmann-json, apart from the formatter) holding the report's values in the documented units,
 // whatever the numbers; it arrives as one datagram on a loopback socket.
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -298,59 +294,11 @@ TEST(PoseJson, ABufferTooSmallGivesNothing) {
 
 // ---- The UDP output -------------------------------------------------------------------------
 
-// A datagram socket bound to an ephemeral loopback port, as a navigation computer would listen.
-struct Receiver {
-  int fd = -1;
-  std::uint16_t port = 0;
-
-  explicit Receiver(int family) {
-    fd = ::socket(family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd < 0) return;
-    sockaddr_storage address{};
-    socklen_t length = 0;
-    if (family == AF_INET) {
-      sockaddr_in* v4 = reinterpret_cast<sockaddr_in*>(&address);
-      v4->sin_family = AF_INET;
-      v4->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-      length = sizeof *v4;
-    } else {
-      sockaddr_in6* v6 = reinterpret_cast<sockaddr_in6*>(&address);
-      v6->sin6_family = AF_INET6;
-      v6->sin6_addr = in6addr_loopback;
-      length = sizeof *v6;
-    }
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&address), length) < 0 ||
-        ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) < 0) {
-      ::close(fd);
-      fd = -1;
-      return;
-    }
-    port = ntohs(family == AF_INET ? reinterpret_cast<sockaddr_in*>(&address)->sin_port
-                                   : reinterpret_cast<sockaddr_in6*>(&address)->sin6_port);
-  }
-  ~Receiver() {
-    if (fd >= 0) ::close(fd);
-  }
-
-  // The datagrams that arrive within `timeoutMs` of each other.
-  std::vector<std::string> receive(int timeoutMs = 500) {
-    std::vector<std::string> datagrams;
-    pollfd p{fd, POLLIN, 0};
-    while (::poll(&p, 1, timeoutMs) == 1) {
-      char buffer[65536];
-      const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-      if (n < 0) break;
-      datagrams.emplace_back(buffer, std::size_t(n));
-    }
-    return datagrams;
-  }
-};
-
 void expectDatagrams(const char* address, int family) {
-  Receiver receiver(family);
-  if (receiver.fd < 0) GTEST_SKIP() << "cannot bind a UDP socket on " << address;
+  LoopbackReceiver receiver(family);
+  if (receiver.fd() < 0) GTEST_SKIP() << "cannot bind a UDP socket on " << address;
   NullLog log;
-  Result<std::unique_ptr<UdpOutput>> output = UdpOutput::create({address, receiver.port}, log);
+  Result<std::unique_ptr<UdpOutput>> output = UdpOutput::create({address, receiver.port()}, log);
   ASSERT_TRUE(output.ok()) << output.error().message;
   PoseReport refused = validReport(2);
   refused.status = PoseStatus::kNoMatch;
@@ -397,12 +345,12 @@ TEST(UdpOutput, ABadDestinationIsRefusedWithWhatIsWrong) {
 // The loop sees the configured outputs as one: each report reaches both, the state line names
 // both, and one output's fatal error is the whole's.
 TEST(PoseOutputs, EveryReportReachesEveryOutput) {
-  Receiver receiver(AF_INET);
-  ASSERT_GE(receiver.fd, 0);
+  LoopbackReceiver receiver(AF_INET);
+  ASSERT_GE(receiver.fd(), 0);
   NullLog log;
   ScriptedCanSink sink;
   CanOutput can(sink, can::kDefaultBaseId, log);
-  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port}, log);
+  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port()}, log);
   ASSERT_TRUE(udp.ok()) << udp.error().message;
   PoseOutputs outputs;
   outputs.add(can);

@@ -3,10 +3,7 @@
 // from the production codec); every frame must give a valid pose within the localization
 // issue's accuracy of truth.csv. With --udp to a loopback port, the UDP stream must bring one
 // JSON datagram per report with the poses of the CAN log.
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,6 +20,7 @@
 #include <vector>
 
 #include "../../hal/can/dbc_reader.hpp"
+#include "loop_fakes.hpp"
 #include "syclop/hal/can_protocol.hpp"
 #include "syclop/hal/candump_log.hpp"
 #include "syclop/hal/truth_file.hpp"
@@ -137,15 +135,9 @@ TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
 // CAN signals' resolution (0.1 mm, 0.01 degree; half of it from rounding), since the JSON line
 // carries the unrounded pose.
 TEST(SyclopdReplay, UdpStreamCarriesTheCanLogsPoses) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof address;
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), length), 0);
-  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length), 0);
-  const std::string port = std::to_string(ntohs(address.sin_port));
+  LoopbackReceiver receiver(AF_INET);
+  ASSERT_GE(receiver.fd(), 0);
+  const std::string port = std::to_string(receiver.port());
 
   const std::string log = tempPath("udp.log");
   ASSERT_EQ(runSyclopd(log, "--udp 127.0.0.1:" + port), 0);
@@ -153,15 +145,7 @@ TEST(SyclopdReplay, UdpStreamCarriesTheCanLogsPoses) {
   std::filesystem::remove(log);
 
   // The datagrams wait in the socket's buffer (22 of about 760 bytes).
-  std::vector<std::string> datagrams;
-  pollfd p{fd, POLLIN, 0};
-  while (::poll(&p, 1, 200) == 1) {
-    char buffer[65536];
-    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-    ASSERT_GT(n, 0);
-    datagrams.emplace_back(buffer, std::size_t(n));
-  }
-  ::close(fd);
+  const std::vector<std::string> datagrams = receiver.receive();
 
   ASSERT_EQ(groups.size(), 22u);
   ASSERT_EQ(datagrams.size(), groups.size());
