@@ -2,7 +2,8 @@
 // replay-table4.toml) into a candump log, decoded with the DBC (tests/hal/can's reader, apart
 // from the production codec); every frame must give a valid pose within the localization
 // issue's accuracy of truth.csv. With --udp to a loopback port, the UDP stream must bring one
-// JSON datagram per report with the poses of the CAN log.
+// JSON datagram per report with the poses of the CAN log. And the command line: --check writes
+// nothing, a CAN log that cannot be written is an error, bad values are refused with a reason.
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -17,6 +18,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../../hal/can/dbc_reader.hpp"
@@ -242,6 +244,39 @@ TEST(SyclopdCommandLine, AnUnwritableCanLogIsAnError) {
       run.errorLines.begin(), run.errorLines.end(),
       [](const std::string& line) { return line.find("cannot write") != std::string::npos; });
   EXPECT_EQ(mentions, 1);
+}
+
+// The command line (CLI11): a bad value or a missing option is exit status 2 with a line that
+// names the option and what is wrong, before anything is loaded; --help is 0.
+TEST(SyclopdCommandLine, BadValuesAreRefusedWithWhatIsWrong) {
+  const std::string syclopd = std::string(SYCLOPD) + " ";
+  const std::string config = "--config " SYCLOP_SOURCE_DIR "/board/config/replay-table4.toml ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {config + "--udp nav:5005",
+       "--udp: 'nav:5005': 'nav' is not a numeric IPv4 or IPv6 address (IPv6 in brackets: "
+       "[::1]:5005)"},
+      {config + "--udp 127.0.0.1",
+       "--udp: '127.0.0.1': must be ADDRESS:PORT (an IPv6 address "
+       "in brackets)"},
+      {config + "--udp [::1]:70000", "--udp: '[::1]:70000': port '70000' must be 1 .. 65535"},
+      {config + "--udp 127.0.0.1:50x5", "--udp: '127.0.0.1:50x5': port '50x5' must be 1 .. 65535"},
+      {"--check", "--config is required"},
+      {config + "frames/", "The following argument was not expected: frames/"},
+  };
+  for (const auto& [arguments, message] : cases) {
+    const CommandResult run = runCommand(syclopd + arguments);
+    EXPECT_EQ(run.status, 2) << arguments;
+    ASSERT_FALSE(run.errorLines.empty()) << arguments;
+    EXPECT_EQ(run.errorLines.front(), message) << arguments;
+  }
+  EXPECT_EQ(runCommand(syclopd + "--help >/dev/null").status, 0);
+  // An IPv6 destination in brackets is accepted (checked; nothing sent, no log created).
+  const std::string log = tempPath("never.log");
+  EXPECT_EQ(
+      runCommand(syclopd + config + "--check --can-log " + log + " --udp [::1]:5005 >/dev/null")
+          .status,
+      0);
+  EXPECT_FALSE(std::filesystem::exists(log));
 }
 
 }  // namespace
