@@ -12,9 +12,11 @@ function(syclopd_test name)
   set_tests_properties(${name} PROPERTIES LABELS "unit;syclopd" TIMEOUT 120)
 endfunction()
 
-syclopd_test(syclopd_faults SOURCES test_faults.cpp LIBS syclopd_test_fakes)
 find_package(nlohmann_json REQUIRED)
-syclopd_test(syclopd_outputs SOURCES test_outputs.cpp LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
+syclopd_test(syclopd_faults SOURCES test_faults.cpp
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
+syclopd_test(syclopd_outputs SOURCES test_outputs.cpp
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
 # Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test
 # is listed but not built or run (the release build runs it).
 if(NOT SYCLOP_SANITIZE)

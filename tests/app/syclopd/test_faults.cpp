@@ -4,6 +4,7 @@
 // own when the fault goes. Timing runs on a manual clock, so the group sequence is exact.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,6 +14,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "daemon.hpp"
 #include "daemon_config.hpp"
@@ -310,6 +313,45 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
   EXPECT_EQ(std::count(names.begin(), names.end(), "CorruptFrame"), 2);
   EXPECT_EQ(names[names.size() - 2], "Ok");  // frame 8: the loop recovered
   expectWellFormed(g);
+}
+
+// Frames where nothing is found (all black, all white) through the real daemon and engine with
+// the UDP output: every datagram parses with a strict JSON parser, the blank frames are invalid
+// with their status and null poses, the recorded frame after them is a pose (issue 15).
+TEST(SyclopdFaults, DaemonUdpStreamOfBlankFramesIsStrictJson) {
+  TempDir dir("blank");
+  ASSERT_TRUE(writeImage(frameName(dir.path, 1), Image(768, 576, 0)).ok());
+  ASSERT_TRUE(writeImage(frameName(dir.path, 2), Image(768, 576, 255)).ok());
+  fs::copy_file(SYCLOP_SOURCE_DIR "/tests/data/frames/table4/frame_01.pgm", frameName(dir.path, 3));
+  Result<DaemonConfig> c = daemonConfig(
+      dir, "source = \"replay\"\nreplay_dir = \"" + dir.path.string() + "\"\nrate_hz = 25\n", 120);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  LoopbackReceiver receiver(AF_INET);
+  ASSERT_GE(receiver.fd(), 0);
+  c->udp = true;
+  c->udpAddress = "127.0.0.1";
+  c->udpPort = receiver.port();
+  NullLog quiet;
+  Result<std::unique_ptr<Daemon>> d =
+      Daemon::create(*c, {(dir.path / "out.log").string(), false}, quiet);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  (*d)->loop().run(nullptr, nullptr);
+
+  const std::vector<std::string> datagrams = receiver.receive();
+  ASSERT_EQ(datagrams.size(), 4u);  // three frames and Stopping
+  std::vector<std::string> statuses;
+  for (const std::string& datagram : datagrams) {
+    const nlohmann::json j = nlohmann::json::parse(datagram);  // throws on anything not JSON
+    statuses.push_back(j["status"].get<std::string>());
+    EXPECT_EQ(j["x_mm"].is_null(), !j["valid"].get<bool>()) << datagram;
+    EXPECT_EQ(j["covariance"].is_null(), !j["valid"].get<bool>()) << datagram;
+  }
+  EXPECT_NE(statuses[0], "Ok");
+  EXPECT_NE(statuses[1], "Ok");
+  EXPECT_EQ(statuses[2], "Ok");
+  EXPECT_EQ(statuses[3], "Stopping");
+  std::printf("blank frames: %s, %s; then %s, %s\n", statuses[0].c_str(), statuses[1].c_str(),
+              statuses[2].c_str(), statuses[3].c_str());
 }
 
 #ifdef SYCLOP_HAVE_LIBCAMERA
