@@ -103,22 +103,28 @@ Result<std::unique_ptr<Trigger>> createTrigger(const DaemonConfig& c, Clock& clo
   return Error{"trigger.mode: unknown"};
 }
 
-Result<std::unique_ptr<PoseSink>> createSink(const DaemonConfig& c, const std::string& canLog,
-                                             Clock& clock, Log& log) {
-  if (!canLog.empty() || c.sink == SinkKind::kCandump) {
-    const std::string& path = canLog.empty() ? c.logFile : canLog;
+// Null in check mode for a candump log, which is then only checked.
+Result<std::unique_ptr<CanSink>> createCanSink(const DaemonConfig& c, const DaemonOptions& options,
+                                               Clock& clock, Log& log) {
+  if (!options.canLog.empty() || c.sink == SinkKind::kCandump) {
+    const std::string& path = options.canLog.empty() ? c.logFile : options.canLog;
     if (path.empty())
       return Error{c.path +
                    ": key 'can.log' is required with can.sink = \"candump\" (or --can-log)"};
+    if (options.checkOnly) {
+      const Status target = CandumpSink::checkTarget(path);
+      if (!target) return target.error();
+      return std::unique_ptr<CanSink>();
+    }
     Result<std::unique_ptr<CandumpSink>> r = CandumpSink::create(path, c.interface);
     if (!r) return r.error();
-    return std::unique_ptr<PoseSink>(std::move(*r));
+    return std::unique_ptr<CanSink>(std::move(*r));
   }
   SocketCanOptions o;
   o.interface = c.interface;
   Result<std::unique_ptr<SocketCanSink>> r = SocketCanSink::create(o, log, clock);
   if (!r) return r.error();
-  return std::unique_ptr<PoseSink>(std::move(*r));
+  return std::unique_ptr<CanSink>(std::move(*r));
 }
 
 }  // namespace
@@ -130,14 +136,13 @@ LoopOptions loopOptions(const DaemonConfig& c) {
   o.timing.maxLatencyNs = msToNs(c.maxLatencyMs);
   o.timing.startupGraceNs = msToNs(c.startupGraceMs);
   o.timing.statusPeriodNs = msToNs(c.statusPeriodMs);
-  o.baseId = c.baseId;
   o.tracking = c.tracking;
   o.trackingMaxAgeNs = msToNs(c.trackingMaxAgeMs);
   return o;
 }
 
 Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
-                                               const std::string& canLog, Log& log) {
+                                               const DaemonOptions& options, Log& log) {
   std::unique_ptr<Daemon> d(new Daemon(config));
   Result<SensorParams<double>> sensor = loadSensorFile(config.sensorFile);
   if (!sensor) return Error{"sensor.file: " + sensor.error().message};
@@ -156,9 +161,24 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   if (!trigger) return trigger.error();
   d->trigger_ = std::move(*trigger);
 
-  Result<std::unique_ptr<PoseSink>> sink = createSink(config, canLog, d->clock_, log);
-  if (!sink) return sink.error();
-  d->sink_ = std::move(*sink);
+  Result<std::unique_ptr<CanSink>> canSink = createCanSink(config, options, d->clock_, log);
+  if (!canSink) return canSink.error();
+  d->canSink_ = std::move(*canSink);
+  if (d->canSink_ != nullptr) {
+    d->canOutput_ = std::make_unique<CanOutput>(*d->canSink_, config.baseId, log);
+    d->outputs_.add(*d->canOutput_);
+  }
+  if (config.udp) {
+    UdpOutputOptions udp;
+    udp.address = config.udpAddress;
+    udp.port = std::uint16_t(config.udpPort);
+    Result<std::unique_ptr<UdpOutput>> output = UdpOutput::create(udp, log);
+    if (!output) return output.error();
+    d->udpOutput_ = std::move(*output);
+    d->outputs_.add(*d->udpOutput_);
+  }
+
+  if (options.checkOnly) return d;
 
 #ifdef SYCLOP_HAVE_SYSTEMD
   d->watchdog_ = SystemdWatchdog::create();
@@ -166,7 +186,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   d->watchdog_ = std::make_unique<NullWatchdog>();
 #endif
 
-  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->sink_,
+  LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, d->outputs_,
                   *d->watchdog_, log};
   d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
   return d;

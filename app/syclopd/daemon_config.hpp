@@ -50,6 +50,11 @@ struct DaemonConfig {
   std::uint32_t baseId = 0x680;
   std::string logFile;  // candump: the log to write
 
+  // [output.udp]: the JSON pose stream for a navigation computer; off without the section.
+  bool udp = false;
+  std::string udpAddress;  // numeric IPv4 or IPv6 address
+  int udpPort = 0;         // 1 .. 65535
+
   // [loop]
   double cycleDeadlineMs = 120;
   double maxLatencyMs = 200;
@@ -65,6 +70,14 @@ struct DaemonConfig {
   int priority = 0;       // SCHED_FIFO priority 1..99; 0: normal scheduling
   std::vector<int> cpus;  // CPU affinity; empty: any
 };
+
+// "ADDRESS:PORT" ("127.0.0.1:5005", "[fd00::20]:5005") as [output.udp]'s address and port, for
+// syclopd --udp; the error says what is wrong with `text`.
+struct UdpDestination {
+  std::string address;
+  int port = 0;
+};
+Result<UdpDestination> parseUdpDestination(const std::string& text);
 
 // Reads and checks the file. Every key is known, typed and in range or the result is one line
 // "<file>:<line>: key '<section.key>' = <value>: <what is wrong>".

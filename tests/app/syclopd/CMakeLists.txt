@@ -1,5 +1,5 @@
-# syclopd: the loop under faults, its allocations, and the Table 4 replay. Each binary is one
-# ctest test named as the issue names them.
+# syclopd: the loop under faults, its outputs, its allocations, and the Table 4 replay. Each
+# binary is one ctest test named as the issue names them.
 add_library(syclopd_test_fakes STATIC loop_fakes.cpp)
 target_link_libraries(syclopd_test_fakes PUBLIC syclop::syclopd_core GTest::gtest)
 
@@ -12,7 +12,11 @@ function(syclopd_test name)
   set_tests_properties(${name} PROPERTIES LABELS "unit;syclopd" TIMEOUT 120)
 endfunction()
 
-syclopd_test(syclopd_faults SOURCES test_faults.cpp LIBS syclopd_test_fakes)
+find_package(nlohmann_json REQUIRED)
+syclopd_test(syclopd_faults SOURCES test_faults.cpp
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
+syclopd_test(syclopd_outputs SOURCES test_outputs.cpp
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
 # Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test
 # is listed but not built or run (the release build runs it).
 if(NOT SYCLOP_SANITIZE)
@@ -22,7 +26,8 @@ else()
   set_tests_properties(syclopd_no_alloc PROPERTIES DISABLED TRUE LABELS "unit;syclopd")
 endif()
 
-syclopd_test(syclopd_replay SOURCES test_replay.cpp ../../hal/can/dbc_reader.cpp LIBS syclop::hal)
+syclopd_test(syclopd_replay SOURCES test_replay.cpp ../../hal/can/dbc_reader.cpp
+             LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
 target_compile_definitions(syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>")
 add_dependencies(syclopd_replay syclopd)
 set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")

@@ -1,7 +1,12 @@
 // Scripted fakes of the hal interfaces and a candump-log receiver for the loop tests.
 #include "loop_fakes.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "syclop/can/candump_log.hpp"
 
@@ -33,7 +38,7 @@ FrameLocalization FakeFrameLocalizer::localize(const ImageView& frame, const Pos
   if (prior != nullptr) ++callsWithPrior;
   FrameLocalization r;
   if (frame.width != width_ || frame.height != height_) {
-    r.reason = can::Reason::kCorruptFrame;
+    r.status = PoseStatus::kCorruptFrame;
     return r;
   }
   const std::uint32_t id = frameId(frame);
@@ -42,19 +47,19 @@ FrameLocalization FakeFrameLocalizer::localize(const ImageView& frame, const Pos
   if (prior != nullptr) {
     const auto t = trackingFailures.find(id);
     if (t != trackingFailures.end()) {
-      r.reason = t->second;
+      r.status = t->second;
       return r;
     }
   }
   const auto f = failures.find(id);
   if (f != failures.end()) {
-    r.reason = f->second;
+    r.status = f->second;
     r.inliers = 3;
     r.rmsPx = 4.5;
     return r;
   }
   r.valid = true;
-  r.reason = can::Reason::kOk;
+  r.status = PoseStatus::kOk;
   r.pose = fakePose(id);
   r.covariance.setZero();
   r.covariance.diagonal() << 4.0, 4.0, 1.0, 1e-6, 1e-6, 4e-6;  // 2 mm, 2 mm, 1 mm, ...
@@ -96,17 +101,17 @@ FrameStatus ScriptedSource::acquire(MonoNs deadline, Frame* frame) {
   return FrameStatus::kFrame;
 }
 
-BusState ScriptedSink::state() const {
+BusState ScriptedCanSink::state() const {
   return calls_ >= offFrom && calls_ < offUntil ? BusState::kBusOff : BusState::kActive;
 }
 
-bool ScriptedSink::takeRecovered() {
+bool ScriptedCanSink::takeRecovered() {
   const bool r = recoveredPending_ && state() == BusState::kActive;
   if (r) recoveredPending_ = false;
   return r;
 }
 
-SendResult ScriptedSink::send(std::span<const CanFrame> frames) {
+SendResult ScriptedCanSink::send(std::span<const CanFrame> frames) {
   SendResult r;
   if (state() == BusState::kBusOff) {
     r.dropped = int(frames.size());
@@ -194,6 +199,48 @@ std::vector<std::string> reasonNames(const std::vector<ReceivedGroup>& groups) {
     names.push_back(n ? n : "?");
   }
   return names;
+}
+
+LoopbackReceiver::LoopbackReceiver(int family) {
+  const int fd = ::socket(family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return;
+  sockaddr_storage address{};
+  socklen_t length = 0;
+  if (family == AF_INET) {
+    sockaddr_in* v4 = reinterpret_cast<sockaddr_in*>(&address);
+    v4->sin_family = AF_INET;
+    v4->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    length = sizeof *v4;
+  } else {
+    sockaddr_in6* v6 = reinterpret_cast<sockaddr_in6*>(&address);
+    v6->sin6_family = AF_INET6;
+    v6->sin6_addr = in6addr_loopback;
+    length = sizeof *v6;
+  }
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), length) < 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) < 0) {
+    ::close(fd);
+    return;
+  }
+  fd_ = fd;
+  port_ = ntohs(family == AF_INET ? reinterpret_cast<sockaddr_in*>(&address)->sin_port
+                                  : reinterpret_cast<sockaddr_in6*>(&address)->sin6_port);
+}
+
+LoopbackReceiver::~LoopbackReceiver() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::vector<std::string> LoopbackReceiver::receive(int quietMs) {
+  std::vector<std::string> datagrams;
+  pollfd p{fd_, POLLIN, 0};
+  while (fd_ >= 0 && ::poll(&p, 1, quietMs) == 1) {
+    char buffer[65536];
+    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n < 0) break;
+    datagrams.emplace_back(buffer, std::size_t(n));
+  }
+  return datagrams;
 }
 
 }  // namespace syclop::test

@@ -1,6 +1,7 @@
 // Fakes for the loop tests whose behaviour the test scripts: a localizer that reads a frame id
-// from the pixels, a frame source with scripted camera faults, a sink with scripted bus-off,
-// a trigger with scripted edges; and a reader that turns a candump log back into groups.
+// from the pixels, a frame source with scripted camera faults, a CAN sink with scripted bus-off,
+// a trigger with scripted edges; a reader that turns a candump log back into groups; and a UDP
+// socket on a loopback port, as a navigation computer would listen.
 #pragma once
 
 #include <cstdint>
@@ -10,9 +11,9 @@
 
 #include "syclop/algo/core/image.hpp"
 #include "syclop/can/protocol.hpp"
+#include "syclop/hal/can_sink.hpp"
 #include "syclop/hal/frame_localizer.hpp"
 #include "syclop/hal/frame_source.hpp"
-#include "syclop/hal/pose_sink.hpp"
 #include "syclop/hal/trigger.hpp"
 
 namespace syclop::test {
@@ -24,7 +25,7 @@ Image makeFrame(int width, int height, std::uint32_t id);
 // The pose the fake localizer gives frame `id`: 50 mm steps along x, 10 mm along y.
 Pose<double> fakePose(std::uint32_t id);
 
-// Localizes by reading the frame id. `failures` maps an id to the reason it is refused with;
+// Localizes by reading the frame id. `failures` maps an id to the status it is refused with;
 // `trackingFailures` are refused only when a prior is given (so the global fallback succeeds).
 // Allocates nothing in localize().
 class FakeFrameLocalizer final : public FrameLocalizer {
@@ -34,8 +35,8 @@ class FakeFrameLocalizer final : public FrameLocalizer {
   int width() const override { return width_; }
   int height() const override { return height_; }
 
-  std::map<std::uint32_t, can::Reason> failures;
-  std::map<std::uint32_t, can::Reason> trackingFailures;
+  std::map<std::uint32_t, PoseStatus> failures;
+  std::map<std::uint32_t, PoseStatus> trackingFailures;
   int calls = 0, callsWithPrior = 0;
 
  private:
@@ -71,14 +72,15 @@ class ScriptedSource final : public FrameSource {
 // Records the frames that reach "the wire"; between groups `offFrom` and `offUntil` (counted in
 // send() calls, 0-based) the bus is off and frames are dropped; after it comes back,
 // takeRecovered() is true once.
-class ScriptedSink final : public PoseSink {
+class ScriptedCanSink final : public CanSink {
  public:
   SendResult send(std::span<const CanFrame> frames) override;
   void poll(MonoNs) override {}
   BusState state() const override;
   bool takeRecovered() override;
-  PoseSinkCounters counters() const override { return counters_; }
+  CanSinkCounters counters() const override { return counters_; }
   const char* lastError() const override { return state() == BusState::kBusOff ? "bus-off" : ""; }
+  const char* fatalError() const override { return ""; }
 
   int offFrom = -1, offUntil = -1;
   std::vector<CanFrame> wire;
@@ -86,7 +88,7 @@ class ScriptedSink final : public PoseSink {
  private:
   int calls_ = 0;
   bool recoveredPending_ = false;
-  PoseSinkCounters counters_;
+  CanSinkCounters counters_;
 };
 
 // Edges at the given times (ns on the test's clock).
@@ -116,5 +118,24 @@ std::vector<ReceivedGroup> receiveLog(const std::string& path);
 
 // Reasons in order, as DBC names ("Ok", "NoFrame", ...), for readable test failures.
 std::vector<std::string> reasonNames(const std::vector<ReceivedGroup>& groups);
+
+// A datagram socket bound to an ephemeral port of the loopback address of `family` (AF_INET,
+// AF_INET6). fd < 0 when that cannot be done (a machine without IPv6).
+class LoopbackReceiver {
+ public:
+  explicit LoopbackReceiver(int family);
+  ~LoopbackReceiver();
+  LoopbackReceiver(const LoopbackReceiver&) = delete;
+  LoopbackReceiver& operator=(const LoopbackReceiver&) = delete;
+
+  int fd() const { return fd_; }
+  std::uint16_t port() const { return port_; }
+  // The datagrams that arrive, until none has for `quietMs`.
+  std::vector<std::string> receive(int quietMs = 300);
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+};
 
 }  // namespace syclop::test

@@ -2,7 +2,9 @@
 // the wrong size, camera unplugged, bus-off, a silent trigger, a trigger without its frame) must
 // each give invalid groups with the right reason, and the loop must return to valid poses on its
 // own when the fault goes. Timing runs on a manual clock, so the group sequence is exact.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,11 +15,14 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "daemon.hpp"
 #include "daemon_config.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
 #include "syclop/formats/image_io.hpp"
+#include "syclop/hal/can_output.hpp"
 #include "syclop/hal/candump_sink.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 
@@ -81,13 +86,14 @@ LoopOptions testOptions() {
 struct Rig {
   ManualClock clock{1000 * kNsPerSecond};
   FakeFrameLocalizer localizer{kW, kH};
-  ScriptedSink sink;
+  ScriptedCanSink sink;
+  CanOutput output{sink, can::kDefaultBaseId, log};
   NullWatchdog watchdog;
   NullLog log;
 
   std::vector<ReceivedGroup> run(FrameSource& source, Trigger* trigger = nullptr,
                                  int maxSteps = 10000) {
-    PoseLoop loop({clock, source, trigger, localizer, sink, watchdog, log}, testOptions());
+    PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, testOptions());
     for (int i = 0; i < maxSteps && loop.step() == PoseLoop::StepResult::kContinue; ++i) {
     }
     loop.finish();
@@ -232,8 +238,8 @@ TEST(SyclopdFaults, SilentTriggerAndTriggerWithoutFrame) {
 TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   using S = ScriptedSource::Step;
   Rig rig;
-  rig.localizer.trackingFailures[2] = can::Reason::kNoMatch;
-  rig.localizer.failures[4] = can::Reason::kTooFewPoints;
+  rig.localizer.trackingFailures[2] = PoseStatus::kNoMatch;
+  rig.localizer.failures[4] = PoseStatus::kTooFewPoints;
   ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(6, S::kFrame));
   const std::vector<ReceivedGroup> g = rig.run(source);
   EXPECT_EQ(reasonNames(g), (Names{"Ok", "Ok", "Ok", "Ok", "TooFewPoints", "Ok", "Stopping"}));
@@ -242,6 +248,26 @@ TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   EXPECT_NEAR(g[4].group.quality.reprojRmsPx, 4.5, 0.006);
   EXPECT_EQ(rig.counters.fallbacks, 2u);  // frame 2 (tracking refused) and frame 4 (both refused)
   EXPECT_EQ(rig.localizer.calls, 8);
+}
+
+// A CAN log that cannot be written (a full disk) ends the loop after the first report, with the
+// log's name and the reason as the loop's fatal error, rather than a run that writes nothing
+// and ends well.
+TEST(SyclopdFaults, AnUnwritableCanLogEndsTheLoop) {
+  using S = ScriptedSource::Step;
+  Rig rig;
+  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  Result<std::unique_ptr<CandumpSink>> full = CandumpSink::fromFd(fd, "can0", "/dev/full");
+  ASSERT_TRUE(full.ok());
+  CanOutput output(**full, can::kDefaultBaseId, rig.log);
+  ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(10, S::kFrame));
+  PoseLoop loop({rig.clock, source, nullptr, rig.localizer, output, rig.watchdog, rig.log},
+                testOptions());
+  EXPECT_STREQ(loop.fatalError(), "");
+  EXPECT_EQ(loop.run(nullptr, nullptr), 2u);  // the first frame's report, then Stopping
+  EXPECT_EQ(loop.counters().steps, 1u);
+  EXPECT_STREQ(loop.fatalError(), "/dev/full: cannot write the CAN log: No space left on device");
 }
 
 // The same file faults through the real daemon and engine: configuration file, assembly, replay
@@ -275,7 +301,7 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
       dir, "source = \"replay\"\nreplay_dir = \"" + dir.path.string() + "\"\nrate_hz = 25\n", 60);
   ASSERT_TRUE(c.ok()) << c.error().message;
   NullLog quiet;
-  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, quiet);
+  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, {log, false}, quiet);
   ASSERT_TRUE(d.ok()) << d.error().message;
   (*d)->loop().run(nullptr, nullptr);
   const std::vector<ReceivedGroup> g = receiveLog(log);
@@ -287,6 +313,45 @@ TEST(SyclopdFaults, DaemonReplayOfBrokenRecording) {
   EXPECT_EQ(std::count(names.begin(), names.end(), "CorruptFrame"), 2);
   EXPECT_EQ(names[names.size() - 2], "Ok");  // frame 8: the loop recovered
   expectWellFormed(g);
+}
+
+// Frames where nothing is found (all black, all white) through the real daemon and engine with
+// the UDP output: every datagram parses with a strict JSON parser, the blank frames are invalid
+// with their status and null poses, the recorded frame after them is a pose (issue 15).
+TEST(SyclopdFaults, DaemonUdpStreamOfBlankFramesIsStrictJson) {
+  TempDir dir("blank");
+  ASSERT_TRUE(writeImage(frameName(dir.path, 1), Image(768, 576, 0)).ok());
+  ASSERT_TRUE(writeImage(frameName(dir.path, 2), Image(768, 576, 255)).ok());
+  fs::copy_file(SYCLOP_SOURCE_DIR "/tests/data/frames/table4/frame_01.pgm", frameName(dir.path, 3));
+  Result<DaemonConfig> c = daemonConfig(
+      dir, "source = \"replay\"\nreplay_dir = \"" + dir.path.string() + "\"\nrate_hz = 25\n", 120);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  LoopbackReceiver receiver(AF_INET);
+  ASSERT_GE(receiver.fd(), 0);
+  c->udp = true;
+  c->udpAddress = "127.0.0.1";
+  c->udpPort = receiver.port();
+  NullLog quiet;
+  Result<std::unique_ptr<Daemon>> d =
+      Daemon::create(*c, {(dir.path / "out.log").string(), false}, quiet);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  (*d)->loop().run(nullptr, nullptr);
+
+  const std::vector<std::string> datagrams = receiver.receive();
+  ASSERT_EQ(datagrams.size(), 4u);  // three frames and Stopping
+  std::vector<std::string> statuses;
+  for (const std::string& datagram : datagrams) {
+    const nlohmann::json j = nlohmann::json::parse(datagram);  // throws on anything not JSON
+    statuses.push_back(j["status"].get<std::string>());
+    EXPECT_EQ(j["x_mm"].is_null(), !j["valid"].get<bool>()) << datagram;
+    EXPECT_EQ(j["covariance"].is_null(), !j["valid"].get<bool>()) << datagram;
+  }
+  EXPECT_NE(statuses[0], "Ok");
+  EXPECT_NE(statuses[1], "Ok");
+  EXPECT_EQ(statuses[2], "Ok");
+  EXPECT_EQ(statuses[3], "Stopping");
+  std::printf("blank frames: %s, %s; then %s, %s\n", statuses[0].c_str(), statuses[1].c_str(),
+              statuses[2].c_str(), statuses[3].c_str());
 }
 
 #ifdef SYCLOP_HAVE_LIBCAMERA
@@ -317,7 +382,7 @@ TEST(SyclopdFaults, LibcameraWithoutACameraReportsCameraLost) {
   Result<DaemonConfig> c = daemonConfig(dir, "source = \"libcamera\"\n", 50);
   ASSERT_TRUE(c.ok()) << c.error().message;
   RecordingLog messages;
-  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, log, messages);
+  Result<std::unique_ptr<Daemon>> d = Daemon::create(*c, {log, false}, messages);
   ASSERT_TRUE(d.ok()) << d.error().message;
   volatile std::sig_atomic_t stop = 0;
   std::thread loop([&] { (*d)->loop().run(&stop, nullptr); });
@@ -359,6 +424,42 @@ TEST(SyclopdFaults, ConfigurationErrorsNameTheKey) {
                   "source = \"replay\"\nreplay_dir = \"f\"\n[can]\nsink = \"socketcan\"\n"
                   "base_id = 0x7FF\n"),
             "t.toml:10: key 'can.base_id' = 0x7FF: must be 0 .. 2041");
+}
+
+// [output.udp]: both keys required once the section is there, a numeric address, a real port;
+// misspelt keys and sections are named as for every other table.
+TEST(SyclopdFaults, UdpOutputConfigurationErrorsNameTheKey) {
+  auto parse = [](const std::string& udp) {
+    return parseDaemonConfig(
+        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n[camera]\n"
+        "source = \"replay\"\nreplay_dir = \"f\"\n[can]\nsink = \"socketcan\"\n" +
+            udp,
+        "t.toml");
+  };
+  auto error = [&](const std::string& udp) {
+    Result<DaemonConfig> c = parse(udp);
+    return c.ok() ? std::string("ok") : c.error().message;
+  };
+  Result<DaemonConfig> none = parse("");
+  ASSERT_TRUE(none.ok()) << none.error().message;
+  EXPECT_FALSE(none->udp);
+  Result<DaemonConfig> good = parse("[output.udp]\naddress = \"192.168.1.20\"\nport = 5005\n");
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  EXPECT_TRUE(good->udp);
+  EXPECT_EQ(good->udpAddress, "192.168.1.20");
+  EXPECT_EQ(good->udpPort, 5005);
+  EXPECT_EQ(error("[output.udp]\naddress = \"nav.local\"\nport = 5005\n"),
+            "t.toml:11: key 'output.udp.address' = \"nav.local\": must be a numeric IPv4 or IPv6 "
+            "address");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\nport = 70000\n"),
+            "t.toml:12: key 'output.udp.port' = 70000: must be 1 .. 65535");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\n"),
+            "t.toml: key 'output.udp.port' is required in [output.udp]");
+  EXPECT_EQ(error("[output.udp]\nport = 5005\n"),
+            "t.toml: key 'output.udp.address' is required in [output.udp]");
+  EXPECT_EQ(error("[output.udp]\naddress = \"::1\"\nport = 5005\nprot = 1\n"),
+            "t.toml:13: unknown key 'output.udp.prot'");
+  EXPECT_EQ(error("[output.tcp]\naddress = \"::1\"\n"), "t.toml:10: unknown section 'output.tcp'");
 }
 
 }  // namespace

@@ -1,19 +1,27 @@
 // syclopd_no_alloc: after start-up the loop allocates nothing. This binary links the tests'
 // counting allocation functions (tests/support/alloc_counter: operator new/delete and
 // malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
-// source over frames in memory, fake localizer, candump sink on a pre-opened descriptor), and
-// counts allocations over 1,000 iterations in each mode, faults and latency reports included.
+// source over frames in memory, fake localizer, both outputs: CAN into a candump sink on a
+// pre-opened descriptor and the UDP JSON stream to a loopback socket), and counts allocations
+// over 1,000 iterations in each mode, faults and latency reports included. The JSON line of any
+// numbers is counted too.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdlib>
+#include <limits>
 #include <new>
 
 #include "alloc_counter.hpp"
 #include "loop_fakes.hpp"
 #include "pose_loop.hpp"
+#include "pose_outputs.hpp"
+#include "syclop/drivers/udp_output.hpp"
+#include "syclop/hal/can_output.hpp"
 #include "syclop/hal/candump_sink.hpp"
+#include "syclop/hal/pose_json.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 
@@ -45,22 +53,31 @@ std::vector<ReplayEntry> ring() {
 
 struct Counted {
   long allocations;
-  std::uint64_t groups;
+  std::uint64_t reports;
   LoopCounters counters;
 };
 
 Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   FakeFrameLocalizer localizer(kW, kH);
-  localizer.failures[7] = can::Reason::kNoMatch;
-  localizer.trackingFailures[9] = can::Reason::kNoMatch;
+  localizer.failures[7] = PoseStatus::kNoMatch;
+  localizer.trackingFailures[9] = PoseStatus::kNoMatch;
   const int fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0");
+  Result<std::unique_ptr<CandumpSink>> sink = CandumpSink::fromFd(fd, "can0", "/dev/null");
   EXPECT_TRUE(sink.ok());
   NullWatchdog watchdog;
   NullLog log;
+  CanOutput can(**sink, can::kDefaultBaseId, log);
+  // Never read: the first datagrams are taken, then its buffer is full and the drop path runs.
+  LoopbackReceiver receiver(AF_INET);
+  EXPECT_GE(receiver.fd(), 0);
+  Result<std::unique_ptr<UdpOutput>> udp = UdpOutput::create({"127.0.0.1", receiver.port()}, log);
+  EXPECT_TRUE(udp.ok());
+  PoseOutputs output;
+  output.add(can);
+  output.add(**udp);
   LoopOptions options;
   options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
-  PoseLoop loop({clock, source, trigger, localizer, **sink, watchdog, log}, options);
+  PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, options);
 
   // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
   // locale data), which are start-up too.
@@ -72,14 +89,15 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   }
   const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
-  return {allocations, loop.counters().groups, loop.counters()};
+  EXPECT_GT((*udp)->counters().sent, 100u);     // the datagrams really went out
+  return {allocations, loop.counters().reports, loop.counters()};
 }
 
 // The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
 void expectAllPaths(const LoopCounters& c) {
-  EXPECT_GT(c.validGroups, 500u);
-  EXPECT_GT(c.reasons[std::size_t(can::Reason::kCorruptFrame)], 50u);
-  EXPECT_GT(c.reasons[std::size_t(can::Reason::kNoMatch)], 50u);
+  EXPECT_GT(c.validReports, 500u);
+  EXPECT_GT(c.statuses[std::size_t(PoseStatus::kCorruptFrame)], 50u);
+  EXPECT_GT(c.statuses[std::size_t(PoseStatus::kNoMatch)], 50u);
   EXPECT_GT(c.fallbacks, 50u);
 }
 
@@ -93,7 +111,7 @@ TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
   ASSERT_TRUE(source.ok()) << source.error().message;
   const Counted c = runLoop(clock, **source, nullptr);
   EXPECT_EQ(c.allocations, 0);
-  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
 }
 
@@ -108,9 +126,30 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
   TimerTrigger trigger(clock, 40 * kNsPerMs);
   const Counted c = runLoop(clock, **source, &trigger);
   EXPECT_EQ(c.allocations, 0);
-  EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
+  EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
   EXPECT_GT(c.counters.staleFrames, 0u);
+}
+
+// The JSON line allocates nothing whatever the numbers (printf's long-number paths included).
+TEST(SyclopdNoAlloc, JsonLineOfAnyNumbersAllocatesNothing) {
+  std::array<char, kPoseJsonMax> line{};
+  PoseReport report;
+  report.status = PoseStatus::kOk;
+  report.haveFrame = true;
+  std::size_t written = 0;
+  const AllocCounts before = allocationCounts();
+  for (double v : {std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
+                   -1e300, 1234.5678, std::numeric_limits<double>::quiet_NaN()}) {
+    report.latencyMs = v;
+    report.reprojRmsPx = v;
+    report.pose.t = {v, v, v};
+    report.pose.r = {v, v, v};
+    report.covariance.setConstant(v);
+    written += formatPoseJson(report, 7, line);
+  }
+  EXPECT_EQ(allocationsSince(before), 0);
+  EXPECT_GT(written, 0u);
 }
 
 // The counter itself works: an allocation inside the window is seen.
