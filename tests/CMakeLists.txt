@@ -20,6 +20,7 @@ target_include_directories(syclop_alloc_counter PUBLIC support)
 
 add_subdirectory(algo)
 add_subdirectory(hal)
+add_subdirectory(drivers)
 add_subdirectory(app)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
