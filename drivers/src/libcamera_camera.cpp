@@ -13,10 +13,13 @@
 #include <array>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "fd_util.hpp"
+#include "syclop/drivers/pixel_format.hpp"
 
 namespace syclop {
 
@@ -35,7 +38,55 @@ struct Mapping {
   void* addr = nullptr;
   std::size_t length = 0;
   const std::uint8_t* luma = nullptr;  // first plane
+  std::size_t lumaLength = 0;          // its bytes
 };
+
+// libcamera's format for each PixelFormat; auto takes the first the camera offers, planar first
+// (their luma is used in place).
+struct FormatCode {
+  PixelFormat format;
+  const libcamera::PixelFormat& code;
+};
+const FormatCode kFormatCodes[] = {
+    {PixelFormat::kGrey, libcamera::formats::R8},
+    {PixelFormat::kNv12, libcamera::formats::NV12},
+    {PixelFormat::kNv21, libcamera::formats::NV21},
+    {PixelFormat::kYuv420, libcamera::formats::YUV420},
+    {PixelFormat::kYvu420, libcamera::formats::YVU420},
+    {PixelFormat::kYuyv, libcamera::formats::YUYV},
+    {PixelFormat::kUyvy, libcamera::formats::UYVY},
+};
+
+// "NV12 640x480 1280x720; YUYV 320x240..1920x1080": the stream's formats and sizes, for the
+// refusal of a configuration the camera cannot give.
+std::string describeFormats(const libcamera::StreamFormats& formats) {
+  std::string s;
+  for (const libcamera::PixelFormat& format : formats.pixelformats()) {
+    s += (s.empty() ? "" : "; ") + format.toString();
+    const std::vector<libcamera::Size> sizes = formats.sizes(format);
+    for (const libcamera::Size& size : sizes) s += " " + size.toString();
+    if (sizes.empty()) {
+      const libcamera::SizeRange range = formats.range(format);
+      s += " " + range.min.toString() + ".." + range.max.toString();
+    }
+  }
+  return s.empty() ? "no format" : s;
+}
+
+// A control's range from the camera's ControlInfoMap, in double; absent when it is not listed.
+template <typename T>
+ControlRange controlRange(const libcamera::ControlInfoMap& infos, const libcamera::Control<T>& id) {
+  ControlRange range;
+  const auto found = infos.find(id.id());
+  if (found == infos.end()) return range;
+  const libcamera::ControlInfo& info = found->second;
+  if (info.min().isNone() || info.max().isNone()) return range;
+  range.present = true;
+  range.min = double(info.min().get<T>());
+  range.max = double(info.max().get<T>());
+  range.value = info.def().isNone() ? range.min : double(info.def().get<T>());
+  return range;
+}
 
 }  // namespace
 
@@ -51,7 +102,12 @@ struct LibcameraCamera::Impl {
   libcamera::Stream* stream = nullptr;
   std::vector<std::unique_ptr<libcamera::Request>> requests;
   std::vector<Mapping> maps;
-  unsigned stride = 0;
+  PixelLayout layout;
+  std::vector<std::uint8_t> luma;  // packed formats' luma, width * height, allocated once
+  ExposureRanges ranges;           // of the camera configured
+  bool hasAeEnable = false;
+  bool haveSetting = false;  // the loop has asked for one: every request carries it
+  ExposureSetting setting;
   UniqueFd wake;  // eventfd: libcamera thread -> loop
   std::array<int, kRing> ring{};
   std::atomic<unsigned> head{0}, tail{0};  // head: producer (libcamera), tail: consumer (loop)
@@ -89,18 +145,46 @@ struct LibcameraCamera::Impl {
     [[maybe_unused]] const ssize_t w = ::write(wake.get(), &one, sizeof one);
   }
 
-  libcamera::PixelFormat wantedFormat(const libcamera::StreamFormats& formats) const {
-    using namespace libcamera;
-    const std::vector<PixelFormat> offered = formats.pixelformats();
-    auto has = [&](const PixelFormat& f) {
-      return std::find(offered.begin(), offered.end(), f) != offered.end();
-    };
-    if (options.format == "R8") return formats::R8;
-    if (options.format == "NV12") return formats::NV12;
-    if (options.format == "YUV420") return formats::YUV420;
-    for (const PixelFormat& f : {formats::R8, formats::NV12, formats::YUV420})
-      if (has(f)) return f;
-    return formats::NV12;
+  // The configured format, or the first of kFormatCodes the stream offers; false if none.
+  bool wantedFormat(const libcamera::StreamFormats& formats, const FormatCode** wanted) const {
+    const std::vector<libcamera::PixelFormat> offered = formats.pixelformats();
+    PixelFormat asked = PixelFormat::kGrey;
+    const bool automatic = !pixelFormatFromName(options.format.c_str(), &asked);
+    for (const FormatCode& code : kFormatCodes) {
+      if (!automatic && code.format != asked) continue;
+      const bool has = std::find(offered.begin(), offered.end(), code.code) != offered.end();
+      if (has || !automatic) {
+        *wanted = &code;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // The camera's exposure controls, after configure(): only those it lists are ever set.
+  void queryControls() {
+    const libcamera::ControlInfoMap& infos = camera->controls();
+    ranges = ExposureRanges{};
+    ranges.exposureUs = controlRange(infos, libcamera::controls::ExposureTime);
+    ranges.gain = controlRange(infos, libcamera::controls::AnalogueGain);
+    hasAeEnable = infos.find(libcamera::controls::AeEnable.id()) != infos.end();
+  }
+
+  // The loop's setting on a request about to be queued. libcamera keeps no control from one
+  // request to the next on every pipeline, so each one carries it.
+  void applyControls(libcamera::Request* request) const {
+    if (!haveSetting) return;
+    libcamera::ControlList& list = request->controls();
+    if (hasAeEnable) list.set(libcamera::controls::AeEnable, false);
+    if (ranges.exposureUs.present) {
+      const double us =
+          std::clamp(setting.exposureUs, ranges.exposureUs.min, ranges.exposureUs.max);
+      list.set(libcamera::controls::ExposureTime, std::int32_t(std::lround(us)));
+    }
+    if (ranges.gain.present) {
+      const double gain = std::clamp(setting.gain, ranges.gain.min, ranges.gain.max);
+      list.set(libcamera::controls::AnalogueGain, float(gain));
+    }
   }
 
   // Acquire, configure, allocate, map, queue, start: all or nothing, error text set on failure.
@@ -138,15 +222,22 @@ struct LibcameraCamera::Impl {
       return false;
     }
     StreamConfiguration& sc = config->at(0);
-    sc.pixelFormat = wantedFormat(sc.formats());
+    const std::string offered = describeFormats(sc.formats());
+    const FormatCode* wanted = nullptr;
+    if (!wantedFormat(sc.formats(), &wanted)) {
+      *why =
+          "camera '" + id + "' offers none of the formats syclopd reads (offers " + offered + ")";
+      return false;
+    }
+    sc.pixelFormat = wanted->code;
     sc.size = Size(unsigned(options.width), unsigned(options.height));
     sc.bufferCount = unsigned(options.buffers);
-    const PixelFormat asked = sc.pixelFormat;
+    const libcamera::PixelFormat asked = sc.pixelFormat;
     if (config->validate() == CameraConfiguration::Invalid || sc.pixelFormat != asked ||
         sc.size != Size(unsigned(options.width), unsigned(options.height))) {
       *why = "camera '" + id + "' cannot give " + asked.toString() + " " +
              std::to_string(options.width) + "x" + std::to_string(options.height) + " (offers " +
-             sc.toString() + ")";
+             offered + ")";
       return false;
     }
     if (camera->configure(config.get()) < 0) {
@@ -154,7 +245,11 @@ struct LibcameraCamera::Impl {
       return false;
     }
     stream = sc.stream();
-    stride = sc.stride;
+    layout.format = wanted->format;
+    layout.width = options.width;
+    layout.height = options.height;
+    layout.stride = int(sc.stride);
+    queryControls();
     allocator = std::make_unique<FrameBufferAllocator>(camera);
     if (allocator->allocate(stream) < 0) {
       *why = "camera '" + id + "': buffer allocation failed";
@@ -175,7 +270,7 @@ struct LibcameraCamera::Impl {
         *why = "camera '" + id + "': mmap of buffer " + std::to_string(i) + " failed";
         return false;
       }
-      maps[i] = {addr, length, static_cast<const std::uint8_t*>(addr) + plane.offset};
+      maps[i] = {addr, length, static_cast<const std::uint8_t*>(addr) + plane.offset, plane.length};
       std::unique_ptr<Request> r = camera->createRequest(i);
       if (!r || r->addBuffer(stream, buffers[i].get()) < 0) {
         *why = "camera '" + id + "': cannot create request " + std::to_string(i);
@@ -188,11 +283,13 @@ struct LibcameraCamera::Impl {
       *why = "camera '" + id + "': start failed";
       return false;
     }
-    for (std::unique_ptr<Request>& r : requests)
+    for (std::unique_ptr<Request>& r : requests) {
+      applyControls(r.get());
       if (camera->queueRequest(r.get()) < 0) {
         *why = "camera '" + id + "': queueRequest failed";
         return false;
       }
+    }
     streaming = true;
     disconnected = false;
     haveSeq = false;
@@ -234,6 +331,7 @@ struct LibcameraCamera::Impl {
   void requeue(int index) {
     libcamera::Request* r = requests[std::size_t(index)].get();
     r->reuse(libcamera::Request::ReuseBuffers);
+    applyControls(r);
     if (camera->queueRequest(r) < 0) reset(clock.now(), "queueRequest failed");
   }
 };
@@ -242,8 +340,15 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const Libcamera
                                                                  Clock& clock, Log& log) {
   if (options.width < 16 || options.height < 16) return Error{"camera: frame size out of range"};
   if (options.buffers < 2 || options.buffers > 32) return Error{"camera.buffers: must be 2 .. 32"};
+  PixelFormat asked = PixelFormat::kGrey;
+  if (options.format != "auto" && !pixelFormatFromName(options.format.c_str(), &asked)) {
+    std::string names;
+    for (const FormatCode& code : kFormatCodes) names += code.code.toString() + ", ";
+    return Error{"camera.format '" + options.format + "': must be " + names + "or auto"};
+  }
   auto impl = std::make_unique<Impl>(options, clock, log);
   impl->backoffNs = options.backoffMinNs;
+  impl->luma.resize(std::size_t(options.width) * std::size_t(options.height));
   impl->wake = UniqueFd(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
   if (!impl->wake.valid()) return Error{"camera: eventfd failed"};
   impl->manager = std::make_unique<libcamera::CameraManager>();
@@ -258,8 +363,10 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const Libcamera
     // as the V4L2 driver does for a missing device.
     impl->reset(clock.now(), why.c_str());
   } else {
-    log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers", impl->id.c_str(),
-               impl->config->at(0).toString().c_str(), impl->requests.size());
+    log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers; exposure %s, gain %s",
+               impl->id.c_str(), impl->config->at(0).toString().c_str(), impl->requests.size(),
+               impl->ranges.exposureUs.present ? "settable" : "none",
+               impl->ranges.gain.present ? "settable" : "none");
   }
   return std::unique_ptr<LibcameraCamera>(new LibcameraCamera(std::move(impl)));
 }
@@ -329,8 +436,17 @@ FrameStatus LibcameraCamera::acquire(MonoNs deadline, Frame* frame) {
       s.requeue(index);
       return FrameStatus::kCorrupt;
     }
-    frame->image = {s.maps[std::size_t(index)].luma, s.options.width, s.options.height,
-                    int(s.stride)};
+    const Mapping& map = s.maps[std::size_t(index)];
+    std::size_t bytes = map.lumaLength;
+    if (!md.planes().empty() && md.planes()[0].bytesused != 0)
+      bytes = std::min<std::size_t>(bytes, md.planes()[0].bytesused);
+    // Planar formats are used in place; the packed ones are copied into s.luma.
+    if (!lumaOf(s.layout, map.luma, bytes, s.luma.data(), &frame->image)) {
+      ++s.counters.corrupt;
+      s.fail("frame smaller than its format", 0);
+      s.requeue(index);
+      return FrameStatus::kCorrupt;
+    }
     s.out = index;
     ++s.counters.frames;
     return FrameStatus::kFrame;
@@ -361,6 +477,17 @@ FrameSourceCounters LibcameraCamera::counters() const {
 }
 const char* LibcameraCamera::lastError() const {
   return impl_->error;
+}
+
+ExposureRanges LibcameraCamera::exposureRanges() const {
+  return impl_->ranges;
+}
+
+bool LibcameraCamera::setExposure(const ExposureSetting& setting) {
+  // Carried by the requests queued from now on (release() re-queues one per frame).
+  impl_->setting = setting;
+  impl_->haveSetting = true;
+  return true;
 }
 
 }  // namespace syclop

@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 
@@ -32,10 +34,56 @@ std::uint32_t captureCaps(const v4l2_capability& cap) {
   return (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
 }
 
-// Bytes a complete frame of `fourcc` occupies.
-std::uint32_t frameBytes(std::uint32_t fourcc, std::uint32_t bytesPerLine, int height) {
-  const std::uint32_t plane = bytesPerLine * std::uint32_t(height);
-  return fourcc == V4L2_PIX_FMT_NV12 ? plane + plane / 2 : plane;
+// The V4L2 code of each PixelFormat; auto tries them in this order: the planar ones first (their
+// luma is used in place), the packed ones last (copied).
+struct FormatCode {
+  PixelFormat format;
+  std::uint32_t fourcc;
+};
+constexpr FormatCode kFormatCodes[] = {
+    {PixelFormat::kGrey, V4L2_PIX_FMT_GREY},     {PixelFormat::kNv12, V4L2_PIX_FMT_NV12},
+    {PixelFormat::kNv21, V4L2_PIX_FMT_NV21},     {PixelFormat::kYuv420, V4L2_PIX_FMT_YUV420},
+    {PixelFormat::kYvu420, V4L2_PIX_FMT_YVU420}, {PixelFormat::kYuyv, V4L2_PIX_FMT_YUYV},
+    {PixelFormat::kUyvy, V4L2_PIX_FMT_UYVY},
+};
+
+// Appends printf-style text to a fixed buffer, cutting at its end (messages built without heap).
+void appendf(char* out, std::size_t size, const char* format, ...)
+    __attribute__((format(printf, 3, 4)));
+void appendf(char* out, std::size_t size, const char* format, ...) {
+  const std::size_t used = strnlen(out, size);
+  if (used + 1 >= size) return;
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(out + used, size - used, format, args);
+  va_end(args);
+}
+
+// An integer control the device has and lets us set, or false.
+bool queryIntegerControl(int fd, std::uint32_t id, v4l2_queryctrl* query) {
+  *query = v4l2_queryctrl{};
+  query->id = id;
+  if (xioctl(fd, VIDIOC_QUERYCTRL, query) < 0) return false;
+  if (query->flags & (V4L2_CTRL_FLAG_DISABLED | V4L2_CTRL_FLAG_READ_ONLY)) return false;
+  return query->type == V4L2_CTRL_TYPE_INTEGER || query->type == V4L2_CTRL_TYPE_MENU ||
+         query->type == V4L2_CTRL_TYPE_BOOLEAN;
+}
+
+// The control's value now, or its default when the driver will not say.
+double currentValue(int fd, const v4l2_queryctrl& query) {
+  v4l2_control control{};
+  control.id = query.id;
+  if (xioctl(fd, VIDIOC_G_CTRL, &control) == 0) return double(control.value);
+  return double(query.default_value);
+}
+
+// `value` (device units) clamped to the control's range and rounded to its step.
+std::int32_t toControlValue(const v4l2_queryctrl& query, double value) {
+  const double step = query.step > 0 ? double(query.step) : 1.0;
+  const double clamped = std::clamp(value, double(query.minimum), double(query.maximum));
+  const double steps = std::round((clamped - double(query.minimum)) / step);
+  const double rounded = double(query.minimum) + steps * step;
+  return std::int32_t(std::min(rounded, double(query.maximum)));
 }
 
 }  // namespace
@@ -49,9 +97,13 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::create(const V4l2Options& option
                  std::to_string(options.height) + " out of range"};
   if (options.buffers < 2 || options.buffers > kMaxBuffers)
     return Error{"camera.buffers: must be 2 .. " + std::to_string(kMaxBuffers)};
-  const std::string& f = options.format;
-  if (f != "auto" && f != "GREY" && f != "YUYV" && f != "NV12")
-    return Error{"camera.format '" + f + "': must be GREY, YUYV, NV12 or auto"};
+  PixelFormat asked = PixelFormat::kGrey;
+  if (options.format != "auto" && !pixelFormatFromName(options.format.c_str(), &asked)) {
+    std::string names;
+    for (const FormatCode& code : kFormatCodes)
+      names += std::string(pixelFormatName(code.format)) + ", ";
+    return Error{"camera.format '" + options.format + "': must be " + names + "or auto"};
+  }
 
   std::unique_ptr<V4l2Camera> cam(new V4l2Camera(options, clock, log));
   const MonoNs now = clock.now();
@@ -76,7 +128,7 @@ V4l2Camera::~V4l2Camera() {
 }
 
 void V4l2Camera::fail(const char* what, int err) {
-  char msg[120];
+  char msg[440];
   formatError(msg, sizeof msg, what, err);
   const char* dev = options_.device.empty() ? options_.card.c_str() : options_.device.c_str();
   std::snprintf(error_, sizeof error_, "camera %s: %s", dev, msg);
@@ -99,32 +151,27 @@ std::string V4l2Camera::resolveDevice() const {
 }
 
 bool V4l2Camera::negotiate() {
-  static constexpr std::uint32_t kAuto[] = {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_NV12,
-                                            V4L2_PIX_FMT_YUYV};
-  std::uint32_t wanted[3];
-  int n = 0;
-  if (options_.format == "auto") {
-    for (std::uint32_t f : kAuto) wanted[n++] = f;
-  } else {
-    wanted[n++] =
-        v4l2_fourcc(options_.format[0], options_.format[1], options_.format[2], options_.format[3]);
-  }
-  for (int i = 0; i < n; ++i) {
+  PixelFormat asked = PixelFormat::kGrey;
+  const bool automatic = !pixelFormatFromName(options_.format.c_str(), &asked);
+  for (const FormatCode& code : kFormatCodes) {
+    if (!automatic && code.format != asked) continue;
     v4l2_format fmt{};
     fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     fmt.fmt.pix.width = std::uint32_t(options_.width);
     fmt.fmt.pix.height = std::uint32_t(options_.height);
-    fmt.fmt.pix.pixelformat = wanted[i];
+    fmt.fmt.pix.pixelformat = code.fourcc;
     fmt.fmt.pix.field = V4L2_FIELD_NONE;
     if (xioctl(fd_, VIDIOC_S_FMT, &fmt) < 0) continue;
     // The driver answers with what it will really do; anything but exactly this is refused.
-    if (fmt.fmt.pix.pixelformat != wanted[i] || int(fmt.fmt.pix.width) != options_.width ||
+    if (fmt.fmt.pix.pixelformat != code.fourcc || int(fmt.fmt.pix.width) != options_.width ||
         int(fmt.fmt.pix.height) != options_.height)
       continue;
-    fourcc_ = wanted[i];
-    bytesPerLine_ = std::max(fmt.fmt.pix.bytesperline, std::uint32_t(options_.width) *
-                                                           (fourcc_ == V4L2_PIX_FMT_YUYV ? 2 : 1));
-    sizeImage_ = frameBytes(fourcc_, bytesPerLine_, options_.height);
+    layout_.format = code.format;
+    layout_.width = options_.width;
+    layout_.height = options_.height;
+    // A driver that leaves bytesperline 0 (allowed for some formats) packs its lines.
+    layout_.stride =
+        std::max(int(fmt.fmt.pix.bytesperline), minimumStride(code.format, options_.width));
     if (options_.rateHz > 0) {
       v4l2_streamparm parm{};
       parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -134,11 +181,126 @@ bool V4l2Camera::negotiate() {
     }
     return true;
   }
-  char what[96];
-  std::snprintf(what, sizeof what, "no %s format at %dx%d", options_.format.c_str(), options_.width,
-                options_.height);
+  char offered[360] = {};
+  describeOffered(offered, sizeof offered);
+  char what[440];
+  std::snprintf(what, sizeof what, "no %s format at %dx%d (the device offers %s)",
+                options_.format.c_str(), options_.width, options_.height, offered);
   fail(what, 0);
   return false;
+}
+
+void V4l2Camera::describeOffered(char* out, std::size_t size) {
+  out[0] = '\0';
+  for (std::uint32_t index = 0;; ++index) {
+    v4l2_fmtdesc desc{};
+    desc.index = index;
+    desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    if (xioctl(fd_, VIDIOC_ENUM_FMT, &desc) < 0) break;
+    appendf(out, size, "%s%.4s", index ? "; " : "",
+            reinterpret_cast<const char*>(&desc.pixelformat));
+    for (std::uint32_t sizeIndex = 0;; ++sizeIndex) {
+      v4l2_frmsizeenum frameSize{};
+      frameSize.index = sizeIndex;
+      frameSize.pixel_format = desc.pixelformat;
+      if (xioctl(fd_, VIDIOC_ENUM_FRAMESIZES, &frameSize) < 0) break;
+      if (frameSize.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
+        appendf(out, size, " %ux%u", frameSize.discrete.width, frameSize.discrete.height);
+        continue;
+      }
+      // Stepwise or continuous: one range says it all.
+      appendf(out, size, " %ux%u..%ux%u", frameSize.stepwise.min_width,
+              frameSize.stepwise.min_height, frameSize.stepwise.max_width,
+              frameSize.stepwise.max_height);
+      break;
+    }
+  }
+  // ENUM_FMT refuses nothing on a capture device that works; an empty list says the device
+  // is not one.
+  if (out[0] == '\0') std::snprintf(out, size, "no capture format");
+}
+
+void V4l2Camera::queryControls() {
+  ranges_ = ExposureRanges{};
+  exposureId_ = 0;
+  gainId_ = 0;
+  manualSet_ = false;
+  v4l2_queryctrl query{};
+  hasAutoExposure_ = queryIntegerControl(fd_, V4L2_CID_EXPOSURE_AUTO, &query);
+  hasAutoGain_ = queryIntegerControl(fd_, V4L2_CID_AUTOGAIN, &query);
+  if (queryIntegerControl(fd_, V4L2_CID_EXPOSURE_ABSOLUTE, &query)) {
+    exposureId_ = query.id;
+    exposureUnitUs_ = 100;  // exposure_absolute counts in 100 us
+  } else if (queryIntegerControl(fd_, V4L2_CID_EXPOSURE, &query)) {
+    exposureId_ = query.id;
+    exposureUnitUs_ = 1;
+    ranges_.exposureInDeviceUnits = true;
+  }
+  if (exposureId_ != 0) {
+    ranges_.exposureUs.present = true;
+    ranges_.exposureUs.min = double(query.minimum) * exposureUnitUs_;
+    ranges_.exposureUs.max = double(query.maximum) * exposureUnitUs_;
+    ranges_.exposureUs.value = currentValue(fd_, query) * exposureUnitUs_;
+  }
+  if (queryIntegerControl(fd_, V4L2_CID_GAIN, &query) ||
+      queryIntegerControl(fd_, V4L2_CID_ANALOGUE_GAIN, &query)) {
+    gainId_ = query.id;
+    ranges_.gain.present = true;
+    ranges_.gain.min = double(query.minimum);
+    ranges_.gain.max = double(query.maximum);
+    ranges_.gain.value = currentValue(fd_, query);
+  }
+}
+
+bool V4l2Camera::setExposure(const ExposureSetting& setting) {
+  setting_ = setting;
+  haveSetting_ = true;
+  if (fd_ < 0) return true;  // applied when the device is open again
+  return applyExposure();
+}
+
+bool V4l2Camera::applyExposure() {
+  if (!manualSet_) {
+    // Manual exposure first: a UVC camera ignores exposure_absolute while its auto mode runs.
+    v4l2_control control{};
+    if (hasAutoExposure_) {
+      control.id = V4L2_CID_EXPOSURE_AUTO;
+      control.value = V4L2_EXPOSURE_MANUAL;
+      if (xioctl(fd_, VIDIOC_S_CTRL, &control) < 0) {
+        fail("setting exposure_auto to manual", errno);
+        return false;
+      }
+    }
+    if (hasAutoGain_) {
+      control.id = V4L2_CID_AUTOGAIN;
+      control.value = 0;
+      if (xioctl(fd_, VIDIOC_S_CTRL, &control) < 0) {
+        fail("turning autogain off", errno);
+        return false;
+      }
+    }
+    manualSet_ = true;
+  }
+  v4l2_queryctrl query{};
+  if (exposureId_ != 0 && queryIntegerControl(fd_, exposureId_, &query)) {
+    v4l2_control control{};
+    control.id = exposureId_;
+    control.value = toControlValue(query, setting_.exposureUs / exposureUnitUs_);
+    if (xioctl(fd_, VIDIOC_S_CTRL, &control) < 0) {
+      fail("setting the exposure", errno);
+      return false;
+    }
+  }
+  if (gainId_ != 0 && queryIntegerControl(fd_, gainId_, &query)) {
+    v4l2_control control{};
+    control.id = gainId_;
+    control.value = toControlValue(query, setting_.gain);
+    if (xioctl(fd_, VIDIOC_S_CTRL, &control) < 0) {
+      fail("setting the gain", errno);
+      return false;
+    }
+  }
+  return true;
 }
 
 bool V4l2Camera::open(MonoNs now) {
@@ -167,6 +329,7 @@ bool V4l2Camera::open(MonoNs now) {
     closeDevice();
     return false;
   }
+  queryControls();
   v4l2_requestbuffers req{};
   req.count = std::uint32_t(options_.buffers);
   req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -214,9 +377,15 @@ bool V4l2Camera::open(MonoNs now) {
   lastFrameNs_ = now;
   haveSeq_ = false;
   backoffNs_ = options_.backoffMinNs;
-  log_.printf(LogLevel::kNotice, "camera %s: streaming %dx%d %.4s, %u buffers", path.c_str(),
-              options_.width, options_.height, reinterpret_cast<const char*>(&fourcc_), req.count);
+  log_.printf(LogLevel::kNotice,
+              "camera %s: streaming %dx%d %s (%d bytes per line), %u buffers; exposure %s, gain %s",
+              path.c_str(), options_.width, options_.height, pixelFormatName(layout_.format),
+              layout_.stride, req.count, ranges_.exposureUs.present ? "settable" : "none",
+              ranges_.gain.present ? "settable" : "none");
   error_[0] = '\0';
+  // A setting from before a reset: the reopened device starts from its own defaults.
+  if (haveSetting_ && !applyExposure())
+    log_.printf(LogLevel::kWarning, "%s; exposure left to the device", error_);
   return true;
 }
 
@@ -327,7 +496,7 @@ FrameStatus V4l2Camera::acquire(MonoNs deadline, Frame* frame) {
                                  : got;
     frame->slot = int(b.index);
 
-    const bool truncated = b.bytesused != 0 && b.bytesused < sizeImage_;
+    const bool truncated = b.bytesused != 0 && b.bytesused < frameBytes(layout_);
     if ((b.flags & V4L2_BUF_FLAG_ERROR) || truncated || b.index >= maps_.size() ||
         maps_[b.index].addr == nullptr) {
       ++counters_.corrupt;
@@ -340,17 +509,16 @@ FrameStatus V4l2Camera::acquire(MonoNs deadline, Frame* frame) {
     }
 
     const auto* base = static_cast<const std::uint8_t*>(maps_[b.index].addr);
-    if (fourcc_ == V4L2_PIX_FMT_YUYV) {
-      // Y0 U Y1 V: every other byte is luma.
-      for (int j = 0; j < options_.height; ++j) {
-        const std::uint8_t* src = base + std::size_t(j) * bytesPerLine_;
-        std::uint8_t* dst = luma_.data() + std::size_t(j) * std::size_t(options_.width);
-        for (int i = 0; i < options_.width; ++i) dst[i] = src[2 * i];
+    const std::size_t bytes = b.bytesused != 0 ? b.bytesused : maps_[b.index].length;
+    // Planar formats are used in place; the packed ones are copied into luma_.
+    if (!lumaOf(layout_, base, bytes, luma_.data(), &frame->image)) {
+      ++counters_.corrupt;
+      fail("frame smaller than its format", 0);
+      if (xioctl(fd_, VIDIOC_QBUF, &b) < 0) {
+        ++v4l2_.streamFailures;
+        reset(got, "QBUF", errno);
       }
-      frame->image = {luma_.data(), options_.width, options_.height, options_.width};
-    } else {
-      // GREY, and NV12's first plane, are the luma image itself: no copy.
-      frame->image = {base, options_.width, options_.height, int(bytesPerLine_)};
+      return FrameStatus::kCorrupt;
     }
     out_ = int(b.index);
     ++counters_.frames;

@@ -1,11 +1,13 @@
 // libcamera capture (libcamera >= 0.3): one camera by id or the first one, a fixed stream
-// configuration, buffers allocated once, requests re-queued as the loop gives frames back.
+// configuration, buffers allocated once, requests re-queued as the loop gives frames back, each
+// carrying the exposure time and gain the loop asked for.
 #pragma once
 
 #include <memory>
 #include <string>
 
 #include "syclop/hal/clock.hpp"
+#include "syclop/hal/exposure_control.hpp"
 #include "syclop/hal/frame_source.hpp"
 #include "syclop/hal/log.hpp"
 #include "syclop/hal/result.hpp"
@@ -15,7 +17,7 @@ namespace syclop {
 struct LibcameraOptions {
   std::string cameraId;         // libcamera's id ("/base/soc/.../imx219@10"); "" for the first
   int width = 0, height = 0;    // stream size, pixels (the sensor's)
-  std::string format = "auto";  // R8, NV12, YUV420, or auto (the first of those offered)
+  std::string format = "auto";  // a pixelFormatName() (R8 for GREY), or auto (planar first)
   int buffers = 4;
   MonoNs stallTimeoutNs = msToNs(2000);  // no completed request this long: reset
   MonoNs backoffMinNs = msToNs(200);
@@ -25,7 +27,7 @@ struct LibcameraOptions {
 // libcamera completes requests on its own thread; they cross to the loop through a fixed ring
 // and an eventfd, so acquire() is a poll() and a pop. Pimpl keeps libcamera's headers (and its
 // C++ ABI) out of the app.
-class LibcameraCamera final : public FrameSource {
+class LibcameraCamera final : public FrameSource, public ExposureControl {
  public:
   // A configuration the camera refuses: an error naming the camera. No camera at all, or the
   // named one absent or busy: the source is made anyway, logs why, and acquire() answers kLost
@@ -41,6 +43,11 @@ class LibcameraCamera final : public FrameSource {
   int height() const override;
   FrameSourceCounters counters() const override;
   const char* lastError() const override;
+  ExposureControl* exposureControl() override { return this; }
+
+  // controls::ExposureTime and AnalogueGain, those the camera lists; AeEnable false with them.
+  ExposureRanges exposureRanges() const override;
+  bool setExposure(const ExposureSetting& setting) override;
 
   struct Impl;
 

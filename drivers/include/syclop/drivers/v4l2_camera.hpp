@@ -1,5 +1,6 @@
 // V4L2 capture (Linux): a camera opened by path or card name, mmap streaming with a fixed
-// buffer count, 8-bit luma out of GREY, YUYV or NV12, and a reset state machine for faults.
+// buffer count, 8-bit luma out of the formats of pixel_format.hpp, exposure time and gain set
+// through the device's controls, and a reset state machine for faults.
 #pragma once
 
 #include <cstdint>
@@ -7,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "syclop/drivers/pixel_format.hpp"
 #include "syclop/hal/clock.hpp"
+#include "syclop/hal/exposure_control.hpp"
 #include "syclop/hal/frame_source.hpp"
 #include "syclop/hal/log.hpp"
 #include "syclop/hal/result.hpp"
@@ -18,7 +21,7 @@ struct V4l2Options {
   std::string device;           // "/dev/video0", a udev symlink ("/dev/syclop-camera"); or "" and:
   std::string card;             // the card name VIDIOC_QUERYCAP reports, looked up in /dev/video*
   int width = 0, height = 0;    // frame size, pixels (the sensor's)
-  std::string format = "auto";  // GREY, YUYV, NV12, or auto (the first of those offered)
+  std::string format = "auto";  // a pixelFormatName(), or auto (the first offered, planar first)
   int buffers = 4;              // mmap buffers, fixed
   double rateHz = 0;            // frame rate to ask for; 0: the driver's default
   MonoNs stallTimeoutNs = msToNs(2000);  // streaming without a frame this long: reset
@@ -35,7 +38,7 @@ struct V4l2Counters {
   std::uint64_t stalls = 0;          // no frame for stallTimeout while streaming
 };
 
-class V4l2Camera final : public FrameSource {
+class V4l2Camera final : public FrameSource, public ExposureControl {
  public:
   // Checks the options and allocates the luma buffer. A missing device is not an error here:
   // the camera starts in back-off and the loop reports CameraLost until it appears. A device
@@ -53,7 +56,12 @@ class V4l2Camera final : public FrameSource {
   int height() const override { return options_.height; }
   FrameSourceCounters counters() const override { return counters_; }
   const char* lastError() const override { return error_; }
+  ExposureControl* exposureControl() override { return this; }
   const V4l2Counters& v4l2Counters() const { return v4l2_; }
+
+  // exposure_absolute (or exposure) and gain (or analogue_gain), queried at each open.
+  ExposureRanges exposureRanges() const override { return ranges_; }
+  bool setExposure(const ExposureSetting& setting) override;
 
  private:
   enum class State : std::uint8_t { kClosed, kStreaming, kBackoff };
@@ -68,6 +76,9 @@ class V4l2Camera final : public FrameSource {
   void closeDevice();
   std::string resolveDevice() const;
   bool negotiate();
+  void describeOffered(char* out, std::size_t size);  // formats and sizes, for the refusal
+  void queryControls();
+  bool applyExposure();
   void fail(const char* what, int err);
 
   V4l2Options options_;
@@ -75,18 +86,27 @@ class V4l2Camera final : public FrameSource {
   Log& log_;
   State state_ = State::kClosed;
   int fd_ = -1;
-  std::uint32_t fourcc_ = 0;
-  std::uint32_t bytesPerLine_ = 0;
-  std::uint32_t sizeImage_ = 0;
+  PixelLayout layout_;              // what S_FMT settled on
   std::vector<Mapping> maps_;       // sized at create(): options.buffers
-  std::vector<std::uint8_t> luma_;  // YUYV -> Y conversion target, width * height
+  std::vector<std::uint8_t> luma_;  // packed formats' luma, width * height
   int out_ = -1;                    // buffer index lent to the loop
   MonoNs backoffNs_ = 0, retryAt_ = 0, lastFrameNs_ = 0;
   bool haveSeq_ = false;
   std::uint32_t lastDriverSeq_ = 0, seq_ = 0;
   FrameSourceCounters counters_;
   V4l2Counters v4l2_;
-  char error_[160] = {};
+  // Exposure: the control ids found at open (0: none), exposure_absolute's 100 us unit, and
+  // the setting the controller asked for, applied again at every open.
+  ExposureRanges ranges_;
+  std::uint32_t exposureId_ = 0;
+  double exposureUnitUs_ = 1;
+  std::uint32_t gainId_ = 0;
+  bool hasAutoExposure_ = false;
+  bool hasAutoGain_ = false;
+  bool manualSet_ = false;  // auto exposure turned off on this open
+  bool haveSetting_ = false;
+  ExposureSetting setting_;
+  char error_[480] = {};
 };
 
 }  // namespace syclop

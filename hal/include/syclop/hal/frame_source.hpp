@@ -6,6 +6,7 @@
 
 #include "syclop/algo/image.hpp"
 #include "syclop/hal/clock.hpp"
+#include "syclop/hal/exposure_control.hpp"
 
 namespace syclop {
 
@@ -63,6 +64,9 @@ class FrameSource {
   virtual FrameSourceCounters counters() const = 0;
   // The last fault in words (static or member storage: valid until the next call), "" if none.
   virtual const char* lastError() const = 0;
+
+  // The camera's exposure time and gain, or null for a source that has none (a recording).
+  virtual ExposureControl* exposureControl() { return nullptr; }
 };
 
 }  // namespace syclop
