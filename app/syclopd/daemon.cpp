@@ -151,6 +151,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
       createCamera(config, sensor->width, sensor->height, d->clock_, log);
   if (!source) return source.error();
   d->source_ = std::move(*source);
+  if (config.exposure.enabled)
+    d->exposure_ = std::make_unique<ExposureController>(
+        config.exposure, meteringRegion(SensorModel<double>(*sensor)),
+        d->source_->exposureControl(), log);
 
   Result<std::unique_ptr<Trigger>> trigger = createTrigger(config, d->clock_, log);
   if (!trigger) return trigger.error();
@@ -167,7 +171,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
 #endif
 
   LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, *d->sink_,
-                  *d->watchdog_, log};
+                  *d->watchdog_, log,         d->exposure_.get()};
   d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
   return d;
 }

@@ -28,6 +28,7 @@ class Daemon {
   DaemonConfig config_;
   MonotonicClock clock_;
   std::unique_ptr<FrameSource> source_;
+  std::unique_ptr<ExposureController> exposure_;
   std::unique_ptr<Trigger> trigger_;
   std::unique_ptr<FrameLocalizer> localizer_;
   std::unique_ptr<PoseSink> sink_;

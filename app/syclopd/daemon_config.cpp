@@ -226,6 +226,19 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   r.boolean("tracking.enabled", &c.tracking);
   r.number("tracking.max_age_ms", &c.trackingMaxAgeMs, 0, 600000);
 
+  // [exposure]: the limits of the firmware's exposure controller (exposure_controller.hpp).
+  ExposureLimits& e = c.exposure;
+  r.boolean("exposure.enabled", &e.enabled);
+  r.number("exposure.target_brightness", &e.targetBrightness, 10, 245);
+  r.number("exposure.tolerance", &e.tolerance, 1, 100);
+  r.number("exposure.white_level", &e.whiteLevel, 20, 255);
+  r.number("exposure.min_exposure_us", &e.minExposureUs, 1, 10000000);
+  r.number("exposure.max_exposure_us", &e.maxExposureUs, 1, 10000000);
+  r.number("exposure.min_gain", &e.minGain, 0.001, 100000);
+  r.number("exposure.max_gain", &e.maxGain, 0.001, 100000);
+  r.number("exposure.max_step", &e.maxStep, 1.05, 16);
+  r.integer("exposure.every_frames", &e.everyFrames, 1, 1000);
+
   r.boolean("realtime.lock_memory", &c.lockMemory);
   r.integer("realtime.priority", &c.priority, 0, 99);
   r.intList("realtime.cpus", &c.cpus, 0, 1023);
@@ -241,6 +254,13 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
             "trigger.line", "(or trigger.chip with trigger.offset) is required with mode \"gpio\"");
   r.require(c.interface.size() >= 1 && c.interface.size() <= 15, "can.interface",
             "must be 1 .. 15 characters");
+  r.require(e.maxExposureUs >= e.minExposureUs, "exposure.max_exposure_us",
+            "must be >= exposure.min_exposure_us");
+  r.require(e.maxGain >= e.minGain, "exposure.max_gain", "must be >= exposure.min_gain");
+  r.require(e.tolerance < e.targetBrightness, "exposure.tolerance",
+            "must be below exposure.target_brightness");
+  r.require(e.whiteLevel > e.targetBrightness + e.tolerance, "exposure.white_level",
+            "must be above exposure.target_brightness + exposure.tolerance");
   if (r.failed()) return r.error();
   return c;
 }

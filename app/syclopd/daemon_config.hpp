@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "exposure_controller.hpp"
 #include "syclop/hal/result.hpp"
 
 namespace syclop {
@@ -28,7 +29,7 @@ struct DaemonConfig {
   std::string device;                // v4l2: /dev/video0 or a udev name; "" to find by card
   std::string card;                  // v4l2: the driver's card name (VIDIOC_QUERYCAP), if no device
   std::string cameraId;              // libcamera: camera id, "" for the first one
-  std::string pixelFormat = "auto";  // v4l2: GREY, YUYV, NV12 or auto; libcamera: R8, NV12, ...
+  std::string pixelFormat = "auto";  // a pixelFormatName() (pixel_format.hpp), R8, or auto
   int buffers = 4;                   // driver buffers, fixed at start-up
   double rateHz = 25;                // camera (or replay) frame rate
   std::string replayDir;             // replay: folder of frames
@@ -59,6 +60,9 @@ struct DaemonConfig {
   // [tracking]
   bool tracking = true;
   double trackingMaxAgeMs = 500;
+
+  // [exposure]: the firmware's exposure controller (exposure_controller.hpp)
+  ExposureLimits exposure;
 
   // [realtime]
   bool lockMemory = true;

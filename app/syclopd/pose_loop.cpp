@@ -288,6 +288,8 @@ PoseLoop::StepResult PoseLoop::step() {
   if (o.haveFrame) {
     haveFrameEver_ = true;
     localize(o.frame, &g);
+    // Exposure for the frames to come, from this one while the driver still lends it.
+    if (parts_.exposure != nullptr) parts_.exposure->observe(o.frame.image);
     const Frame done = o.frame;
     parts_.source.release(o.frame);  // back to the driver before the bus work
     send(g, &done);

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "exposure_controller.hpp"
 #include "latency_histogram.hpp"
 #include "syclop/hal/can_protocol.hpp"
 #include "syclop/hal/clock.hpp"
@@ -49,6 +50,7 @@ struct LoopParts {
   PoseSink& sink;
   Watchdog& watchdog;
   Log& log;
+  ExposureController* exposure = nullptr;  // null: the camera keeps its own exposure
 };
 
 // Latency stages kept per group, each in its own histogram.

@@ -29,3 +29,6 @@ set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")
 
 # The histogram and the shipped configuration files (a GoogleTest binary like the others).
 syclop_add_test(test_syclopd_parts SOURCES test_syclopd_parts.cpp LIBS syclop::syclopd_core)
+# The exposure controller against a fake camera whose brightness follows the controls.
+syclop_add_test(test_exposure_controller SOURCES test_exposure_controller.cpp
+                LIBS syclop::syclopd_core)

@@ -1,8 +1,9 @@
 // syclopd_no_alloc: after start-up the loop allocates nothing. This binary links the tests'
 // counting allocation functions (tests/support/alloc_counter: operator new/delete and
 // malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
-// source over frames in memory, fake localizer, candump sink on a pre-opened descriptor), and
-// counts allocations over 1,000 iterations in each mode, faults and latency reports included.
+// source over frames in memory, fake localizer, candump sink on a pre-opened descriptor, the
+// exposure controller on a fake camera control), and counts allocations over 1,000 iterations
+// in each mode, faults and latency reports included.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -47,7 +48,32 @@ struct Counted {
   long allocations;
   std::uint64_t groups;
   LoopCounters counters;
+  ExposureCounters exposure;
+  std::uint64_t exposureChangesBefore;  // at the start of the counted iterations
 };
+
+// Exposure from 10 s down to 1 us, no gain: the test frames (mean about 127, whites near 255)
+// ask for darker settings on every decision, so the controller changes them throughout.
+class FakeExposureControl final : public ExposureControl {
+ public:
+  ExposureRanges exposureRanges() const override {
+    ExposureRanges ranges;
+    ranges.exposureUs = {true, 1, 1e7, 1e7};
+    return ranges;
+  }
+  bool setExposure(const ExposureSetting&) override { return true; }
+};
+
+MeteringRegion frameRegion() {
+  MeteringRegion region;
+  region.centreU = kW / 2.0;
+  region.centreV = kH / 2.0;
+  region.innerRadius = 10;
+  region.outerRadius = 55;
+  region.width = kW;
+  region.height = kH;
+  return region;
+}
 
 Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   FakeFrameLocalizer localizer(kW, kH);
@@ -60,11 +86,20 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   NullLog log;
   LoopOptions options;
   options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
-  PoseLoop loop({clock, source, trigger, localizer, **sink, watchdog, log}, options);
+  FakeExposureControl control;
+  ExposureLimits limits;
+  limits.enabled = true;
+  limits.minExposureUs = 1;
+  limits.maxExposureUs = 1e7;
+  limits.maxStep = 1.01;  // small steps: still changing at the end of the counted iterations
+  limits.everyFrames = 1;
+  ExposureController exposure(limits, frameRegion(), &control, log);
+  PoseLoop loop({clock, source, trigger, localizer, **sink, watchdog, log, &exposure}, options);
 
   // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
   // locale data), which are start-up too.
   for (int i = 0; i < 20; ++i) loop.step();
+  const std::uint64_t exposureChangesBefore = exposure.counters().changes;
   const AllocCounts before = allocationCounts();
   for (int i = 0; i < kIterations; ++i) {
     loop.step();
@@ -72,7 +107,8 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   }
   const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
-  return {allocations, loop.counters().groups, loop.counters()};
+  return {allocations, loop.counters().groups, loop.counters(), exposure.counters(),
+          exposureChangesBefore};
 }
 
 // The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
@@ -81,6 +117,12 @@ void expectAllPaths(const LoopCounters& c) {
   EXPECT_GT(c.reasons[std::size_t(can::Reason::kCorruptFrame)], 50u);
   EXPECT_GT(c.reasons[std::size_t(can::Reason::kNoMatch)], 50u);
   EXPECT_GT(c.fallbacks, 50u);
+}
+
+// The exposure controller ran in the counted iterations and changed the setting there.
+void expectExposureRan(const Counted& c) {
+  EXPECT_GT(c.exposure.frames, 500u);
+  EXPECT_GT(c.exposure.changes, c.exposureChangesBefore + 100);
 }
 
 TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
@@ -95,6 +137,7 @@ TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
   EXPECT_EQ(c.allocations, 0);
   EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
+  expectExposureRan(c);
 }
 
 TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
@@ -110,6 +153,7 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
   EXPECT_EQ(c.allocations, 0);
   EXPECT_EQ(c.groups, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
+  expectExposureRan(c);
   EXPECT_GT(c.counters.staleFrames, 0u);
 }
 

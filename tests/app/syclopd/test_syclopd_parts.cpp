@@ -50,5 +50,44 @@ TEST(DaemonConfig, BoardConfigurationsLoad) {
   }
 }
 
+// The robot's configuration hands exposure to the firmware; a recording has none to set.
+TEST(DaemonConfig, RobotConfigurationEnablesTheExposureController) {
+  Result<DaemonConfig> robot = loadDaemonConfig(SYCLOP_SOURCE_DIR "/board/config/syclopd.toml");
+  ASSERT_TRUE(robot.ok()) << robot.error().message;
+  EXPECT_TRUE(robot->exposure.enabled);
+  Result<DaemonConfig> replay =
+      loadDaemonConfig(SYCLOP_SOURCE_DIR "/board/config/replay-table4.toml");
+  ASSERT_TRUE(replay.ok()) << replay.error().message;
+  EXPECT_FALSE(replay->exposure.enabled);
+}
+
+// [exposure] keys are typed and ranged like the others, and the limits must be consistent.
+TEST(DaemonConfig, ExposureKeysNameTheKeyInTheirErrors) {
+  auto error = [](const std::string& exposure) {
+    const std::string text =
+        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
+        "[can]\nsink = \"socketcan\"\n[camera]\nsource = \"v4l2\"\ndevice = \"/dev/video0\"\n"
+        "[exposure]\n" +
+        exposure;
+    Result<DaemonConfig> c = parseDaemonConfig(text, "t.toml");
+    return c.ok() ? std::string("ok") : c.error().message;
+  };
+  EXPECT_EQ(error("enabled = true\ntarget_brightness = 120\nmax_exposure_us = 20000\n"), "ok");
+  EXPECT_EQ(error("target_brightness = 300\n"),
+            "t.toml:11: key 'exposure.target_brightness' = 300: must be 10 .. 245");
+  EXPECT_EQ(error("every_frames = 2.5\n"),
+            "t.toml:11: key 'exposure.every_frames' = 2.5: must be an integer");
+  EXPECT_EQ(error("max_step = 1\n"), "t.toml:11: key 'exposure.max_step' = 1: must be 1.05 .. 16");
+  EXPECT_EQ(error("min_exposure_us = 5000\nmax_exposure_us = 1000\n"),
+            "t.toml:12: key 'exposure.max_exposure_us' = 1000: must be >= "
+            "exposure.min_exposure_us");
+  EXPECT_EQ(error("min_gain = 10\n"),
+            "t.toml: key 'exposure.max_gain' must be >= exposure.min_gain");
+  EXPECT_EQ(error("target_brightness = 230\n"),
+            "t.toml: key 'exposure.white_level' must be above exposure.target_brightness + "
+            "exposure.tolerance");
+  EXPECT_EQ(error("target = 100\n"), "t.toml:11: unknown key 'exposure.target'");
+}
+
 }  // namespace
 }  // namespace syclop
