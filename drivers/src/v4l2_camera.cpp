@@ -185,7 +185,8 @@ bool V4l2Camera::negotiate() {
   describeOffered(offered, sizeof offered);
   char what[440];
   std::snprintf(what, sizeof what, "no %s format at %dx%d (the device offers %s)",
-                options_.format.c_str(), options_.width, options_.height, offered);
+                automatic ? "usable" : pixelFormatName(asked), options_.width, options_.height,
+                offered);
   fail(what, 0);
   return false;
 }
