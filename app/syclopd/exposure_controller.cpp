@@ -108,16 +108,18 @@ double ExposureController::wantedFactor(const Metering& m) const {
   // A black frame (lens cap, light off) gives no ratio: as bright as a step allows.
   const double toTarget = m.mean > 0.5 ? limits_.targetBrightness / m.mean : limits_.maxStep;
   // The whites: a clipped 98th percentile reads low, so the factor it gives is too weak, never
-  // too strong; repeated, it still ends below the white level.
+  // too strong; repeated, it still ends at or below the white level.
   const double toWhite = m.high > 0 ? limits_.whiteLevel / m.high : limits_.maxStep;
-  const double factor = std::min(toTarget, toWhite);
+  const double factor =
+      std::clamp(std::min(toTarget, toWhite), 1 / limits_.maxStep, limits_.maxStep);
+  // Whites over their level: darker, whatever the mean (the targets' contrast comes first).
+  if (m.high > limits_.whiteLevel) return factor;
+  if (std::abs(m.mean - limits_.targetBrightness) <= limits_.tolerance) return 1;
+  // The mean out of its band: towards the target, but no brighter than the whites allow; a
+  // factor that small (the whites at their level) is no change.
   const double band = limits_.tolerance / limits_.targetBrightness;
-  // Inside the dead band, or bright enough and held down by the whites: no change.
-  const bool meanInBand = std::abs(m.mean - limits_.targetBrightness) <= limits_.tolerance;
-  const bool whitesOk = m.high <= limits_.whiteLevel;
-  if (meanInBand && whitesOk) return 1;
   if (factor > 1 - band && factor < 1 + band) return 1;
-  return std::clamp(factor, 1 / limits_.maxStep, limits_.maxStep);
+  return factor;
 }
 
 ExposureSetting ExposureController::distribute(double factor, const Span& exposure,

@@ -194,6 +194,29 @@ TEST(ExposureController, LightOffAndOnIsInRangeAgainWithinStatedFramesWithoutOsc
   EXPECT_LE(controller.counters().directionChanges, 2u);
 }
 
+// Whites over their level at the target mean (a scene of strong contrast), by less than the
+// mean's band: darker until they are at or below it, then held there, without going back up
+// (which would clip them again).
+TEST(ExposureController, WhitesAboveTheirLevelWinOverTheMean) {
+  NullLog log;
+  ExposureLimits limits = enabledLimits();
+  limits.whiteLevel = 160;  // the fake's whites are 170 at mean 100: 6 % over, inside the band
+  ExposureRanges ranges = usbCameraRanges();
+  ranges.exposureUs.value = 2000;  // mean 100: in its band from the start
+  FakeCamera camera(ranges);
+  ExposureController controller(limits, testRegion(), &camera, log);
+  runPhase(camera, controller, limits, 1.0, 60);
+  const Metering settled = controller.lastMetering();
+  EXPECT_LE(settled.high, limits.whiteLevel);
+  EXPECT_LT(settled.mean, limits.targetBrightness);
+  const std::vector<int> moves = directions(camera.requests, 0);
+  ASSERT_FALSE(moves.empty());
+  for (const int d : moves) EXPECT_EQ(d, -1);
+  const std::size_t held = camera.requests.size();
+  runPhase(camera, controller, limits, 1.0, 60);
+  EXPECT_EQ(camera.requests.size(), held) << "hunting at the white level";
+}
+
 // Every change is at most max_step and at most one per every_frames frames.
 TEST(ExposureController, ChangesAreBoundedAndRateLimited) {
   NullLog log;
