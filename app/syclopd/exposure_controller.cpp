@@ -192,7 +192,7 @@ void ExposureController::observe(const ImageView& frame) {
     log_.printf(LogLevel::kNotice,
                 "exposure: set by the firmware (exposure %g .. %g us, gain %g .. %g, target %g)",
                 exposure.min, exposure.max, gain.min, gain.max, limits_.targetBrightness);
-    if (!control_->setExposure(setting_)) ++counters_.refused;
+    send();
     return;
   }
 
@@ -207,7 +207,20 @@ void ExposureController::observe(const ImageView& frame) {
   setting_ = next;
   framesSinceChange_ = 0;
   ++counters_.changes;
-  if (!control_->setExposure(setting_)) ++counters_.refused;
+  send();
+}
+
+void ExposureController::send() {
+  if (control_->setExposure(setting_)) {
+    refusing_ = false;
+    return;
+  }
+  ++counters_.refused;
+  // Once per run of refusals: the driver's lastError() has the details.
+  if (!refusing_)
+    log_.printf(LogLevel::kWarning, "exposure: the camera refused exposure %g us, gain %g",
+                setting_.exposureUs, setting_.gain);
+  refusing_ = true;
 }
 
 }  // namespace syclop

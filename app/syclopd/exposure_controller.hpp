@@ -90,6 +90,7 @@ class ExposureController {
   // Spends `factor` on exposure first (brighter) or gain first (darker), within the limits.
   ExposureSetting distribute(double factor, const Span& exposure, const Span& gain) const;
   bool haveControls(const ExposureRanges& ranges);
+  void send();  // setting_ to the camera, a refusal counted and logged
 
   ExposureLimits limits_;
   MeteringRegion region_;
@@ -100,6 +101,7 @@ class ExposureController {
   ExposureSetting setting_;
   bool started_ = false;  // setting_ holds the device's or our last value
   bool toldNone_ = false;
+  bool refusing_ = false;  // the last setExposure() failed (logged once until one succeeds)
   int lastDirection_ = 0;  // +1 brighter, -1 darker, 0 none yet
   int framesSinceChange_ = 0;
   ExposureCounters counters_;

@@ -44,6 +44,7 @@ class FakeCamera final : public ExposureControl {
 
   ExposureRanges exposureRanges() const override { return ranges_; }
   bool setExposure(const ExposureSetting& setting) override {
+    if (refuse) return false;
     ExposureSetting clamped = setting;
     clamped.exposureUs =
         std::clamp(setting.exposureUs, ranges_.exposureUs.min, ranges_.exposureUs.max);
@@ -79,7 +80,8 @@ class FakeCamera final : public ExposureControl {
     return image_.view();
   }
 
-  std::vector<ExposureSetting> requests;  // every setting asked for, in order
+  std::vector<ExposureSetting> requests;  // every setting taken, in order
+  bool refuse = false;                    // the device refuses every setting (EIO, EBUSY)
 
  private:
   struct Pending {
@@ -287,6 +289,17 @@ TEST(ExposureController, CameraWithoutControlsIsANoOpSaidOnce) {
   EXPECT_TRUE(camera.requests.empty());
   EXPECT_EQ(log.lines(LogLevel::kNotice), 2);  // one per controller
   EXPECT_EQ(controller.counters().frames, 100u);
+}
+
+// A device that refuses the setting: counted every time, logged once per run of refusals.
+TEST(ExposureController, RefusedSettingsAreCountedAndLoggedOnce) {
+  NullLog log;
+  FakeCamera camera(usbCameraRanges());
+  camera.refuse = true;
+  ExposureController controller(enabledLimits(), testRegion(), &camera, log);
+  for (int k = 0; k < 60; ++k) controller.observe(camera.capture(1.0));
+  EXPECT_GE(controller.counters().refused, 5u);
+  EXPECT_EQ(log.lines(LogLevel::kWarning), 1);
 }
 
 // Disabled ([exposure] enabled = false, the default): the camera is never touched.
