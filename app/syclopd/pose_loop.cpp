@@ -270,6 +270,8 @@ PoseLoop::StepResult PoseLoop::step() {
   if (o.haveFrame) {
     haveFrameEver_ = true;
     localize(o.frame, &report);
+    // Exposure for the frames to come, from this one while the driver still lends it.
+    if (parts_.exposure != nullptr) parts_.exposure->observe(o.frame.image);
     parts_.source.release(o.frame);  // back to the driver before the output's work
   } else {
     report.status = o.status;

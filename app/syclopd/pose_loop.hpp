@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "exposure_controller.hpp"
 #include "latency_histogram.hpp"
 #include "syclop/hal/clock.hpp"
 #include "syclop/hal/frame_localizer.hpp"
@@ -48,6 +49,7 @@ struct LoopParts {
   PoseOutput& output;
   Watchdog& watchdog;
   Log& log;
+  ExposureController* exposure = nullptr;  // null: the camera keeps its own exposure
 };
 
 // Latency stages kept per report, each in its own histogram.

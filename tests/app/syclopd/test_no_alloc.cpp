@@ -2,9 +2,9 @@
 // counting allocation functions (tests/support/alloc_counter: operator new/delete and
 // malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
 // source over frames in memory, fake localizer, both outputs: CAN into a candump sink on a
-// pre-opened descriptor and the UDP JSON stream to a loopback socket), and counts allocations
-// over 1,000 iterations in each mode, faults and latency reports included. The JSON line of any
-// numbers is counted too.
+// pre-opened descriptor and the UDP JSON stream to a loopback socket, the exposure controller on
+// a fake camera control), and counts allocations over 1,000 iterations in each mode, faults and
+// latency reports included. The JSON line of any numbers is counted too.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
@@ -55,7 +55,32 @@ struct Counted {
   long allocations;
   std::uint64_t reports;
   LoopCounters counters;
+  ExposureCounters exposure;
+  std::uint64_t exposureChangesBefore;  // at the start of the counted iterations
 };
+
+// Exposure from 10 s down to 1 us, no gain: the test frames (mean about 127, whites near 255)
+// ask for darker settings on every decision, so the controller changes them throughout.
+class FakeExposureControl final : public ExposureControl {
+ public:
+  ExposureRanges exposureRanges() const override {
+    ExposureRanges ranges;
+    ranges.exposureUs = {true, 1, 1e7, 1e7};
+    return ranges;
+  }
+  bool setExposure(const ExposureSetting&) override { return true; }
+};
+
+MeteringRegion frameRegion() {
+  MeteringRegion region;
+  region.centreU = kW / 2.0;
+  region.centreV = kH / 2.0;
+  region.innerRadius = 10;
+  region.outerRadius = 55;
+  region.width = kW;
+  region.height = kH;
+  return region;
+}
 
 Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   FakeFrameLocalizer localizer(kW, kH);
@@ -77,11 +102,20 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   output.add(**udp);
   LoopOptions options;
   options.timing.statusPeriodNs = 0;  // STATUS= formatting every step
-  PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, options);
+  FakeExposureControl control;
+  ExposureLimits limits;
+  limits.enabled = true;
+  limits.minExposureUs = 1;
+  limits.maxExposureUs = 1e7;
+  limits.maxStep = 1.01;  // small steps: still changing at the end of the counted iterations
+  limits.everyFrames = 1;
+  ExposureController exposure(limits, frameRegion(), &control, log);
+  PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log, &exposure}, options);
 
   // Start-up is allowed to allocate; the first steps also run glibc's lazy set-ups (stdio
   // locale data), which are start-up too.
   for (int i = 0; i < 20; ++i) loop.step();
+  const std::uint64_t exposureChangesBefore = exposure.counters().changes;
   const AllocCounts before = allocationCounts();
   for (int i = 0; i < kIterations; ++i) {
     loop.step();
@@ -90,7 +124,8 @@ Counted runLoop(Clock& clock, FrameSource& source, Trigger* trigger) {
   const long allocations = allocationsSince(before);
   EXPECT_GT(log.lines(LogLevel::kWarning), 0);  // the fault paths really ran
   EXPECT_GT((*udp)->counters().sent, 100u);     // the datagrams really went out
-  return {allocations, loop.counters().reports, loop.counters()};
+  return {allocations, loop.counters().reports, loop.counters(), exposure.counters(),
+          exposureChangesBefore};
 }
 
 // The counted iterations went through valid poses, refusals, corrupt frames and fallbacks.
@@ -99,6 +134,12 @@ void expectAllPaths(const LoopCounters& c) {
   EXPECT_GT(c.statuses[std::size_t(PoseStatus::kCorruptFrame)], 50u);
   EXPECT_GT(c.statuses[std::size_t(PoseStatus::kNoMatch)], 50u);
   EXPECT_GT(c.fallbacks, 50u);
+}
+
+// The exposure controller ran in the counted iterations and changed the setting there.
+void expectExposureRan(const Counted& c) {
+  EXPECT_GT(c.exposure.frames, 500u);
+  EXPECT_GT(c.exposure.changes, c.exposureChangesBefore + 100);
 }
 
 TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
@@ -113,6 +154,7 @@ TEST(SyclopdNoAlloc, FreeRunningLoopAllocatesNothing) {
   EXPECT_EQ(c.allocations, 0);
   EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
+  expectExposureRan(c);
 }
 
 TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
@@ -128,6 +170,7 @@ TEST(SyclopdNoAlloc, TriggeredLoopAllocatesNothing) {
   EXPECT_EQ(c.allocations, 0);
   EXPECT_EQ(c.reports, std::uint64_t(kIterations + 20));
   expectAllPaths(c.counters);
+  expectExposureRan(c);
   EXPECT_GT(c.counters.staleFrames, 0u);
 }
 
