@@ -7,6 +7,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -78,10 +79,11 @@ Status writeBaseFile(const std::string& path, const BaseFileInfo& info,
   }
   const std::uint32_t crcLe = std::uint32_t(crc);
 
-  return writeFileAtomically(path, [&](std::FILE* f) {
-    return std::fwrite(header.data(), 1, header.size(), f) == header.size() &&
-           std::fwrite(body, 1, bodySize, f) == bodySize && std::fwrite(&crcLe, 1, 4, f) == 4;
-  });
+  const std::array<std::string_view, 3> pieces{
+      std::string_view(reinterpret_cast<const char*>(header.data()), header.size()),
+      std::string_view(reinterpret_cast<const char*>(body), bodySize),
+      std::string_view(reinterpret_cast<const char*>(&crcLe), sizeof crcLe)};
+  return writeFileAtomically(path, pieces);
 }
 
 Result<BaseFileInfo> parseBaseHeader(const unsigned char* d, std::size_t size,

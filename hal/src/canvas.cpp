@@ -1,13 +1,11 @@
-// RGB canvas drawing and PNG output (libpng).
+// RGB canvas drawing and PNG output (image_io's encoder).
 #include "syclop/hal/canvas.hpp"
-
-#include <png.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "syclop/hal/atomic_file.hpp"
+#include "syclop/hal/image_io.hpp"
 
 namespace syclop {
 
@@ -116,26 +114,9 @@ void Canvas::text(int x, int y, const std::string& s, Rgb c, int scale) {
 }
 
 Status Canvas::writePng(const std::string& path) const {
-  const auto encode = [&](std::FILE* f) {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png ? png_create_info_struct(png) : nullptr;
-    bool ok = png != nullptr && info != nullptr;
-    // libpng reports errors by longjmp; nothing with a destructor lives across it here.
-    if (ok && setjmp(png_jmpbuf(png)) == 0) {
-      png_init_io(png, f);
-      png_set_IHDR(png, info, png_uint_32(width_), png_uint_32(height_), 8, PNG_COLOR_TYPE_RGB,
-                   PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-      png_write_info(png, info);
-      for (int j = 0; j < height_; ++j)
-        png_write_row(png, const_cast<png_bytep>(&rgb_[std::size_t(j) * width_ * 3]));
-      png_write_end(png, nullptr);
-    } else {
-      ok = false;
-    }
-    png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
-    return ok;
-  };
-  return writeFileAtomically(path, encode, "cannot write PNG");
+  auto bytes = encodePng(rgb_.data(), width_, height_, 3, path);
+  if (!bytes) return bytes.error();
+  return writeFileAtomically(path, *bytes);
 }
 
 }  // namespace syclop

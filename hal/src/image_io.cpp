@@ -113,25 +113,33 @@ Result<Image> readImage(const std::string& path) {
   return Error{path + ": not a PGM (P5) or PNG image"};
 }
 
+Result<std::string> encodePng(const std::uint8_t* pixels, int width, int height, int channels,
+                              const std::string& name) {
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  png.width = png_uint_32(width);
+  png.height = png_uint_32(height);
+  png.format = channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
+  const png_int_32 rowBytes = png_int_32(width) * channels;
+  // The first call gives the size, the second writes into a buffer of that size.
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&png, nullptr, &size, 0, pixels, rowBytes, nullptr))
+    return Error{name + ": cannot encode PNG: " + png.message};
+  std::string bytes(size, '\0');
+  if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, pixels, rowBytes, nullptr))
+    return Error{name + ": cannot encode PNG: " + png.message};
+  bytes.resize(size);
+  return bytes;
+}
+
 Status writeImage(const std::string& path, const Image& image) {
   if (endsWith(path, ".pgm")) return writeFileAtomically(path, encodePgm(image));
   if (!endsWith(path, ".png"))
     return Error{path + ": unknown image format (the name must end in .pgm or .png)"};
-  png_image png;
-  std::memset(&png, 0, sizeof png);
-  png.version = PNG_IMAGE_VERSION;
-  png.width = png_uint_32(image.width());
-  png.height = png_uint_32(image.height());
-  png.format = PNG_FORMAT_GRAY;
-  png_alloc_size_t size = 0;
-  if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.data(), image.width(), nullptr))
-    return Error{path + ": cannot encode PNG: " + png.message};
-  std::string bytes(size, '\0');
-  if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.data(), image.width(),
-                                 nullptr))
-    return Error{path + ": cannot encode PNG: " + png.message};
-  bytes.resize(size);
-  return writeFileAtomically(path, bytes);
+  auto bytes = encodePng(image.data(), image.width(), image.height(), 1, path);
+  if (!bytes) return bytes.error();
+  return writeFileAtomically(path, *bytes);
 }
 
 }  // namespace syclop

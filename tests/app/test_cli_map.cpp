@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <set>
 
 #include "run_command.hpp"
 #include "syclop/hal/image_io.hpp"
@@ -176,7 +177,10 @@ TEST(CliExperiment, Table4WritesItsTableAndItsPlots) {
   EXPECT_EQ(test::slurp(out + "/table4.png").substr(1, 3), "PNG");
   const std::string svg = test::slurp(out + "/table4.svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);
-  EXPECT_FALSE(fs::exists(out + "/table4.csv.tmp"));
+  // The outputs and nothing else: no temporary of the writer is left.
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(out)) names.insert(entry.path().filename());
+  EXPECT_EQ(names, (std::set<std::string>{"table4.csv", "table4.png", "table4.svg"}));
 }
 
 // A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "run_command.hpp"
@@ -57,7 +58,12 @@ TEST(CliRobustness, WritesItsRowsChartsAndSummaryTheSameOnAnyThreadCount) {
     EXPECT_EQ(test::slurp(one + "/robustness-" + name + ".png").substr(1, 3), "PNG") << name;
     EXPECT_NE(test::slurp(one + "/robustness-" + name + ".svg").find("<svg"), std::string::npos);
   }
-  EXPECT_FALSE(fs::exists(one + "/robustness.csv.tmp"));
+  // The outputs and nothing else: no temporary of the writer is left.
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(one)) names.insert(entry.path().filename());
+  EXPECT_EQ(names,
+            (std::set<std::string>{"robustness.csv", "robustness-noise.png", "robustness-noise.svg",
+                                   "robustness-occluded.png", "robustness-occluded.svg"}));
 }
 
 // Property: an unknown degradation or level is one line naming it, exit code 1, nothing written.

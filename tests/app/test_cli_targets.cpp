@@ -324,7 +324,8 @@ TEST(CliTargets, BadInputWritesNothing) {
       {"--map '" + plain + "'", dir + "/nosensor.pdf",
        "landmark 1 has no square size (columns square_w,square_h) and no --sensor"},
       {"--map '" + plain + "' " + kSensor, dir + "/missing/targets.pdf",
-       "/missing/targets.pdf.tmp: cannot create file\n"},
+       "/missing/targets.pdf: cannot create a file in " + dir +
+           "/missing (No such file or directory)\n"},
       {"--map '" + dir + "/no-map' " + kSensor, dir + "/nomap.pdf", "no-map/"},
       {"--map '" + plain + "' --sensor '" + dir + "/no.toml'", dir + "/badsensor.pdf", "no.toml"},
       {"--map '" + plain + "' --max-range -5 " + kSensor, dir + "/range.pdf", "--max-range -5"},
@@ -336,7 +337,7 @@ TEST(CliTargets, BadInputWritesNothing) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_EQ(r.out, "") << c.args;
     EXPECT_FALSE(fs::exists(c.output)) << c.output;
-    EXPECT_FALSE(fs::exists(c.output + ".tmp")) << c.output;
+    EXPECT_TRUE(fs::is_empty(dir)) << c.output;  // no temporary of the writer either
   }
 }
 

@@ -120,7 +120,9 @@ TEST(SensorFile, WriteIsAtomic) {
   EXPECT_EQ(r->au, 1000);
   const Status bad = writeSensorFile("/nonexistent-dir/s.toml", p);
   ASSERT_FALSE(bad);
-  EXPECT_EQ(bad.error().message, "/nonexistent-dir/s.toml.tmp: cannot create file");
+  EXPECT_EQ(bad.error().message,
+            "/nonexistent-dir/s.toml: cannot create a file in /nonexistent-dir (No such file or "
+            "directory)");
   std::remove(path.c_str());
 }
 

@@ -107,7 +107,9 @@ TEST(ImageIo, RefusesTruncatedAndMalformedFiles) {
   EXPECT_FALSE(fs::exists(tempPath("x.jpg")));
   const Status noDir = writeImage("/nonexistent-dir/x.pgm", img);
   ASSERT_FALSE(noDir);
-  EXPECT_EQ(noDir.error().message, "/nonexistent-dir/x.pgm.tmp: cannot create file");
+  EXPECT_EQ(noDir.error().message,
+            "/nonexistent-dir/x.pgm: cannot create a file in /nonexistent-dir (No such file or "
+            "directory)");
   for (const std::string& p : {pgm, png, bad}) fs::remove(p);
 }
 

@@ -1,20 +1,27 @@
-// Writing a file so that a failure never leaves half a file behind: the content goes to
-// PATH.tmp, which is flushed to the disk and renamed over PATH; on any failure the temporary is
-// removed and PATH keeps what it held.
+// The one way the programs write an output file: the whole content or nothing, never through a
+// link planted beside the target, never over something that is not a regular file.
 #pragma once
 
-#include <cstdio>
-#include <functional>
+#include <span>
 #include <string>
+#include <string_view>
 
 #include "syclop/hal/result.hpp"
 
 namespace syclop {
 
-// `write` puts the content into the open stream and returns false when it could not;
-// `failure` is what the error then says after the temporary's name.
-Status writeFileAtomically(const std::string& path, const std::function<bool(std::FILE*)>& write,
-                           const char* failure = "write error");
-Status writeFileAtomically(const std::string& path, const std::string& bytes);
+// Replaces the file `path` with `pieces` written one after the other:
+// - refused before anything is created when `path` exists and is not a regular file (a folder,
+//   a device node such as /dev/null, a FIFO, a socket, a symbolic link);
+// - the content goes to a new hidden temporary ".NAME.XXXXXXXXXXXXXXXX.tmp" in the target's
+//   folder, opened with O_CREAT|O_EXCL|O_NOFOLLOW (a file or link already there is never
+//   opened: another name is drawn), written, fsynced, renamed over `path`, and the folder is
+//   fsynced so that the rename survives a power cut;
+// - on any failure the temporary is removed and `path` keeps what it held; the error names
+//   `path` (not the temporary) and gives the system's reason, e.g.
+//   "out/table4.csv: write error (No space left on device); the file is unchanged".
+// A replaced file keeps its permission bits; a new one gets 0666 less the umask.
+Status writeFileAtomically(const std::string& path, std::span<const std::string_view> pieces);
+Status writeFileAtomically(const std::string& path, std::string_view bytes);
 
 }  // namespace syclop

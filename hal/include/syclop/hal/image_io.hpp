@@ -1,6 +1,7 @@
 // 8-bit grey image files: binary PGM (P5, maxval 255) and PNG (libpng), read and written.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "syclop/algo/image.hpp"
@@ -13,9 +14,14 @@ namespace syclop {
 // refused with one line naming it and what is wrong.
 Result<Image> readImage(const std::string& path);
 
-// Writes `image` as PGM or PNG according to the extension (.pgm or .png), through a temporary
-// file renamed into place, so that a failed write never leaves a half file behind.
+// Writes `image` as PGM or PNG according to the extension (.pgm or .png), through
+// writeFileAtomically (atomic_file.hpp): all of it or nothing, never over a non-regular file.
 Status writeImage(const std::string& path, const Image& image);
+
+// The PNG bytes of 8-bit pixels, row-major without padding: `channels` 1 (grey) or 3 (RGB);
+// `name` stands for the file in the error.
+Result<std::string> encodePng(const std::uint8_t* pixels, int width, int height, int channels,
+                              const std::string& name);
 
 // The PGM (P5) bytes of an image, and the image of PGM bytes; `name` stands for the file.
 std::string encodePgm(const Image& image);
