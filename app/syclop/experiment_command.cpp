@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
+#include <sstream>
 
 #include "cli_common.hpp"
 #include "locate_json.hpp"
@@ -18,6 +18,7 @@
 #include "syclop/hal/atomic_file.hpp"
 #include "syclop/hal/image_io.hpp"
 #include "syclop/hal/localizer_loader.hpp"
+#include "syclop/hal/text_file.hpp"
 #include "syclop/hal/text_parse.hpp"
 #include "syclop/hal/truth_file.hpp"
 
@@ -38,9 +39,13 @@ struct PaperRow {
   double theoryX, theoryY, x, y, z, rx, ry, rz;
 };
 
+// The paper's table has 21 rows of 9 numbers: 64 KiB is far more than it needs.
+constexpr std::size_t kMaxPaperTableBytes = std::size_t(1) << 16;
+
 Result<std::vector<PaperRow>> loadPaperTable(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Error{path + ": cannot open"};
+  auto text = readTextFile(path, "paper table", kMaxPaperTableBytes);
+  if (!text) return text.error();
+  std::istringstream in(*text);
   std::string line;
   std::getline(in, line);  // header
   std::vector<PaperRow> rows;

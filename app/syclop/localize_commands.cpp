@@ -3,9 +3,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -28,27 +31,81 @@ struct BaseArgs {
   int threads = int(std::max(1u, std::thread::hardware_concurrency()));
 };
 
+constexpr NumberRange kGridRange{10, 10000, "mm"};
+constexpr NumberRange kOrientStepRange{0.01, 360, "degrees"};
+constexpr NumberRange kHeightRange{0, 10000, "mm"};
+constexpr NumberRange kAreaRange{-kMaxCoordinateMm, kMaxCoordinateMm, "mm"};
+// The base is held in memory while it is built and mapped whole on the robot (a Raspberry Pi
+// with 1 GB or more); paper-lab's is 2 MB.
+constexpr double kMaxBaseBytes = 1e9;
+
+struct FloorArea {
+  double xmin, xmax, ymin, ymax;
+};
+
+// --area "XMIN,XMAX,YMIN,YMAX", each within kAreaRange, min below max.
+Result<FloorArea> parseArea(const std::string& text) {
+  double v[4];
+  std::string why;
+  if (!parseNumberList(text, ',', v, &why))
+    return Error{"--area '" + text + "': " + why + " (expected XMIN,XMAX,YMIN,YMAX in mm)"};
+  constexpr const char* kNames[4] = {"XMIN", "XMAX", "YMIN", "YMAX"};
+  for (int k = 0; k < 4; ++k)
+    if (auto bad = checkNumber(v[k], "--area", kNames[k], kAreaRange)) return *bad;
+  if (v[0] >= v[1] || v[2] >= v[3])
+    return Error{"--area '" + text + "': empty area (XMIN must be below XMAX, YMIN below YMAX)"};
+  return FloorArea{v[0], v[1], v[2], v[3]};
+}
+
+// The default area is the landmarks' extent: they must lie where --area could reach.
+std::optional<Error> checkLandmarkArea(const std::vector<Landmark>& landmarks,
+                                       const std::string& map) {
+  if (landmarks.empty()) return Error{map + ": no landmarks, so no area (give --area)"};
+  for (const Landmark& l : landmarks)
+    for (const double v : {l.position.x(), l.position.y()})
+      if (!(std::abs(v) <= kMaxCoordinateMm))
+        return Error{map + ": landmark " + std::to_string(l.id) + " at " + formatNumber(v) +
+                     " mm, beyond the " + rangeText(kAreaRange) + " a base covers"};
+  return std::nullopt;
+}
+
+// Refuses a base larger than kMaxBaseBytes before it is allocated. Within the ranges of --area
+// and --grid the grid's counts cannot overflow (at most 200000 windows a side).
+std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where) {
+  const double entries = double(grid.entryCount());
+  const double bytes = entries * double(sizeof(BaseEntry16));
+  if (bytes <= kMaxBaseBytes) return std::nullopt;
+  char text[240];
+  std::snprintf(text, sizeof text,
+                ": a base of %.0f entries (%.1f GB), more than the %.0f GB allowed; use a larger "
+                "--grid or --orient-step, or a smaller --area",
+                entries, bytes / 1e9, kMaxBaseBytes / 1e9);
+  return Error{where + text};
+}
+
 int runBaseBuild(const BaseArgs& a) {
+  // The orientations must tile the full turn (the ranges are checked by the command line).
+  const double orientations = 360.0 / a.orientStep;
+  if (std::abs(orientations - std::round(orientations)) > 1e-6)
+    return fail(Error{"--orient-step " + formatNumber(a.orientStep) +
+                      ": must divide 360 degrees (e.g. 0.5, 1, 2)"});
   auto sensor = loadSensorFile(a.sensor);
   if (!sensor) return fail(sensor.error());
   auto landmarks = loadLocalizerLandmarks(a.map);
   if (!landmarks) return fail(landmarks.error());
-  if (!(a.grid >= 10 && a.grid <= 10000))
-    return fail(Error{"--grid " + std::to_string(a.grid) + ": must be 10..10000 mm"});
-  const double nOrient = 360.0 / a.orientStep;
-  if (!(a.orientStep > 0) || std::abs(nOrient - std::round(nOrient)) > 1e-6 || nOrient > 36000)
-    return fail(Error{"--orient-step " + std::to_string(a.orientStep) +
-                      ": must divide 360 degrees (e.g. 0.5, 1, 2)"});
-  // The floor area: the landmarks' extent unless given.
-  BaseGrid grid = gridForLandmarks(*landmarks, a.grid, a.orientStep, a.height);
-  if (!a.area.empty()) {
-    double area[4];
-    std::string why;
-    if (!parseNumberList(a.area, ',', area, &why) || area[0] >= area[1] || area[2] >= area[3])
-      return fail(Error{"--area '" + a.area + "': " + (why.empty() ? "empty area" : why) +
-                        " (expected XMIN,XMAX,YMIN,YMAX in mm)"});
-    grid = gridForArea(area[0], area[1], area[2], area[3], a.grid, a.height, grid.orientations);
+  BaseGrid grid;
+  if (a.area.empty()) {
+    if (auto bad = checkLandmarkArea(*landmarks, a.map)) return fail(*bad);
+    grid = gridForLandmarks(*landmarks, a.grid, a.orientStep, a.height);
+  } else {
+    auto area = parseArea(a.area);
+    if (!area) return fail(area.error());
+    grid = gridForArea(area->xmin, area->xmax, area->ymin, area->ymax, a.grid, a.height,
+                       int(std::lround(orientations)));
   }
+  if (auto tooLarge =
+          checkBaseSize(grid, a.area.empty() ? a.map + " (its landmarks' extent)" : "--area"))
+    return fail(*tooLarge);
   const std::vector<BaseEntry16> entries = buildBaseParallel(
       SensorModel<double>(*sensor), *landmarks, grid, a.threads, isatty(STDERR_FILENO));
 
@@ -109,15 +166,19 @@ void addLocalizeCommands(CLI::App& app, std::function<int()>* run) {
   build->add_option("--sensor", b->sensor, "Sensor file (TOML)")->required();
   build->add_option("--map", b->map, "Map folder (its landmarks are used)")->required();
   build->add_option("-o,--output", b->output, "Base file to write")->required();
-  build->add_option("--grid", b->grid, "Window size of the position grid, mm")
+  addNumberOption(build, "--grid", b->grid, "Window size of the position grid", kGridRange)
       ->capture_default_str();
-  build->add_option("--orient-step", b->orientStep, "Orientation step, degrees (divides 360)")
+  addNumberOption(build, "--orient-step", b->orientStep, "Orientation step (divides 360)",
+                  kOrientStepRange)
       ->capture_default_str();
-  build->add_option("--height", b->height, "Sensor (mirror apex) height above the floor, mm")
+  addNumberOption(build, "--height", b->height, "Sensor (mirror apex) height above the floor",
+                  kHeightRange)
       ->capture_default_str();
   build->add_option("--area", b->area,
-                    "Floor area XMIN,XMAX,YMIN,YMAX in mm (default: the landmarks' extent)");
-  build->add_option("--threads", b->threads, "Worker threads")->capture_default_str();
+                    "Floor area XMIN,XMAX,YMIN,YMAX in mm, each " + rangeText(kAreaRange) +
+                        " (default: the landmarks' extent); the base may have at most 1 GB");
+  addNumberOption(build, "--threads", b->threads, "Worker threads", kThreadsRange)
+      ->capture_default_str();
   build->callback([b, run] { *run = [b] { return runBaseBuild(*b); }; });
 
   auto l = std::make_shared<LocateArgs>();

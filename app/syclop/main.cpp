@@ -4,6 +4,7 @@
 #include <functional>
 
 #include "calibrate_command.hpp"
+#include "cli_common.hpp"
 #include "experiment_command.hpp"
 #include "localize_commands.hpp"
 #include "map_commands.hpp"
@@ -22,6 +23,6 @@ int main(int argc, char** argv) {
   syclop::cli::addCalibrateCommand(app, &run);
   syclop::cli::addMapCommands(app, &run);
   syclop::cli::addTargetsCommand(app, &run);
-  CLI11_PARSE(app, argc, argv);
+  if (const std::optional<int> done = syclop::cli::parseCommandLine(app, argc, argv)) return *done;
   return run ? run() : 0;
 }

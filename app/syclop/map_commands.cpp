@@ -483,9 +483,9 @@ void addMapCommands(CLI::App& app, std::function<int()>* run) {
   check->add_option("--sensor", c->sensor, "Sensor file (TOML)")->required();
   check->add_option("--map", c->map, "Map folder")->required();
   check->add_option("--base", c->base, "Image base file (default: built in memory)");
-  check->add_option("--flag-px", c->flagPx, "Mean residual that makes a landmark stand out, px")
-      ->capture_default_str()
-      ->check(CLI::Range(0.01, 100.0));
+  addNumberOption(check, "--flag-px", c->flagPx, "Mean residual that makes a landmark stand out",
+                  NumberRange{0.01, 100, "px"})
+      ->capture_default_str();
   check->add_option("frames", c->frames, "Frames (PGM or PNG)")->required();
   check->callback([c, run] { *run = [c] { return runCheck(*c); }; });
 }

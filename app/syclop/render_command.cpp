@@ -159,9 +159,9 @@ void addRenderCommand(CLI::App& app, std::function<int()>* run) {
                   "Saturation: the signal clipped at this grey level, 1..255");
   addCameraOption(cmd, *a, "--gamma", &RenderOptions::gamma,
                   "Gamma encoding exponent, out = 255 (in/255)^gamma, 0.2..5 (a camera: 0.4545)");
-  cmd->add_option("--seed", a->given.seed, "Seed of the noise")->capture_default_str();
+  addSeedOption(cmd, "--seed", a->given.seed, "Seed of the noise")->capture_default_str();
   cmd->add_option("--threads", a->given.threads,
-                  "Threads (the image does not depend on it; default: all cores)");
+                  "Threads, 1..256 (the image does not depend on it; default: all cores)");
   CLI::Option* exact =
       cmd->add_flag("--exact", a->exact, "Exact reflection about the cone normal (default)");
   cmd->add_flag("--virtual", a->virtualPoint,

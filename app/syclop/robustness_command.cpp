@@ -50,6 +50,9 @@ struct RobustnessArgs {
   int supersample = 2;
 };
 
+// 10000 per level is 500000 frames over all levels, days of rendering: far more than any sweep.
+constexpr NumberRange kFramesRange{1, 10000, "frames per level", true};
+
 enum class Outcome { kRight, kOff, kConfidentWrong, kInvalid };
 
 const char* outcomeName(Outcome o) {
@@ -381,9 +384,6 @@ Result<nlohmann::ordered_json> report(const RobustnessArgs& a, const Tallies& ta
 
 int runRobustness(const RobustnessArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  if (a.frames < 1) return fail(Error{"--frames must be at least 1"});
-  if (a.threads < 1 || a.threads > 256) return fail(Error{"--threads must be 1..256"});
-  if (a.supersample < 1 || a.supersample > 16) return fail(Error{"--supersample must be 1..16"});
   auto selected = selectLevels(a.only);
   if (!selected) return fail(selected.error());
   auto sensor = loadSensorFile(a.sensor);
@@ -437,12 +437,15 @@ void addRobustnessCommand(CLI::App& experiment, std::function<int()>* run) {
       "each localized; exit 1 if any valid pose is more than 50 mm or 1 deg off");
   cmd->add_option("--out", a->out, "Folder for robustness.csv and the charts")
       ->capture_default_str();
-  cmd->add_option("--frames", a->frames, "Frames per level")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Seed of the poses, degradations and noise")
+  addNumberOption(cmd, "--frames", a->frames, "Frames per level", kFramesRange)
       ->capture_default_str();
-  cmd->add_option("--threads", a->threads, "Threads (the results do not depend on it)")
+  addSeedOption(cmd, "--seed", a->seed, "Seed of the poses, degradations and noise")
       ->capture_default_str();
-  cmd->add_option("--supersample", a->supersample, "N x N samples per pixel, 1..16")
+  addNumberOption(cmd, "--threads", a->threads, "Threads (the results do not depend on it)",
+                  kThreadsRange)
+      ->capture_default_str();
+  addNumberOption(cmd, "--supersample", a->supersample, "N x N samples per pixel",
+                  kSupersampleRange)
       ->capture_default_str();
   cmd->add_option("--only", a->only,
                   "Degradations to run, NAME or NAME:LEVEL, comma-separated (default: all)");

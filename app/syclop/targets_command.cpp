@@ -21,6 +21,11 @@ namespace syclop::cli {
 
 namespace {
 
+// Beyond 20 m the squares the rule asks for tile hundreds of pages; a hall that large needs
+// sizes in its map.
+constexpr NumberRange kMaxRangeRange{100, 20000, "mm"};
+constexpr NumberRange kSensorHeightRange{0, 10000, "mm"};
+
 struct TargetsArgs {
   std::string map, output, sensor;
   std::string paper = "a4";
@@ -70,8 +75,6 @@ int runTargets(const TargetsArgs& a) {
   const Paper* paper = findPaper(a.paper);
   if (paper == nullptr)
     return fail(Error{"--paper '" + a.paper + "': unknown paper (" + kPaperNames + ")"});
-  if (!(a.rule.maxRangeMm > 0))
-    return fail(Error{"--max-range " + std::to_string(a.rule.maxRangeMm) + ": must be > 0 mm"});
   auto map = loadMap(a.map);
   if (!map) return fail(map.error());
   auto specs = targetSpecs(*map, a);
@@ -107,11 +110,13 @@ void addTargetsCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--sensor", a->sensor,
                   "Sensor file (TOML) for the range rule; only read for landmarks whose square "
                   "size the map does not give");
-  cmd->add_option("--max-range", a->rule.maxRangeMm,
-                  "Range rule: the farthest horizontal distance a landmark is seen from, mm")
+  addNumberOption(cmd, "--max-range", a->rule.maxRangeMm,
+                  "Range rule: the farthest horizontal distance a landmark is seen from",
+                  kMaxRangeRange)
       ->capture_default_str();
-  cmd->add_option("--sensor-height", a->rule.sensorHeightMm,
-                  "Range rule: the sensor's (mirror apex) height above the floor, mm")
+  addNumberOption(cmd, "--sensor-height", a->rule.sensorHeightMm,
+                  "Range rule: the sensor's (mirror apex) height above the floor",
+                  kSensorHeightRange)
       ->capture_default_str();
   cmd->callback([a, run] { *run = [a] { return runTargets(*a); }; });
 }

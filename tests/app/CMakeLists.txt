@@ -32,3 +32,9 @@ syclop_add_test(test_cli_robustness SOURCES test_cli_robustness.cpp LABEL cli
                 LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_robustness PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_robustness syclop)
+
+# What the programs accept: numbers out of range, outputs onto devices, folders, FIFOs, planted
+# links and a full disk (a tmpfs in a private namespace); about a second.
+syclop_add_test(test_cli_policy SOURCES test_cli_policy.cpp LABEL cli)
+target_compile_definitions(test_cli_policy PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_policy syclop)

@@ -328,7 +328,8 @@ TEST(CliTargets, BadInputWritesNothing) {
            "/missing (No such file or directory)\n"},
       {"--map '" + dir + "/no-map' " + kSensor, dir + "/nomap.pdf", "no-map/"},
       {"--map '" + plain + "' --sensor '" + dir + "/no.toml'", dir + "/badsensor.pdf", "no.toml"},
-      {"--map '" + plain + "' --max-range -5 " + kSensor, dir + "/range.pdf", "--max-range -5"},
+      {"--map '" + plain + "' --max-range -5 " + kSensor, dir + "/range.pdf",
+       "syclop: --max-range: '-5' is not a number in 100..20000 mm"},
   };
   for (const Case& c : cases) {
     const auto r = runTool(SYCLOP_CLI, "targets " + c.args + " -o '" + c.output + "'");
