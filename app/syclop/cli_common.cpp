@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "syclop/hal/text_parse.hpp"
 
@@ -75,9 +76,18 @@ Result<Pose<double>> parsePose(const std::string& text, const std::string& optio
   return p;
 }
 
-std::vector<std::string> readStdinLines() {
+Result<std::vector<std::string>> readStdinLines() {
+  std::string text;
+  std::vector<char> chunk(1 << 16);
+  while (std::cin.read(chunk.data(), std::streamsize(chunk.size())) || std::cin.gcount() > 0) {
+    text.append(chunk.data(), std::size_t(std::cin.gcount()));
+    if (text.size() > kMaxStdinBytes)
+      return Error{"stdin: more than " + std::to_string(kMaxStdinBytes) + " bytes"};
+  }
+  if (std::cin.bad()) return Error{"stdin: read error"};
+  std::istringstream in(text);
   std::vector<std::string> lines;
-  for (std::string line; std::getline(std::cin, line);) lines.push_back(line);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
   return lines;
 }
 

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cassert>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -71,8 +72,12 @@ std::optional<Error> checkNumber(double value, const std::string& option, const 
 // +-kMaxAngleDeg; the result is in radians. `option` names the flag.
 Result<Pose<double>> parsePose(const std::string& text, const std::string& option);
 
-// All of stdin split into lines (a final newline ends the last line, it does not start one).
-std::vector<std::string> readStdinLines();
+// Points and pixels on stdin: 64 MiB is about two million lines, far more than any use.
+inline constexpr std::size_t kMaxStdinBytes = std::size_t(64) << 20;
+
+// All of stdin split into lines (a final newline ends the last line, it does not start one);
+// more than kMaxStdinBytes (/dev/zero, say) is refused once that much has been read.
+Result<std::vector<std::string>> readStdinLines();
 
 // Prints "syclop: <message>" on stderr and returns the exit code for a data error.
 int fail(const Error& e);

@@ -24,7 +24,9 @@ struct ModelOptions {
 // Reads stdin lines of `n` numbers each; the error names the line.
 Result<std::vector<std::array<double, 3>>> readPoints(size_t n, const char* what) {
   std::vector<std::array<double, 3>> points;
-  const std::vector<std::string> lines = readStdinLines();
+  auto read = readStdinLines();
+  if (!read) return read.error();
+  const std::vector<std::string>& lines = *read;
   for (size_t i = 0; i < lines.size(); ++i) {
     std::array<double, 3> v{};
     std::string reason;

@@ -144,6 +144,15 @@ TEST(CliPolicy, OtherNumbersOutOfRangeAreRefused) {
   }
 }
 
+// Property: stdin without end (/dev/zero) is refused once 64 MiB are read, not read forever.
+TEST(CliPolicy, EndlessStdinIsRefused) {
+  const std::string project = "'" SYCLOP_CLI
+                              "' project --sensor board/sensors/syclop-paper.toml --pose "
+                              "0,0,0,0,0,0 < /dev/zero";
+  const CommandResult r = runTool("sh", "-c \"" + project + "\"");
+  expectRefused(r, project, "syclop: stdin: more than 67108864 bytes");
+}
+
 // Property: `experiment robustness` checks its counts before it renders or creates anything.
 TEST(CliPolicy, RobustnessNumbersOutOfRangeAreRefused) {
   const std::string out = scratch("robustness") + "/out";
