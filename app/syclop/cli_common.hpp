@@ -36,7 +36,9 @@ inline constexpr NumberRange kThreadsRange{1, 256, "threads", true};
 inline constexpr NumberRange kSupersampleRange{1, 16, "samples per pixel side", true};
 // A position on the floor or in the room: a kilometre either way covers any building.
 inline constexpr double kMaxCoordinateMm = 1e6;
-inline constexpr double kMaxAngleDeg = 360;
+// Angles wrap, and a heading summed over a drive passes 360 (the walkthrough's reaches 432): a
+// hundred turns either way, far inside what a double holds to the microdegree.
+inline constexpr double kMaxAngleDeg = 36000;
 
 // "1..256 threads", "a number in -1000000..1000000 mm": the range as the help and errors say it.
 std::string rangeText(const NumberRange& range);

@@ -50,7 +50,7 @@ struct RobustnessArgs {
   int supersample = 2;
 };
 
-// 10000 per level is 500000 frames over all levels, days of rendering: far more than any sweep.
+// 10000 per level is 460000 frames over the 46 levels, days of rendering: more than any sweep.
 constexpr NumberRange kFramesRange{1, 10000, "frames per level", true};
 
 enum class Outcome { kRight, kOff, kConfidentWrong, kInvalid };

@@ -21,8 +21,8 @@ namespace syclop::cli {
 
 namespace {
 
-// Beyond 20 m the squares the rule asks for tile hundreds of pages; a hall that large needs
-// sizes in its map.
+// At 20 m the rule's squares take about 10 A4 pages a target (647 x 119 mm for paper-lab's
+// sensor); a hall larger than that gives its squares' sizes in the map.
 constexpr NumberRange kMaxRangeRange{100, 20000, "mm"};
 constexpr NumberRange kSensorHeightRange{0, 10000, "mm"};
 

@@ -115,7 +115,7 @@ TEST(CliPolicy, OtherNumbersOutOfRangeAreRefused) {
       {
           {"--pose 1e9,0,0,0,0,0", "--pose X '1000000000' is not a number in -1000000..1000000"},
           {"--pose 0,0,0,0,0,nan", "--pose '0,0,0,0,0,nan': 'nan' is not a finite number"},
-          {"--pose 0,0,0,0,0,1e6", "--pose RZ '1000000' is not a number in -360..360 degrees"},
+          {"--pose 0,0,0,0,0,1e6", "--pose RZ '1000000' is not a number in -36000..36000 degrees"},
           {"--threads 100000" + pose, "--threads: must be 1..256"},
           {"--subposes 99999999999" + pose, "--subposes = 99999999999"},
           {"--gain nan" + pose, "--gain: must be 0.01..10"},
@@ -133,7 +133,7 @@ TEST(CliPolicy, OtherNumbersOutOfRangeAreRefused) {
   const std::string project =
       "project --sensor board/sensors/syclop-paper.toml --pose 0,0,0,0,1e300,0";
   expectRefused(runTool(SYCLOP_CLI, project, "0 0 0\n"), project,
-                "--pose RY '1e+300' is not a number in -360..360 degrees");
+                "--pose RY '1e+300' is not a number in -36000..36000 degrees");
   for (const char* flag : {"nan", "0", "1e9"}) {
     const std::string check =
         "map check --sensor board/sensors/syclop-paper.toml --map board/maps/paper-lab "
