@@ -212,6 +212,7 @@ TEST(CliPolicy, OutputOntoWhatIsNotARegularFileIsRefused) {
   expectRefused(
       runTool(SYCLOP_CLI, args), args,
       missing + ": cannot create a file in " + dir + "/no-such-folder (No such file or directory)");
+  fs::remove_all(dir);  // the device nodes made here have no use beyond the test
 }
 
 // Property: a link planted at the name the old writer used for its temporary (OUT.tmp) is

@@ -144,6 +144,7 @@ TEST(AtomicFile, RefusesTargetsThatAreNotRegularFiles) {
   std::set<std::string> expected{"folder", "fifo", "regular", "link"};
   if (device != "/dev/null") expected.insert("null");
   EXPECT_EQ(namesIn(dir), expected);
+  fs::remove_all(dir);  // the device node made here has no use beyond the test
 }
 
 // Property: a folder that does not exist is an error naming the target, the folder and the
