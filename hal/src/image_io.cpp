@@ -7,20 +7,34 @@
 #include <cctype>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <optional>
 
 #include "syclop/hal/atomic_file.hpp"
+#include "syclop/hal/text_file.hpp"
 
 namespace syclop {
 
 namespace {
 
 constexpr int kMaxSide = 16384;
+// The largest image file read: a PGM of the largest size and a generous header.
+constexpr std::size_t kMaxImageFileBytes = std::size_t(kMaxSide) * kMaxSide + 4096;
+// Deflate cannot compress better than about 1032:1 (RFC 1951: a 258-byte match costs at least
+// 2 bits), so a PNG whose header claims more pixel rows than its bytes can hold is refused
+// before any pixel buffer is allocated.
+constexpr double kMaxDeflateRatio = 1032;
 constexpr unsigned char kPngSignature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
 
 bool isSpace(char c) {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+// Why an image of width x height (from its header) is not the one the caller expects, if so.
+std::optional<std::string> sizeMismatch(long width, long height, ImageSize expected) {
+  if (expected.width <= 0 || (width == expected.width && height == expected.height))
+    return std::nullopt;
+  return std::to_string(width) + "x" + std::to_string(height) + ", expected " +
+         std::to_string(expected.width) + "x" + std::to_string(expected.height);
 }
 
 bool endsWith(const std::string& s, const char* suffix) {
@@ -31,7 +45,7 @@ bool endsWith(const std::string& s, const char* suffix) {
   return true;
 }
 
-Result<Image> decodePng(const std::string& bytes, const std::string& name) {
+Result<Image> decodePng(const std::string& bytes, const std::string& name, ImageSize expected) {
   png_image png;
   std::memset(&png, 0, sizeof png);
   png.version = PNG_IMAGE_VERSION;
@@ -42,6 +56,19 @@ Result<Image> decodePng(const std::string& bytes, const std::string& name) {
     png_image_free(&png);
     return Error{name + ": PNG size " + size + " out of range (1.." + std::to_string(kMaxSide) +
                  ")"};
+  }
+  if (const auto mismatch = sizeMismatch(png.width, png.height, expected)) {
+    png_image_free(&png);
+    return Error{name + ": PNG is " + *mismatch};
+  }
+  // The smallest the inflated rows can be: one bit per pixel and a filter byte per row.
+  const double leastRowBytes = double(png.width) / 8 + 1;
+  const double leastImageBytes = leastRowBytes * double(png.height);
+  if (leastImageBytes > kMaxDeflateRatio * double(bytes.size())) {
+    const std::string size = std::to_string(png.width) + "x" + std::to_string(png.height);
+    png_image_free(&png);
+    return Error{name + ": PNG header says " + size + " but its " + std::to_string(bytes.size()) +
+                 " bytes cannot hold that many pixels (truncated or forged file)"};
   }
   png.format = PNG_FORMAT_GRAY;
   Image img(int(png.width), int(png.height));
@@ -60,7 +87,7 @@ std::string encodePgm(const Image& image) {
   return out;
 }
 
-Result<Image> decodePgm(const std::string& bytes, const std::string& name) {
+Result<Image> decodePgm(const std::string& bytes, const std::string& name, ImageSize expected) {
   if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '5')
     return Error{name + ": not a binary PGM (P5)"};
   // Header: three decimal fields separated by blanks and '#' comments, then one blank.
@@ -87,6 +114,8 @@ Result<Image> decodePgm(const std::string& bytes, const std::string& name) {
   if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide)
     return Error{name + ": PGM size " + std::to_string(w) + "x" + std::to_string(h) +
                  " out of range (1.." + std::to_string(kMaxSide) + ")"};
+  if (const auto mismatch = sizeMismatch(w, h, expected))
+    return Error{name + ": PGM is " + *mismatch};
   if (maxval != 255)
     return Error{name + ": PGM maxval " + std::to_string(maxval) +
                  " not supported (8-bit images only, maxval 255)"};
@@ -100,17 +129,18 @@ Result<Image> decodePgm(const std::string& bytes, const std::string& name) {
   return img;
 }
 
-Result<Image> readImage(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open image file"};
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  const std::string bytes = buf.str();
+Result<Image> decodeImage(const std::string& bytes, const std::string& name, ImageSize expected) {
   if (bytes.size() >= 8 && std::memcmp(bytes.data(), kPngSignature, 8) == 0)
-    return decodePng(bytes, path);
-  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == '5') return decodePgm(bytes, path);
-  return Error{path + ": not a PGM (P5) or PNG image"};
+    return decodePng(bytes, name, expected);
+  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == '5')
+    return decodePgm(bytes, name, expected);
+  return Error{name + ": not a PGM (P5) or PNG image"};
+}
+
+Result<Image> readImage(const std::string& path, ImageSize expected) {
+  Result<std::string> bytes = readTextFile(path, "image file", kMaxImageFileBytes);
+  if (!bytes) return bytes.error();
+  return decodeImage(*bytes, path, expected);
 }
 
 Status writeImage(const std::string& path, const Image& image) {

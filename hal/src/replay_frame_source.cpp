@@ -68,9 +68,13 @@ Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(const Repla
     entries = std::move(sortedEntries);
   }
   if (!numbered) std::sort(files.begin(), files.end());
+  // With the frame size known, a frame of another size is refused from its header, before its
+  // pixels are decoded.
+  ImageSize expected;
+  if (options.width > 0 && options.height > 0) expected = {options.width, options.height};
   for (std::size_t i = 0; i < files.size(); ++i) {
     if (!numbered) entries[i].number = std::uint32_t(i);
-    Result<Image> img = readImage(files[i].string());
+    Result<Image> img = readImage(files[i].string(), expected);
     if (img)
       entries[i].image = std::move(*img);
     else

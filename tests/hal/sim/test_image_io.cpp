@@ -98,7 +98,8 @@ TEST(ImageIo, RefusesTruncatedAndMalformedFiles) {
   EXPECT_EQ(readError(bad), bad + ": bad PNG: read beyond end of data");
   spit(bad, pngBytes.substr(0, 20));
   EXPECT_EQ(readError(bad), bad + ": bad PNG: read beyond end of data");
-  EXPECT_EQ(readError(tempPath("missing")), tempPath("missing") + ": cannot open image file");
+  EXPECT_EQ(readError(tempPath("missing")),
+            tempPath("missing") + ": cannot open image file (No such file or directory)");
 
   const Status jpg = writeImage(tempPath("x.jpg"), img);
   ASSERT_FALSE(jpg);
@@ -109,6 +110,32 @@ TEST(ImageIo, RefusesTruncatedAndMalformedFiles) {
   ASSERT_FALSE(noDir);
   EXPECT_EQ(noDir.error().message, "/nonexistent-dir/x.pgm.tmp: cannot create file");
   for (const std::string& p : {pgm, png, bad}) fs::remove(p);
+}
+
+// Property: with an expected size, an image of another size is refused from its header, before
+// its pixels are decoded (so a truncated PGM of the wrong size is named for its size), and one of
+// the expected size reads as without.
+TEST(ImageIo, ExpectedSizeIsCheckedBeforeDecoding) {
+  const Image img = randomImage(64, 48);
+  const std::string pgm = tempPath("s.pgm"), png = tempPath("s.png");
+  ASSERT_TRUE(writeImage(pgm, img));
+  ASSERT_TRUE(writeImage(png, img));
+  const ImageSize expected{32, 48};
+  const auto wrongPgm = readImage(pgm, expected);
+  ASSERT_FALSE(wrongPgm);
+  EXPECT_EQ(wrongPgm.error().message, pgm + ": PGM is 64x48, expected 32x48");
+  const auto wrongPng = readImage(png, expected);
+  ASSERT_FALSE(wrongPng);
+  EXPECT_EQ(wrongPng.error().message, png + ": PNG is 64x48, expected 32x48");
+  const auto truncated = decodePgm("P5\n64 48\n255\n", "t.pgm", expected);
+  ASSERT_FALSE(truncated);
+  EXPECT_EQ(truncated.error().message, "t.pgm: PGM is 64x48, expected 32x48");
+  for (const std::string& p : {pgm, png}) {
+    const auto right = readImage(p, ImageSize{64, 48});
+    ASSERT_TRUE(right) << right.error().message;
+    EXPECT_TRUE(samePixels(img, *right)) << p;
+    fs::remove(p);
+  }
 }
 
 }  // namespace
