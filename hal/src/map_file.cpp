@@ -5,6 +5,7 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -31,9 +32,7 @@ struct MtlInfo {
   std::map<std::string, float> albedo;
 };
 
-Result<MtlInfo> scanMtl(const std::string& path) {
-  auto text = readTextFile(path, "material file");
-  if (!text) return text.error();
+Result<MtlInfo> scanMtl(const std::string& text, const std::string& path) {
   MtlInfo info;
   std::map<std::string, int> defined;  // name -> line
   std::string current;
@@ -41,7 +40,7 @@ Result<MtlInfo> scanMtl(const std::string& path) {
   bool currentHasKd = true;
   const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
   std::optional<Error> e =
-      forEachWordLine(*text, [&](int line, const auto& t) -> std::optional<Error> {
+      forEachWordLine(text, [&](int line, const auto& t) -> std::optional<Error> {
         if (t[0] == "newmtl") {
           if (!currentHasKd)
             return Error{where(currentLine) + "material '" + current + "' has no Kd"};
@@ -96,6 +95,12 @@ Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
           if (!good)
             return Error{where(line) + "vertex must be three finite coordinates, got '" +
                          joinWords(t) + "'"};
+          // tinyobjloader keeps coordinates in float, and the BVH needs them finite there.
+          for (size_t k = 1; k < 4; ++k)
+            if (std::abs(*parseFinite(t[k])) > kMaxMapCoordinateMm)
+              return Error{where(line) + "vertex coordinate " + std::string(t[k]) +
+                           " out of range (|x|, |y|, |z| <= " + formatNumber(kMaxMapCoordinateMm) +
+                           " mm)"};
           ++nv;
         } else if (t[0] == "vt") {
           ++nvt;
@@ -149,10 +154,20 @@ std::optional<std::string> checkSquareSize(double mm) {
 Result<Scene> loadSceneObj(const std::string& objPath) {
   auto text = readTextFile(objPath, "scene file");
   if (!text) return text.error();
-  auto obj = scanObj(*text, objPath);
+  const auto readMtl = [&](const std::string& mtllib) {
+    return readTextFile(dirOf(objPath) + mtllib, "material file");
+  };
+  return parseSceneObj(*text, objPath, readMtl);
+}
+
+Result<Scene> parseSceneObj(const std::string& objText, const std::string& objPath,
+                            const MtlReader& readMtl) {
+  auto obj = scanObj(objText, objPath);
   if (!obj) return obj.error();
   const std::string mtlPath = dirOf(objPath) + obj->mtllib;
-  auto mtl = scanMtl(mtlPath);
+  auto mtlText = readMtl(obj->mtllib);
+  if (!mtlText) return mtlText.error();
+  auto mtl = scanMtl(*mtlText, mtlPath);
   if (!mtl) return mtl.error();
   for (const auto& [name, line] : obj->usemtl)
     if (!mtl->albedo.count(name))
@@ -163,16 +178,24 @@ Result<Scene> loadSceneObj(const std::string& objPath) {
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> materials;
   std::string warn, err;
-  std::istringstream objStream(*text);
-  tinyobj::MaterialFileReader mtlReader(dirOf(objPath));
+  std::istringstream objStream(objText);
+  // The material text already read and checked, so that tinyobjloader reads the same bytes.
+  std::istringstream mtlStream(*mtlText);
+  tinyobj::MaterialStreamReader mtlReader(mtlStream);
   if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &objStream, &mtlReader, true))
     return Error{objPath + ": " + err.substr(0, err.find('\n'))};
 
   Scene scene;
   std::vector<std::uint32_t> materialIndex(materials.size());
   for (size_t m = 0; m < materials.size(); ++m) {
+    // tinyobjloader takes the rest of a newmtl line as the name, '#' and all, where the scan
+    // above drops a trailing comment; a name the two read differently is refused.
+    const auto albedo = mtl->albedo.find(materials[m].name);
+    if (albedo == mtl->albedo.end())
+      return Error{mtlPath + ": material '" + materials[m].name.substr(0, 64) +
+                   "' is not a 'newmtl NAME' line as written (a comment after the name?)"};
     materialIndex[m] = std::uint32_t(scene.materials.size());
-    scene.materials.push_back({materials[m].name, mtl->albedo.at(materials[m].name)});
+    scene.materials.push_back({materials[m].name, albedo->second});
   }
   scene.vertices.reserve(attrib.vertices.size() / 3);
   for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3)
@@ -234,6 +257,11 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
     if (const auto it = seen.find(int(*id)); it != seen.end())
       return Error{where + "duplicate landmark id " + idText + " (first on line " +
                    std::to_string(it->second) + ")"};
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(values[k]) > kMaxMapCoordinateMm)
+        return Error{where + "landmark " + idText + ": coordinate " + formatNumber(values[k]) +
+                     " out of range (|x|, |y|, |z| <= " + formatNumber(kMaxMapCoordinateMm) +
+                     " mm)"};
     Landmark l{int(*id), Vec3<double>(values[0], values[1], values[2])};
     if (columns == 6) {
       const char* keys[2] = {"square_w", "square_h"};

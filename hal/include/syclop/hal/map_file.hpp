@@ -7,6 +7,7 @@
 //                                 wall and height (mm, each 5..2000)
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,9 +21,10 @@ inline constexpr const char* kFloorPlanFile = "floorplan.txt";
 
 // Loads and checks a whole map folder: the floor plan when the folder has floorplan.txt (and
 // then neither scene.obj nor landmarks.csv, which is refused), else the OBJ map. Refused, with one
-// line naming the file and line: a missing file, a vertex that is not three finite numbers, a face
-// index out of range, a face before any `usemtl` or naming an unknown material, a Kd outside 0..1,
-// no faces, no landmarks, a duplicate landmark id, a square size out of range.
+// line naming the file and line: a missing file, a vertex that is not three finite numbers, a
+// vertex or landmark coordinate beyond kMaxMapCoordinateMm, a face index out of range, a face
+// before any `usemtl` or naming an unknown material, a Kd outside 0..1, no faces, no landmarks, a
+// duplicate landmark id, a square size out of range.
 Result<Map> loadMap(const std::string& dir);
 
 // The landmarks of a map folder, as loadMap finds them, without loading an OBJ scene.
@@ -30,6 +32,18 @@ Result<std::vector<Landmark>> loadMapLandmarks(const std::string& dir);
 
 // scene.obj alone; its `mtllib` is looked up beside it.
 Result<Scene> loadSceneObj(const std::string& objPath);
+
+// The text of the material file an OBJ's `mtllib` line names (the name as written there).
+using MtlReader = std::function<Result<std::string>(const std::string& mtllib)>;
+
+// scene.obj text, checked as loadSceneObj does; `objPath` stands for the file in messages and
+// its folder for the material file's, whose text comes from readMtl.
+Result<Scene> parseSceneObj(const std::string& objText, const std::string& objPath,
+                            const MtlReader& readMtl);
+
+// Every map coordinate (OBJ vertex, landmark; mm, world frame) is within this of the origin
+// on each axis: 100 m, as in a floor plan, and well inside float, in which the scene is kept.
+constexpr double kMaxMapCoordinateMm = 100000;
 
 // Landmark ids are 0..kMaxLandmarkId.
 constexpr long kMaxLandmarkId = 1000000;
