@@ -4,11 +4,12 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <set>
 #include <sstream>
 
+#include "syclop/hal/text_file.hpp"
+#include "syclop/hal/text_parse.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -119,14 +120,14 @@ class Reader {
       const toml::table* t = node.as_table();
       if (t == nullptr || !sections_.count(std::string(section.str()))) {
         failed_ = true;
-        error_ = Error{where(node) + ": unknown section '" + std::string(section.str()) + "'"};
+        error_ = Error{where(node) + ": unknown section '" + printable(section.str()) + "'"};
         return;
       }
       for (const auto& [key, value] : *t) {
         const std::string dotted = std::string(section.str()) + "." + std::string(key.str());
         if (!known_.count(dotted)) {
           failed_ = true;
-          error_ = Error{where(value) + ": unknown key '" + dotted + "'"};
+          error_ = Error{where(value) + ": unknown key '" + printable(dotted) + "'"};
           return;
         }
       }
@@ -246,11 +247,11 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
 }
 
 Result<DaemonConfig> loadDaemonConfig(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot read configuration file"};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parseDaemonConfig(s.str(), path);
+  // A device such as /dev/zero or a huge file is refused before it is read (a FIFO too).
+  constexpr std::size_t kMaxBytes = 1 << 16;  // a page of TOML
+  Result<std::string> text = readTextFile(path, "configuration file", kMaxBytes);
+  if (!text) return text.error();
+  return parseDaemonConfig(*text, path);
 }
 
 }  // namespace syclop

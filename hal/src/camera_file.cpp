@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "syclop/hal/text_file.hpp"
+#include "syclop/hal/text_parse.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -97,7 +98,7 @@ Result<RenderOptions> parseCameraFile(const std::string& text, const std::string
     const Key* key = nullptr;
     for (const Key& k : cameraKeys())
       if (keyName.str() == k.name) key = &k;
-    const std::string where = tomlWhere(name, node) + ": key '" + std::string(keyName.str()) + "'";
+    const std::string where = tomlWhere(name, node) + ": key '" + printable(keyName.str()) + "'";
     if (key == nullptr) {
       std::string known;
       for (const Key& k : cameraKeys()) known += std::string(known.empty() ? "" : ", ") + k.name;

@@ -1,9 +1,11 @@
 // Calibration pattern file reading (toml++), with errors that name file, line and key.
 #include "syclop/hal/pattern_file.hpp"
 
+#include <cstdint>
 #include <set>
 
 #include "syclop/hal/text_file.hpp"
+#include "syclop/hal/text_parse.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -16,7 +18,7 @@ std::optional<Error> onlyKeys(const std::string& name, const std::string& sectio
   for (const auto& [key, value] : tbl)
     if (!allowed.count(std::string(key.str())))
       return Error{tomlWhere(name, value) + ": unknown key '" + section + "." +
-                   std::string(key.str()) + "'"};
+                   printable(key.str()) + "'"};
   return std::nullopt;
 }
 
@@ -46,14 +48,20 @@ struct Reader {
     if (!std::isfinite(v)) fail(*n, key, "must be finite");
     return v;
   }
-  int integer(const char* key) {
+  // An integer lo..hi, checked in 64 bits before it is narrowed to int.
+  int integer(const char* key, int lo, int hi) {
     const toml::node* n = node(key);
     if (!n) return 0;
     if (!n->is_integer()) {
       fail(*n, key, "must be an integer");
       return 0;
     }
-    return int(n->as_integer()->get());
+    const std::int64_t v = n->as_integer()->get();
+    if (v < lo || v > hi) {
+      fail(*n, key, "must be " + std::to_string(lo) + ".." + std::to_string(hi));
+      return 0;
+    }
+    return int(v);
   }
   std::string text(const char* key) {
     const toml::node* n = node(key);
@@ -94,7 +102,7 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
   for (const auto& [section, node] : root) {
     const std::string s(section.str());
     if (s != "pattern" && s != "face" && s != "reference")
-      return Error{tomlWhere(name, node) + ": unknown section '" + s +
+      return Error{tomlWhere(name, node) + ": unknown section '" + printable(s) +
                    "' (expected [pattern], [[face]], [reference])"};
   }
 
@@ -105,9 +113,9 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
     return *e;
   Reader r{name, *pat, "pattern", std::nullopt};
   p.square = r.number("square");
-  p.columns = r.integer("columns");
-  p.rows = r.integer("rows");
-  p.blackParity = r.integer("black_parity");
+  p.columns = r.integer("columns", kMinPatternSquares, kMaxPatternSquares);
+  p.rows = r.integer("rows", kMinPatternSquares, kMaxPatternSquares);
+  p.blackParity = r.integer("black_parity", 0, 1);
   if (r.error) return *r.error;
 
   const toml::array* faces = root["face"].as_array();
@@ -136,24 +144,24 @@ Result<CalibrationPattern> parsePatternFile(const std::string& text, const std::
     return *e;
   Reader rr{name, *ref, "reference", std::nullopt};
   const std::string face = rr.text("face");
-  p.referenceColumn = rr.integer("column");
-  p.referenceRow = rr.integer("row");
+  p.referenceColumn = rr.integer("column", 0, kMaxPatternSquares);
+  p.referenceRow = rr.integer("row", 0, kMaxPatternSquares);
   const std::string shape = rr.text("shape");
   p.referenceDiameter = rr.number("diameter");
   const std::string colour = rr.text("colour");
   if (rr.error) return *rr.error;
   if (shape != "disc")
-    return Error{tomlWhere(name, *ref->get("shape")) + ": key 'reference.shape' = '" + shape +
-                 "': only \"disc\" is supported"};
+    return Error{tomlWhere(name, *ref->get("shape")) + ": key 'reference.shape' = '" +
+                 printable(shape) + "': only \"disc\" is supported"};
   if (colour != "white")
-    return Error{tomlWhere(name, *ref->get("colour")) + ": key 'reference.colour' = '" + colour +
-                 "': only \"white\" is supported"};
+    return Error{tomlWhere(name, *ref->get("colour")) + ": key 'reference.colour' = '" +
+                 printable(colour) + "': only \"white\" is supported"};
   p.referenceFace = -1;
   for (size_t k = 0; k < p.faces.size(); ++k)
     if (p.faces[k].name == face) p.referenceFace = int(k);
   if (p.referenceFace < 0)
-    return Error{tomlWhere(name, *ref->get("face")) + ": key 'reference.face' = '" + face +
-                 "': no [[face]] has that name"};
+    return Error{tomlWhere(name, *ref->get("face")) + ": key 'reference.face' = '" +
+                 printable(face) + "': no [[face]] has that name"};
 
   if (const auto bad = validatePattern(p)) return Error{name + ": " + *bad};
   return p;

@@ -1,12 +1,14 @@
 // Sensor file reading and writing (toml++), with errors that name file, line, key and value.
 #include "syclop/hal/sensor_file.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <sstream>
 
 #include "syclop/hal/atomic_file.hpp"
 #include "syclop/hal/text_file.hpp"
+#include "syclop/hal/text_parse.hpp"
 #include "syclop/hal/toml_text.hpp"
 
 namespace syclop {
@@ -19,26 +21,34 @@ struct Key {
   const char* section;
   const char* name;
   Kind kind;
+  // The largest magnitude a real sensor can have (px, 1/px^2 or mm; unused for integers and
+  // angles, whose ranges the model checks): beyond it a value is a typo, and the projections
+  // computed from it would overflow to infinities instead of failing here.
+  double maxMagnitude;
   std::function<void(SensorParams<double>&, double)> set;
 };
+
+constexpr double kMaxPx = 1e6;        // focal lengths and image centre
+constexpr double kMaxDistortion = 1;  // 1/px^2
+constexpr double kMaxLengthMm = 10000;
 
 const std::vector<Key>& sensorKeys() {
   using P = SensorParams<double>;
   static const std::vector<Key> keys = {
-      {"camera", "au", Kind::kReal, [](P& p, double v) { p.au = v; }},
-      {"camera", "av", Kind::kReal, [](P& p, double v) { p.av = v; }},
-      {"camera", "u0", Kind::kReal, [](P& p, double v) { p.u0 = v; }},
-      {"camera", "v0", Kind::kReal, [](P& p, double v) { p.v0 = v; }},
-      {"camera", "k1", Kind::kReal, [](P& p, double v) { p.k1 = v; }},
-      {"camera", "width", Kind::kInteger, [](P& p, double v) { p.width = int(v); }},
-      {"camera", "height", Kind::kInteger, [](P& p, double v) { p.height = int(v); }},
-      {"extrinsics", "rx", Kind::kAngle, [](P& p, double v) { p.crx = v; }},
-      {"extrinsics", "ry", Kind::kAngle, [](P& p, double v) { p.cry = v; }},
-      {"extrinsics", "tx", Kind::kReal, [](P& p, double v) { p.ct.x() = v; }},
-      {"extrinsics", "ty", Kind::kReal, [](P& p, double v) { p.ct.y() = v; }},
-      {"extrinsics", "tz", Kind::kReal, [](P& p, double v) { p.ct.z() = v; }},
-      {"mirror", "R", Kind::kReal, [](P& p, double v) { p.mirrorRadius = v; }},
-      {"mirror", "H", Kind::kReal, [](P& p, double v) { p.mirrorHeight = v; }},
+      {"camera", "au", Kind::kReal, kMaxPx, [](P& p, double v) { p.au = v; }},
+      {"camera", "av", Kind::kReal, kMaxPx, [](P& p, double v) { p.av = v; }},
+      {"camera", "u0", Kind::kReal, kMaxPx, [](P& p, double v) { p.u0 = v; }},
+      {"camera", "v0", Kind::kReal, kMaxPx, [](P& p, double v) { p.v0 = v; }},
+      {"camera", "k1", Kind::kReal, kMaxDistortion, [](P& p, double v) { p.k1 = v; }},
+      {"camera", "width", Kind::kInteger, 0, [](P& p, double v) { p.width = int(v); }},
+      {"camera", "height", Kind::kInteger, 0, [](P& p, double v) { p.height = int(v); }},
+      {"extrinsics", "rx", Kind::kAngle, 0, [](P& p, double v) { p.crx = v; }},
+      {"extrinsics", "ry", Kind::kAngle, 0, [](P& p, double v) { p.cry = v; }},
+      {"extrinsics", "tx", Kind::kReal, kMaxLengthMm, [](P& p, double v) { p.ct.x() = v; }},
+      {"extrinsics", "ty", Kind::kReal, kMaxLengthMm, [](P& p, double v) { p.ct.y() = v; }},
+      {"extrinsics", "tz", Kind::kReal, kMaxLengthMm, [](P& p, double v) { p.ct.z() = v; }},
+      {"mirror", "R", Kind::kReal, kMaxLengthMm, [](P& p, double v) { p.mirrorRadius = v; }},
+      {"mirror", "H", Kind::kReal, kMaxLengthMm, [](P& p, double v) { p.mirrorHeight = v; }},
   };
   return keys;
 }
@@ -56,14 +66,14 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
     bool known = false;
     for (const Key& k : sensorKeys()) known |= section.str() == k.section;
     if (!known || tbl == nullptr)
-      return Error{tomlWhere(name, node) + ": unknown section '" + std::string(section.str()) +
+      return Error{tomlWhere(name, node) + ": unknown section '" + printable(section.str()) +
                    "' (expected [camera], [extrinsics], [mirror])"};
     for (const auto& [key, value] : *tbl) {
       bool found = false;
       for (const Key& k : sensorKeys()) found |= section.str() == k.section && key.str() == k.name;
       if (!found)
-        return Error{tomlWhere(name, value) + ": unknown key '" + std::string(section.str()) + "." +
-                     std::string(key.str()) + "'"};
+        return Error{tomlWhere(name, value) + ": unknown key '" + printable(section.str()) + "." +
+                     printable(key.str()) + "'"};
     }
   }
 
@@ -89,6 +99,10 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
       if (!std::isfinite(v))
         return Error{tomlWhere(name, *node) + ": key '" + dotted +
                      "' = " + tomlSource(text, *node) + ": must be finite"};
+      if (k.kind == Kind::kReal && std::abs(v) > k.maxMagnitude)
+        return Error{tomlWhere(name, *node) + ": key '" + dotted +
+                     "' = " + tomlSource(text, *node) + ": must be within +-" +
+                     formatNumber(k.maxMagnitude)};
       if (k.kind == Kind::kAngle) v = degToRad(v);
     }
     k.set(p, v);

@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace syclop {
@@ -73,6 +74,22 @@ bool parseNumberList(std::string_view text, char sep, std::span<double> out, std
     out[i] = *v;
   }
   return true;
+}
+
+std::string printable(std::string_view text, std::size_t maxChars) {
+  std::string out;
+  for (const char c : text.substr(0, maxChars)) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte != 0x7f) {
+      out += c;
+      continue;
+    }
+    char escaped[8];
+    std::snprintf(escaped, sizeof escaped, "\\x%02x", byte);
+    out += escaped;
+  }
+  if (text.size() > maxChars) out += "...";
+  return out;
 }
 
 std::string formatNumber(double v) {

@@ -3,6 +3,8 @@
 
 #include <sstream>
 
+#include "syclop/hal/text_parse.hpp"
+
 namespace syclop {
 
 Result<toml::table> parseToml(const std::string& text, const std::string& name) {
@@ -10,7 +12,7 @@ Result<toml::table> parseToml(const std::string& text, const std::string& name) 
     return toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     return Error{name + ":" + std::to_string(e.source().begin.line) +
-                 ": TOML syntax error: " + std::string(e.description())};
+                 ": TOML syntax error: " + printable(e.description(), 200)};
   }
 }
 

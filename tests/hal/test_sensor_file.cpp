@@ -86,6 +86,10 @@ TEST(SensorFile, BadFilesAreRefusedWithAClearError) {
        "s.toml:11: key 'extrinsics.rx' = 45: must be finite and within +-30 degrees"},
       {with("tz", "tz = -5"),
        "s.toml:15: key 'extrinsics.tz' = -5: must be finite and > 0 (mirror above the camera)"},
+      // Finite but far beyond any sensor: once accepted, then printed as -inf by `project`.
+      {with("au", "au = 1e308"), "s.toml:2: key 'camera.au' = 1e308: must be within +-1000000"},
+      {with("k1", "k1 = 3"), "s.toml:6: key 'camera.k1' = 3: must be within +-1"},
+      {with("tx", "tx = -2e4"), "s.toml:13: key 'extrinsics.tx' = -2e4: must be within +-10000"},
       {with("R", "R = 0"), "s.toml:18: key 'mirror.R' = 0: must be finite and > 0"},
       {with("H", "H = -60.0"), "s.toml:19: key 'mirror.H' = -60.0: must be finite and > 0"},
       {with("H", "H = 60.0\nHeight = 3"), "s.toml:20: unknown key 'mirror.Height'"},

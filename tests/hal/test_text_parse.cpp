@@ -47,5 +47,13 @@ TEST(TextParse, FormatsNumbersShortest) {
   EXPECT_EQ(parseFinite(formatNumber(1.0 / 3)), 1.0 / 3);
 }
 
+// Property: text quoted in a message stays on one line and short, whatever it holds.
+TEST(TextParse, PrintableKeepsMessagesOnOneLine) {
+  EXPECT_EQ(printable("camera.au"), "camera.au");
+  EXPECT_EQ(printable(std::string("a\nb\tc\0d", 7)), "a\\x0ab\\x09c\\x00d");
+  EXPECT_EQ(printable("caf\xc3\xa9"), "caf\xc3\xa9");  // UTF-8 is kept as it is
+  EXPECT_EQ(printable(std::string(100, 'x'), 10), "xxxxxxxxxx...");
+}
+
 }  // namespace
 }  // namespace syclop

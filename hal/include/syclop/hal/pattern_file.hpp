@@ -10,6 +10,11 @@
 
 namespace syclop {
 
+// The range of a face's columns and of its rows: a million squares a face at most, which keeps
+// every corner index and the corner count of a pattern well inside int.
+inline constexpr int kMinPatternSquares = 3;
+inline constexpr int kMaxPatternSquares = 1000;
+
 // Reads and checks a pattern file. Every key is required and no other key is allowed; the
 // reference mark must be a white disc (the only mark the detector knows). Errors name the file,
 // the line and the key.

@@ -10,7 +10,9 @@
 namespace syclop {
 
 // Reads and validates a sensor file. Every key is required and no other key is allowed; the
-// error names the file, the line, the key and the offending value.
+// error names the file, the line, the key and the offending value. Besides the model's checks
+// (validateSensorParams), au av u0 v0 must be within +-1e6 px, k1 within +-1 (1/px^2), and tx ty
+// tz R H within +-10000 mm.
 Result<SensorParams<double>> loadSensorFile(const std::string& path);
 
 // Parses sensor-file text; `name` stands for the file in error messages.

@@ -24,6 +24,10 @@ std::optional<long> parseInteger(std::string_view text);
 // "'abc' is not a finite number").
 bool parseNumberList(std::string_view text, char sep, std::span<double> out, std::string* reason);
 
+// `text` as a message may quote it: on one line (control characters as \xNN) and at most
+// maxChars long (then ending in "..."), however the user's file spelt it.
+std::string printable(std::string_view text, std::size_t maxChars = 80);
+
 // The shortest decimal text that reads back as `v`, whole numbers below 1e15 in plain digits
 // ("130", "100000", "0.5", "1e+300"), for messages that quote a number.
 std::string formatNumber(double v);
