@@ -4,10 +4,11 @@
 #   2. the arm64 cross build: its unit tests under qemu-user (the NEON kernels among them), the
 #      .deb, and the emulated board - syclopd from that package on the kernel's vivid, PL061 GPIO
 #      and vcan drivers under qemu-system-aarch64 (tests/emulated-board/README.md);
-#   3. the unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
+#   3. the unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer;
+#   4. every libFuzzer target (clang) over its corpus and a few thousand new inputs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-toolchain/deps.sh host drivers backports cross cross-backports board
+toolchain/deps.sh host drivers backports cross cross-backports board fuzz
 jobs=$(nproc)
 stage() { echo "== tests/run.sh: $* ($(date +%T))"; }
 
@@ -25,4 +26,7 @@ stage "host AddressSanitizer + UndefinedBehaviorSanitizer"
 cmake --preset host-asan >/dev/null
 cmake --build --preset host-asan -j "$jobs"
 ctest --preset host-asan -j "$jobs"
+
+stage "libFuzzer targets (clang), corpus and 4000 new inputs each"
+tests/fuzz/run.sh 4000
 stage "done"

@@ -1,39 +1,89 @@
-# Fuzz targets. With clang and SYCLOP_BUILD_FUZZ=ON each becomes a libFuzzer binary, run as
-#   mkdir -p /tmp/fz && fuzz_candump -max_total_time=60 /tmp/fz tests/fuzz/corpus/candump
+# Fuzz targets, one per parser and decoder (tests/fuzz/README.md). With clang and
+# SYCLOP_BUILD_FUZZ=ON (the `fuzz` preset) each becomes a libFuzzer binary, run as
+#   mkdir -p /tmp/fz && build/fuzz/tests/fuzz/fuzz_candump -max_total_time=60 /tmp/fz \
+#       tests/fuzz/corpus/candump
 # (libFuzzer writes new inputs into the first folder, so keep the committed seeds second). With
 # any compiler a replay driver runs the same entry point over the seeds and 10,000 generated
 # inputs as an ordinary test, so the targets are exercised in every test run.
 option(SYCLOP_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+find_package(tomlplusplus REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
 
-set(SYCLOP_FUZZ_TARGETS candump can_decode floorplan)
-# The code under test is compiled into each libFuzzer binary so it carries coverage counters.
-set(SYCLOP_FUZZ_CAN_SOURCES ${PROJECT_SOURCE_DIR}/hal/src/can_protocol.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/can_group_assembler.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/candump_log.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
-                            ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
-set(SYCLOP_FUZZ_SOURCES_candump ${SYCLOP_FUZZ_CAN_SOURCES})
-set(SYCLOP_FUZZ_SOURCES_can_decode ${SYCLOP_FUZZ_CAN_SOURCES})
-set(SYCLOP_FUZZ_SOURCES_floorplan ${PROJECT_SOURCE_DIR}/hal/src/floorplan_file.cpp
-                                  ${PROJECT_SOURCE_DIR}/hal/src/text_file.cpp
-                                  ${PROJECT_SOURCE_DIR}/hal/src/text_parse.cpp)
+set(SYCLOP_FUZZ_TARGETS
+    candump
+    can_decode
+    floorplan
+    sensor
+    map_obj
+    landmarks
+    image
+    base
+    pattern
+    camera
+    truth
+    daemon_config)
+
+# The code under test, compiled once with coverage counters and the sanitizers and linked into
+# every libFuzzer binary: the parsers of hal and the daemon's configuration, and the BVH, which
+# fuzz_map_obj builds over every accepted scene (a bad vertex once made that build write out of
+# bounds).
+set(hal ${PROJECT_SOURCE_DIR}/hal/src)
+set(SYCLOP_FUZZ_CODE
+    ${hal}/atomic_file.cpp
+    ${hal}/base_file.cpp
+    ${hal}/camera_file.cpp
+    ${hal}/can_group_assembler.cpp
+    ${hal}/can_protocol.cpp
+    ${hal}/candump_log.cpp
+    ${hal}/floorplan_file.cpp
+    ${hal}/image_io.cpp
+    ${hal}/map_file.cpp
+    ${hal}/pattern_file.cpp
+    ${hal}/sensor_file.cpp
+    ${hal}/text_file.cpp
+    ${hal}/text_parse.cpp
+    ${hal}/toml_text.cpp
+    ${hal}/truth_file.cpp
+    ${PROJECT_SOURCE_DIR}/app/syclopd/daemon_config.cpp
+    ${PROJECT_SOURCE_DIR}/algo/src/bvh.cpp)
+
+if(SYCLOP_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SYCLOP_BUILD_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_library(syclop_fuzz_code OBJECT ${SYCLOP_FUZZ_CODE})
+  # algo for the types and validations the parsers use; its code carries no counters.
+  target_include_directories(syclop_fuzz_code PUBLIC ${PROJECT_SOURCE_DIR}/hal/include
+                                                     ${PROJECT_SOURCE_DIR}/app/syclopd)
+  target_link_libraries(
+    syclop_fuzz_code PUBLIC syclop::algo tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader
+                            PNG::PNG ZLIB::ZLIB)
+  target_compile_options(syclop_fuzz_code PUBLIC -fsanitize=fuzzer-no-link,address,undefined)
+endif()
 
 foreach(target ${SYCLOP_FUZZ_TARGETS})
   add_executable(fuzz_replay_${target} fuzz_${target}.cpp replay_main.cpp)
-  target_link_libraries(fuzz_replay_${target} PRIVATE syclop::hal)
+  if(target STREQUAL "daemon_config")
+    target_link_libraries(fuzz_replay_${target} PRIVATE syclop::syclopd_core)
+  else()
+    target_link_libraries(fuzz_replay_${target} PRIVATE syclop::hal ZLIB::ZLIB)
+  endif()
   add_test(NAME fuzz_replay_${target}
            COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
   set_tests_properties(fuzz_replay_${target} PROPERTIES LABELS "unit;fuzz")
 
   if(SYCLOP_BUILD_FUZZ)
-    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-      message(FATAL_ERROR "SYCLOP_BUILD_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++)")
-    endif()
-    add_executable(fuzz_${target} fuzz_${target}.cpp ${SYCLOP_FUZZ_SOURCES_${target}})
-    # algo for its headers (the map and scene types, Eigen); its code carries no counters.
-    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/hal/include)
-    target_link_libraries(fuzz_${target} PRIVATE syclop::algo)
-    target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+    add_executable(fuzz_${target} fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE syclop_fuzz_code)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+    list(APPEND SYCLOP_FUZZ_BINARIES fuzz_${target})
   endif()
 endforeach()
+
+if(SYCLOP_BUILD_FUZZ)
+  # `cmake --build --preset fuzz --target fuzz_all` builds every libFuzzer binary and nothing
+  # else (the test command's fuzz step).
+  add_custom_target(fuzz_all DEPENDS ${SYCLOP_FUZZ_BINARIES})
+endif()

@@ -4,35 +4,23 @@
 // targets of a valid size.
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
+#include "fuzz_contract.hpp"
 #include "syclop/hal/floorplan_file.hpp"
 #include "syclop/hal/map_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string text(reinterpret_cast<const char*>(data), size);
-  const syclop::Result<syclop::Map> map = syclop::parseFloorPlan(text, "fuzz");
-  if (!map) {
-    const std::string& message = map.error().message;
-    if (message.rfind("fuzz", 0) != 0 || message.find('\n') != std::string::npos) std::abort();
-    return 0;
-  }
-  const syclop::Scene& scene = map->scene;
-  for (const syclop::Vec3<double>& v : scene.vertices)
-    if (!v.allFinite()) std::abort();
-  for (const syclop::SceneTriangle& t : scene.triangles) {
-    if (t.material >= scene.materials.size()) std::abort();
-    for (const std::uint32_t i : t.v)
-      if (i >= scene.vertices.size()) std::abort();
-  }
-  if (map->landmarks.empty()) std::abort();
-  for (const syclop::Landmark& l : map->landmarks) {
-    if (!l.position.allFinite()) std::abort();
-    if (!(l.squareWidthMm >= syclop::kMinSquareMm && l.squareWidthMm <= syclop::kMaxSquareMm))
-      std::abort();
-    if (!(l.squareHeightMm >= syclop::kMinSquareMm && l.squareHeightMm <= syclop::kMaxSquareMm))
-      std::abort();
-  }
+  using syclop::fuzz::require;
+  const auto map = syclop::fuzz::acceptedOrRefused(data, size, "fuzz", syclop::parseFloorPlan);
+  if (!map) return 0;
+  // The plan's walls, their thickness and the enclosure around them reach past the coordinate
+  // range of the plan's own points, so only a bound far beyond them is checked here.
+  constexpr double kReach = syclop::kFloorPlanMaxCoordinateMm + syclop::kFloorPlanMaxThicknessMm +
+                            syclop::kFloorPlanEnclosureMarginMm;
+  syclop::fuzz::requireValidScene(map->scene, kReach);
+  syclop::fuzz::requireValidLandmarks(map->landmarks, kReach);
+  for (const syclop::Landmark& l : map->landmarks)
+    require(l.squareWidthMm != 0 && l.squareHeightMm != 0);
   return 0;
 }
