@@ -60,7 +60,7 @@ class Reader {
     const toml::node* n = find(key, required);
     if (n == nullptr) return;
     if (!n->is_number()) return fail(*n, key, "must be a number");
-    const double v = n->value<double>().value();
+    const double v = tomlNumber(*n);
     if (!std::isfinite(v) || v < lo || v > hi)
       return fail(*n, key, "must be " + fmt(lo) + " .. " + fmt(hi));
     *out = v;
@@ -240,6 +240,7 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   r.require(c.trigger != TriggerKind::kGpio || !c.gpioLine.empty() ||
                 (!c.gpioChip.empty() && c.gpioOffset >= 0),
             "trigger.line", "(or trigger.chip with trigger.offset) is required with mode \"gpio\"");
+  r.require(!c.sensorFile.empty(), "sensor.file", "must name a file (it is required)");
   r.require(c.interface.size() >= 1 && c.interface.size() <= 15, "can.interface",
             "must be 1 .. 15 characters");
   if (r.failed()) return r.error();

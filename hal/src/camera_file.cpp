@@ -115,7 +115,7 @@ Result<RenderOptions> parseCameraFile(const std::string& text, const std::string
       v = i < -1000000 || i > 1000000 ? -1 : double(i);  // far out of range either way
     } else {
       if (!node.is_number()) return Error{where + written + ": must be a number"};
-      v = node.value<double>().value();
+      v = tomlNumber(node);
     }
     key->set(o, v);
     // Checked one key at a time, so that the message names the key that broke the range.

@@ -44,7 +44,7 @@ struct Reader {
       fail(*n, key, "must be a number");
       return 0;
     }
-    const double v = n->value<double>().value();
+    const double v = tomlNumber(*n);
     if (!std::isfinite(v)) fail(*n, key, "must be finite");
     return v;
   }
@@ -83,11 +83,11 @@ struct Reader {
     }
     for (size_t k = 0; k < 3; ++k) {
       const toml::node* e = a->get(k);
-      if (!e->is_number() || !std::isfinite(e->value<double>().value())) {
+      if (!e->is_number() || !std::isfinite(tomlNumber(*e))) {
         fail(*n, key, "must be an array of three finite numbers");
         return v;
       }
-      v[Eigen::Index(k)] = e->value<double>().value();
+      v[Eigen::Index(k)] = tomlNumber(*e);
     }
     return v;
   }

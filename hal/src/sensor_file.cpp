@@ -95,7 +95,7 @@ Result<SensorParams<double>> parseSensorFile(const std::string& text, const std:
       if (!node->is_number())
         return Error{tomlWhere(name, *node) + ": key '" + dotted +
                      "' = " + tomlSource(text, *node) + ": must be a number"};
-      v = node->value<double>().value();
+      v = tomlNumber(*node);
       if (!std::isfinite(v))
         return Error{tomlWhere(name, *node) + ": key '" + dotted +
                      "' = " + tomlSource(text, *node) + ": must be finite"};

@@ -16,6 +16,12 @@ Result<toml::table> parseToml(const std::string& text, const std::string& name) 
   }
 }
 
+double tomlNumber(const toml::node& node) {
+  if (const toml::value<std::int64_t>* integer = node.as_integer())
+    return static_cast<double>(integer->get());
+  return node.as_floating_point()->get();
+}
+
 std::string tomlWhere(const std::string& name, const toml::node& node) {
   const auto line = node.source().begin.line;
   return line > 0 ? name + ":" + std::to_string(line) : name;

@@ -113,6 +113,18 @@ TEST(HostileInputs, TomlErrorsStayOnOneLine) {
             "s.toml:2: unknown key 'camera.a\\x0ab'");
 }
 
+// Property: an integer beyond 2^53 where a number goes, which toml++ will not give as a double,
+// is refused by the key's range instead of throwing bad_optional_access (found by fuzz_camera).
+TEST(HostileInputs, TomlIntegerBeyondDoublePrecision) {
+  const std::string camera = errorOf(parseCameraFile("exposure = 92233720368547758\n", "c.toml"));
+  EXPECT_EQ(camera.rfind("c.toml:1: key 'exposure' = 92233720368547758: must be ", 0), 0u)
+      << camera;
+  std::string huge = contentsOf(kCorpus + "sensor/syclop-paper.toml");
+  huge.replace(huge.find("au = 1015.75"), 12, "au = 9007199254740993");
+  EXPECT_EQ(errorOf(parseSensorFile(huge, "s.toml")),
+            "s.toml:4: key 'camera.au' = 9007199254740993: must be within +-1000000");
+}
+
 // Property: a landmark 10 km away (once an 18 TB allocation at start-up) or at 1e300 (once a
 // base nothing could use) is refused with its line.
 TEST(HostileInputs, LandmarkBeyondTheCoordinateRange) {

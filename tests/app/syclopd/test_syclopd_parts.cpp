@@ -50,5 +50,17 @@ TEST(DaemonConfig, BoardConfigurationsLoad) {
   }
 }
 
+// Property: the required sensor.file given as an empty string is refused like a missing one
+// (found by fuzz_daemon_config: the daemon started without a sensor path).
+TEST(DaemonConfig, EmptySensorFileIsRefused) {
+  const std::string text =
+      "[sensor]\nfile = \"\"\n[camera]\nsource = \"v4l2\"\ncard = \"vivid\"\n"
+      "[trigger]\nmode = \"free-running\"\n[can]\nsink = \"candump\"\n";
+  const Result<DaemonConfig> c = parseDaemonConfig(text, "/etc/syclop/d.toml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.error().message,
+            "/etc/syclop/d.toml:2: key 'sensor.file' = \"\": must name a file (it is required)");
+}
+
 }  // namespace
 }  // namespace syclop

@@ -13,6 +13,11 @@ namespace syclop {
 // The root table of `text`; a syntax error comes back as "NAME:LINE: TOML syntax error: ...".
 Result<toml::table> parseToml(const std::string& text, const std::string& name);
 
+// The value of a number node (is_number(): an integer or a float) as a double. toml++'s own
+// value<double>() gives nothing for an integer beyond 2^53, which no double holds exactly; here
+// it rounds to the nearest double, and the range checks that follow refuse it.
+double tomlNumber(const toml::node& node);
+
 // "NAME:LINE" of a node, or NAME where toml++ knows no line.
 std::string tomlWhere(const std::string& name, const toml::node& node);
 
