@@ -4,12 +4,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <set>
 #include <sstream>
 
 #include "syclop/drivers/udp_output.hpp"
+#include "syclop/formats/text_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 #include "syclop/formats/toml_text.hpp"
 
 namespace syclop {
@@ -60,7 +61,7 @@ class Reader {
     const toml::node* n = find(key, required);
     if (n == nullptr) return;
     if (!n->is_number()) return fail(*n, key, "must be a number");
-    const double v = n->value<double>().value();
+    const double v = tomlNumber(*n);
     if (!std::isfinite(v) || v < lo || v > hi)
       return fail(*n, key, "must be " + fmt(lo) + " .. " + fmt(hi));
     *out = v;
@@ -120,7 +121,7 @@ class Reader {
       const toml::table* t = node.as_table();
       if (t == nullptr || !tables_.count(std::string(section.str()))) {
         failed_ = true;
-        error_ = Error{where(node) + ": unknown section '" + std::string(section.str()) + "'"};
+        error_ = Error{where(node) + ": unknown section '" + printable(section.str()) + "'"};
         return;
       }
       refuseUnknownIn(*t, std::string(section.str()));
@@ -138,7 +139,8 @@ class Reader {
         refuseUnknownIn(*sub, dotted);
       } else if (sub != nullptr || !known_.count(dotted)) {
         failed_ = true;
-        error_ = Error{where(value) + ": unknown " + (sub ? "section '" : "key '") + dotted + "'"};
+        error_ = Error{where(value) + ": unknown " + (sub ? "section '" : "key '") +
+                       printable(dotted) + "'"};
       }
       if (failed_) return;
     }
@@ -268,6 +270,7 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   r.require(c.trigger != TriggerKind::kGpio || !c.gpioLine.empty() ||
                 (!c.gpioChip.empty() && c.gpioOffset >= 0),
             "trigger.line", "(or trigger.chip with trigger.offset) is required with mode \"gpio\"");
+  r.require(!c.sensorFile.empty(), "sensor.file", "must name a file (it is required)");
   r.require(c.interface.size() >= 1 && c.interface.size() <= 15, "can.interface",
             "must be 1 .. 15 characters");
   r.require(!c.udp || !c.udpAddress.empty(), "output.udp.address", "is required in [output.udp]");
@@ -307,11 +310,11 @@ Result<UdpDestination> parseUdpDestination(const std::string& text) {
 }
 
 Result<DaemonConfig> loadDaemonConfig(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot read configuration file"};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parseDaemonConfig(s.str(), path);
+  // A device such as /dev/zero or a huge file is refused before it is read (a FIFO too).
+  constexpr std::size_t kMaxBytes = 1 << 16;  // a page of TOML
+  Result<std::string> text = readTextFile(path, "configuration file", kMaxBytes);
+  if (!text) return text.error();
+  return parseDaemonConfig(*text, path);
 }
 
 }  // namespace syclop

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "syclop/formats/text_file.hpp"
+#include "syclop/formats/text_parse.hpp"
 #include "syclop/formats/toml_text.hpp"
 
 namespace syclop {
@@ -97,7 +98,7 @@ Result<RenderOptions> parseCameraFile(const std::string& text, const std::string
     const Key* key = nullptr;
     for (const Key& k : cameraKeys())
       if (keyName.str() == k.name) key = &k;
-    const std::string where = tomlWhere(name, node) + ": key '" + std::string(keyName.str()) + "'";
+    const std::string where = tomlWhere(name, node) + ": key '" + printable(keyName.str()) + "'";
     if (key == nullptr) {
       std::string known;
       for (const Key& k : cameraKeys()) known += std::string(known.empty() ? "" : ", ") + k.name;
@@ -114,7 +115,7 @@ Result<RenderOptions> parseCameraFile(const std::string& text, const std::string
       v = i < -1000000 || i > 1000000 ? -1 : double(i);  // far out of range either way
     } else {
       if (!node.is_number()) return Error{where + written + ": must be a number"};
-      v = node.value<double>().value();
+      v = tomlNumber(node);
     }
     key->set(o, v);
     // Checked one key at a time, so that the message names the key that broke the range.

@@ -3,6 +3,8 @@
 
 #include <sstream>
 
+#include "syclop/formats/text_parse.hpp"
+
 namespace syclop {
 
 Result<toml::table> parseToml(const std::string& text, const std::string& name) {
@@ -10,8 +12,14 @@ Result<toml::table> parseToml(const std::string& text, const std::string& name) 
     return toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     return Error{name + ":" + std::to_string(e.source().begin.line) +
-                 ": TOML syntax error: " + std::string(e.description())};
+                 ": TOML syntax error: " + printable(e.description(), 200)};
   }
+}
+
+double tomlNumber(const toml::node& node) {
+  if (const toml::value<std::int64_t>* integer = node.as_integer())
+    return static_cast<double>(integer->get());
+  return node.as_floating_point()->get();
 }
 
 std::string tomlWhere(const std::string& name, const toml::node& node) {
