@@ -106,7 +106,11 @@ struct LibcameraCamera::Impl {
   std::vector<std::uint8_t> luma;  // packed formats' luma, width * height, allocated once
   ExposureRanges ranges;           // of the camera configured
   bool hasAeEnable = false;
-  bool haveSetting = false;  // the loop has asked for one: every request carries it
+  // The loop's last setting, carried by the requests queued after it changed: one round of the
+  // ring, so that every request in flight has had it. Only then, because a request's
+  // ControlList allocates when a control is set: a settled exposure costs nothing per frame.
+  int requestsToCarry = 0;
+  bool haveSetting = false;  // the loop has set one: a reopened camera gets it again
   ExposureSetting setting;
   UniqueFd wake;  // eventfd: libcamera thread -> loop
   std::array<int, kRing> ring{};
@@ -170,10 +174,10 @@ struct LibcameraCamera::Impl {
     hasAeEnable = infos.find(libcamera::controls::AeEnable.id()) != infos.end();
   }
 
-  // The loop's setting on a request about to be queued. libcamera keeps no control from one
-  // request to the next on every pipeline, so each one carries it.
-  void applyControls(libcamera::Request* request) const {
-    if (!haveSetting) return;
+  // The loop's new setting on a request about to be queued (see requestsToCarry).
+  void applyControls(libcamera::Request* request) {
+    if (requestsToCarry <= 0) return;
+    --requestsToCarry;
     libcamera::ControlList& list = request->controls();
     if (hasAeEnable) list.set(libcamera::controls::AeEnable, false);
     if (ranges.exposureUs.present) {
@@ -283,6 +287,7 @@ struct LibcameraCamera::Impl {
       *why = "camera '" + id + "': start failed";
       return false;
     }
+    if (haveSetting) requestsToCarry = int(requests.size());
     for (std::unique_ptr<Request>& r : requests) {
       applyControls(r.get());
       if (camera->queueRequest(r.get()) < 0) {
@@ -484,9 +489,10 @@ ExposureRanges LibcameraCamera::exposureRanges() const {
 }
 
 bool LibcameraCamera::setExposure(const ExposureSetting& setting) {
-  // Carried by the requests queued from now on (release() re-queues one per frame).
+  // Carried by the next round of requests (release() re-queues one per frame).
   impl_->setting = setting;
   impl_->haveSetting = true;
+  impl_->requestsToCarry = int(impl_->requests.size());
   return true;
 }
 
