@@ -10,8 +10,14 @@
 #   --libs-for FILE only the shared libraries and loader of an arm64 program that arrives another
 #                   way (syclopd, from the package the guest installs)
 #   --file SRC:DEST any other file (DEST is a path inside the initramfs, e.g. /init)
-# The packages are apt's candidates for linux-image-arm64:arm64 and busybox-static:arm64, fetched
-# with apt-get download (so verified against the archive's signed lists); nothing is prebuilt.
+#   --deb PKG[/SUITE] a Debian arm64 package unpacked into the initramfs as dpkg would lay it out
+#                   (without its documentation), apt's candidate or SUITE's version; the shared
+#                   libraries its programs and libraries need come from the --deb packages first,
+#                   then from the host's arm64 multiarch ones (a library in neither is an error
+#                   naming it: add the package that ships it)
+# The packages are apt's candidates for linux-image-arm64:arm64 and busybox-static:arm64 (and the
+# --deb ones), fetched with apt-get download (so verified against the archive's signed lists);
+# nothing is prebuilt.
 set -euo pipefail
 
 die() {
@@ -19,7 +25,7 @@ die() {
   exit 1
 }
 
-cache="" out="" modules=() programs=() libsFor=() files=()
+cache="" out="" modules=() programs=() libsFor=() files=() debs=()
 while [ $# -gt 0 ]; do
   case $1 in
     --cache) cache=$2; shift 2 ;;
@@ -28,6 +34,7 @@ while [ $# -gt 0 ]; do
     --program) programs+=("$2"); shift 2 ;;
     --libs-for) libsFor+=("$2"); shift 2 ;;
     --file) files+=("$2"); shift 2 ;;
+    --deb) debs+=("$2"); shift 2 ;;
     *) die "unknown argument '$1' (see the header of $0)" ;;
   esac
 done
@@ -122,19 +129,28 @@ depmod -b "$stage" "$kver" 2>/dev/null || depmod -b "$stage" "$kver"
 
 # Shared libraries: the Debian arm64 (multiarch) ones first, as on a Raspberry Pi running Debian;
 # the cross compiler's runtime only for what multiarch lacks.
+# The --deb packages' own libraries, already in the initramfs, come before both.
+debLibDirs=("$stage/usr/lib/aarch64-linux-gnu" "$stage/lib/aarch64-linux-gnu")
 libDirs=(/lib/aarch64-linux-gnu /usr/lib/aarch64-linux-gnu /usr/aarch64-linux-gnu/lib)
 declare -A copied=()
 copyLibs() {
   local elf=$1 lib dir found
   for lib in $(readelf -d "$elf" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
     [ -n "${copied[$lib]:-}" ] && continue
+    copied[$lib]=1
     found=""
+    for dir in "${debLibDirs[@]}"; do
+      if [ -e "$dir/$lib" ]; then found="$dir/$lib"; break; fi
+    done
+    if [ -n "$found" ]; then
+      copyLibs "$found"
+      continue
+    fi
     for dir in "${libDirs[@]}"; do
       if [ -e "$dir/$lib" ]; then found="$dir/$lib"; break; fi
     done
-    [ -n "$found" ] || die "$(basename "$elf") needs $lib, found in none of ${libDirs[*]}"
+    [ -n "$found" ] || die "$(basename "$elf") needs $lib, found in none of ${libDirs[*]} nor the --deb packages"
     cp -L "$found" "$stage/lib/aarch64-linux-gnu/$lib"
-    copied[$lib]=1
     copyLibs "$found"
   done
 }
@@ -154,6 +170,31 @@ copyProgramLibs() {
     cp -L "$found" "$stage$interp"
   fi
 }
+# --deb packages: unpacked into the initramfs first, so that their libraries are found there.
+debRoots=()
+for spec in "${debs[@]}"; do
+  pkg=${spec%%/*} suite=""
+  [ "$pkg" != "$spec" ] && suite=${spec#*/}
+  version=$(apt-cache show --no-all-versions "$pkg:arm64${suite:+/$suite}" 2>/dev/null |
+    awk '/^Version:/ {print $2; exit}')
+  [ -n "$version" ] || die "apt knows no $pkg:arm64${suite:+ in $suite} (run toolchain/deps.sh cross board)"
+  debRoot="$cache/deb-${pkg}_$version"
+  if [ ! -f "$debRoot/.unpacked" ]; then
+    rm -rf "$debRoot"
+    dpkg-deb -x "$(fetch "$pkg" "$version")" "$debRoot"
+    # Documentation only costs the emulated CPU the time to read it.
+    rm -rf "$debRoot"/usr/share/{doc,man,lintian,bug}
+    touch "$debRoot/.unpacked"
+  fi
+  (cd "$debRoot" && find . -mindepth 1 ! -name .unpacked | cpio -pdm --quiet "$stage")
+  debRoots+=("$debRoot")
+done
+for debRoot in "${debRoots[@]}"; do
+  while IFS= read -r -d '' elf; do
+    readelf -h "$elf" 2>/dev/null | grep -q 'AArch64' && copyProgramLibs "$elf"
+  done < <(find "$debRoot" -type f -print0)
+done
+
 for prog in "${programs[@]}"; do
   [ -f "$prog" ] || die "program $prog does not exist (is the cross-arm64 preset built?)"
   install -m 0755 "$prog" "$stage/usr/bin/$(basename "$prog")"
