@@ -8,12 +8,25 @@ if(NOT SYCLOP_BUILD_TESTS)
 endif()
 
 set(syclop_board_bin ${PROJECT_BINARY_DIR}/tests/emulated-board)
-foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe vivid_feed)
+# uvc_feed answers a configfs UVC gadget; usbip_camera serves a UVC camera over USB/IP (the
+# README's "A USB camera for libcamera" says why both exist and what each gave).
+foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe vivid_feed uvc_feed usbip_camera)
   add_executable(${probe} ${CMAKE_CURRENT_LIST_DIR}/probes/${probe}.cpp)
   set_target_properties(${probe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${syclop_board_bin})
 endforeach()
 target_link_libraries(can_probe PRIVATE syclop::hal)
 target_link_libraries(vivid_feed PRIVATE syclop::hal)
+# What libcamera's camera manager makes of the board's cameras; only where a libcamera for the
+# target is found (Debian's libcamera-dev is not Multi-Arch: the cross build usually has none).
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(SYCLOP_BOARD_LIBCAMERA QUIET IMPORTED_TARGET libcamera>=0.3)
+endif()
+if(SYCLOP_BOARD_LIBCAMERA_FOUND)
+  add_executable(libcamera_probe ${CMAKE_CURRENT_LIST_DIR}/probes/libcamera_probe.cpp)
+  set_target_properties(libcamera_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${syclop_board_bin})
+  target_link_libraries(libcamera_probe PRIVATE PkgConfig::SYCLOP_BOARD_LIBCAMERA)
+endif()
 
 if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   # The Debian package (board/CMakeLists.txt), made by cpack as a test fixture so that the board
