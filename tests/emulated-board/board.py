@@ -92,6 +92,8 @@ def main():
     ap.add_argument("--timeout", type=float, default=240, help="whole run, seconds")
     ap.add_argument("--smp", type=int, default=2)
     ap.add_argument("--memory", default="512M")
+    ap.add_argument("--qemu-arg", action="append", default=[],
+                    help="one more qemu argument (repeatable), e.g. a device and its chardev")
     args = ap.parse_args()
 
     os.makedirs(args.work, exist_ok=True)
@@ -106,7 +108,7 @@ def main():
         "-append", f"console=ttyAMA0 rdinit=/init quiet loglevel=3 panic=-1 "
                    f"syclop.stage={args.stage}",
         "-qmp", f"unix:{qmp_path},server=on,wait=off",
-    ]
+    ] + args.qemu_arg
     report = {"stage": args.stage, "results": {}, "metrics": {}, "files": {}, "triggers": 0,
               "events_s": {}}
     start = time.monotonic()
