@@ -106,7 +106,7 @@ for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
 rc=0
 timeout --foreground --kill-after=10 270 /usr/bin/python3 "$here/board.py" \
   --kernel "$work/vmlinuz" --initrd "$work/initrd.cpio" --stage usb-camera --work "$work" \
-  --expect-steps board,usb,v4l2,libcamera --timeout 240 --memory 1024M \
+  --expect-steps board,usb,v4l2,libcamera,libcamera-nv12 --timeout 240 --memory 1024M \
   --qemu-arg=-chardev --qemu-arg="socket,id=ucam,path=$sock" --qemu-arg=-device \
   --qemu-arg=qemu-xhci --qemu-arg=-device --qemu-arg=usb-redir,chardev=ucam || rc=$?
 [ -f "$work/report.json" ] || die "the board driver wrote no report (exit $rc)"
@@ -118,12 +118,15 @@ t0, t1, rc = float(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5])
 log = open(report["files"]["libcamera.log"]).read() if "libcamera.log" in report["files"] else ""
 camera = re.search(r"libcamera_probe: camera '([^']*)'", log)
 frames = re.search(r"libcamera_probe: (\d+) of (\d+) frames, (\d+) equal to the PGM", log)
+nv12 = open(report["files"]["libcamera-nv12.log"]).read() if "libcamera-nv12.log" in report["files"] else ""
+nv12_frames = re.search(r"libcamera_probe: (\d+) of (\d+) frames, (\d+) equal to the PGM", nv12)
 summary = {
     "stage": "usb-camera",
     "pipeline": "uvcvideo" if 'Pipeline handler "uvcvideo" matched' in log else None,
     "camera": camera.group(1) if camera else None,
     "libcamera_frames": int(frames.group(1)) if frames else 0,
     "libcamera_frames_equal": int(frames.group(3)) if frames else 0,
+    "libcamera_nv12_frames_equal": int(nv12_frames.group(3)) if nv12_frames else 0,
     "pass": rc == 0 and not report["failures"],
     "initramfs_s": round(t1 - t0, 1),
     "board_s": report.get("elapsed_s"),

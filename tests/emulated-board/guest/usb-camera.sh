@@ -42,11 +42,15 @@ mkdir -p /run/udev/data
 for d in /sys/class/video4linux/* /sys/bus/media/devices/*; do
   echo "I:1" >"/run/udev/data/c$(cat "$d/dev")"
 done
+# libcamera FORMAT LOG: five frames in FORMAT (YUYV, or NV12: what syclopd's driver asks for).
 libcamera() {
-  LIBCAMERA_LOG_LEVELS='*:DEBUG' timeout 120 libcamera_probe --format YUYV --frames 5 \
-    --expect /board/frames/frame_01.pgm >/tmp/libcamera.log 2>&1
+  LIBCAMERA_LOG_LEVELS='*:DEBUG' timeout 120 libcamera_probe --format "$1" --frames 5 \
+    --expect /board/frames/frame_01.pgm >"$2" 2>&1
 }
-step libcamera libcamera || rc=1
+step libcamera libcamera YUYV /tmp/libcamera.log || rc=1
 grep libcamera_probe: /tmp/libcamera.log | sed 's/^/guest: /'
+step libcamera-nv12 libcamera NV12 /tmp/libcamera-nv12.log || rc=1
+grep libcamera_probe: /tmp/libcamera-nv12.log | sed 's/^/guest: /'
 sendFile /tmp/libcamera.log libcamera.log
+sendFile /tmp/libcamera-nv12.log libcamera-nv12.log
 exit "$rc"

@@ -330,11 +330,11 @@ int main(int argc, char** argv) {
     return fail("--port must be 1 .. 65535, --busid at most 31 characters, --interval > 0"), 2;
   std::vector<std::vector<std::uint8_t>> frames;
   for (int i = first; i < argc; ++i) {
-    std::vector<std::uint8_t> yuyv;
-    if (!readPgmAsYuyv(argv[i], cam.width, cam.height, yuyv)) return 1;
-    frames.push_back(std::move(yuyv));
+    std::vector<std::uint8_t> grey;
+    if (!readPgm(argv[i], cam.width, cam.height, grey)) return 1;
+    frames.push_back(std::move(grey));
   }
-  UvcDevice device(cam, std::move(frames), hold, "usbip_camera");
+  UvcDevice device(cam, frames, hold, "usbip_camera");
   UsbipCamera camera(device);
   const std::int64_t deadline = seconds > 0 ? monotonicNs() + seconds * 1'000'000'000LL : 0;
   return run(device, camera, unsigned(port), busid, deadline) ? 0 : 1;

@@ -274,9 +274,9 @@ int main(int argc, char** argv) {
     return fail("usage: usbredir_camera --socket PATH [options] FRAME.pgm..."), 2;
   std::vector<std::vector<std::uint8_t>> frames;
   for (int i = first; i < argc; ++i) {
-    std::vector<std::uint8_t> yuyv;
-    if (!readPgmAsYuyv(argv[i], cam.width, cam.height, yuyv)) return 1;
-    frames.push_back(std::move(yuyv));
+    std::vector<std::uint8_t> grey;
+    if (!readPgm(argv[i], cam.width, cam.height, grey)) return 1;
+    frames.push_back(std::move(grey));
   }
   UniqueFd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   sockaddr_un addr{};
@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
   std::printf("usbredir_camera: listening on %s\n", path.c_str());
   UniqueFd conn(::accept4(listener.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK));
   if (!conn.valid()) return fail("accept: %s", std::strerror(errno)), 1;
-  UvcDevice device(cam, std::move(frames), hold, "usbredir_camera");
+  UvcDevice device(cam, frames, hold, "usbredir_camera");
   RedirCamera camera(device, conn.get());
   if (!camera.start()) return 1;
   const std::int64_t deadline = seconds > 0 ? monotonicNs() + seconds * 1'000'000'000LL : 0;

@@ -5,8 +5,8 @@
 //
 // The device: one configuration, a video control interface (camera input terminal -> streaming
 // output terminal, no controls) and a video streaming interface with one bulk IN endpoint and one
-// format, uncompressed YUY2 of one frame size at one frame interval. The frames are grey PGM files
-// turned into YUYV (Y = the grey level, U = V = 128). Streaming starts when the host commits the
+// two formats, uncompressed YUY2 and NV12, each of one frame size at one frame interval. The frames
+// are grey PGM files (Y = the grey level, U = V = 128). Streaming starts when the host commits the
 // probe/commit negotiation and stops when it clears the endpoint's halt (what uvcvideo sends to
 // a bulk camera at STREAMOFF); frames start one frame interval apart, each sent as payloads of
 // the host's bulk transfer size with a 2-byte UVC payload header (FID toggled per frame, EOF on
@@ -48,9 +48,9 @@ inline bool pgmToken(std::istream& in, std::string& token) {
   return !token.empty();
 }
 
-// A grey P5 PGM (maxval 255) of exactly width x height, as YUYV.
-inline bool readPgmAsYuyv(const std::string& path, unsigned width, unsigned height,
-                          std::vector<std::uint8_t>& yuyv) {
+// A grey P5 PGM (maxval 255) of exactly width x height.
+inline bool readPgm(const std::string& path, unsigned width, unsigned height,
+                    std::vector<std::uint8_t>& grey) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail("cannot open %s", path.c_str());
   std::string magic, w, h, maxval;
@@ -59,17 +59,31 @@ inline bool readPgmAsYuyv(const std::string& path, unsigned width, unsigned heig
     return fail("%s: not a binary 8-bit PGM (P5, maxval 255)", path.c_str());
   if (w != std::to_string(width) || h != std::to_string(height))
     return fail("%s is %sx%s, the camera %ux%u", path.c_str(), w.c_str(), h.c_str(), width, height);
-  std::vector<std::uint8_t> grey(std::size_t(width) * height);
+  grey.resize(std::size_t(width) * height);
   in.read(reinterpret_cast<char*>(grey.data()), std::streamsize(grey.size()));
   if (in.gcount() != std::streamsize(grey.size()))
     return fail("%s: shorter than its %ux%u pixels", path.c_str(), width, height);
-  yuyv.resize(grey.size() * 2);
-  // YUYV 4:2:2 is Y0 U Y1 V per pixel pair; a grey camera has neutral chroma.
-  for (std::size_t p = 0; p < grey.size(); ++p) {
-    yuyv[2 * p] = grey[p];
-    yuyv[2 * p + 1] = 128;
-  }
   return true;
+}
+
+// The camera's formats, by their UVC format index. A grey camera has neutral chroma (128).
+enum class Format { kYuyv = 1, kNv12 = 2 };
+
+// YUYV 4:2:2: Y0 U Y1 V per pixel pair.
+inline std::vector<std::uint8_t> greyToYuyv(const std::vector<std::uint8_t>& grey) {
+  std::vector<std::uint8_t> out(grey.size() * 2);
+  for (std::size_t p = 0; p < grey.size(); ++p) {
+    out[2 * p] = grey[p];
+    out[2 * p + 1] = 128;
+  }
+  return out;
+}
+
+// NV12 4:2:0: the Y plane, then one interleaved U V pair per 2 x 2 pixels.
+inline std::vector<std::uint8_t> greyToNv12(const std::vector<std::uint8_t>& grey) {
+  std::vector<std::uint8_t> out(grey);
+  out.resize(grey.size() + grey.size() / 2, 128);
+  return out;
 }
 
 // ---- descriptors --------------------------------------------------------------------------
@@ -104,7 +118,9 @@ struct Camera {
   unsigned width = 768;
   unsigned height = 576;
   std::uint32_t interval = 2'000'000;  // 100 ns units
-  std::uint32_t frameBytes() const { return width * height * 2; }
+  std::uint32_t frameBytes(Format f) const {
+    return f == Format::kYuyv ? width * height * 2 : width * height * 3 / 2;
+  }
 };
 
 inline std::vector<std::uint8_t> deviceDescriptor() {
@@ -140,21 +156,27 @@ inline std::vector<std::uint8_t> configurationDescriptor(const Camera& cam) {
   d.u8(9).u8(USB_DT_INTERFACE).u8(kStreamingInterface).u8(0).u8(1);
   d.u8(USB_CLASS_VIDEO).u8(UVC_SC_VIDEOSTREAMING).u8(0).u8(0);
   const std::size_t vsHeader = d.b.size();
-  d.u8(14).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_INPUT_HEADER).u8(1).u16(0).u8(kStreamingEndpoint);
-  d.u8(0).u8(2).u8(0).u8(0).u8(0).u8(1).u8(0);
-  // Format 1: uncompressed YUY2, 16 bits per pixel, one frame descriptor.
-  d.u8(27).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_FORMAT_UNCOMPRESSED).u8(1).u8(1);
-  d.raw(
-      {'Y', 'U', 'Y', '2', 0x00, 0x00, 0x10, 0x00, 0x80, 0x00, 0x00, 0xaa, 0x00, 0x38, 0x9b, 0x71});
-  d.u8(16).u8(1).u8(0).u8(0).u8(0).u8(0);
-  // Frame 1: the one size at the one interval.
-  const std::uint32_t bitRate =
-      std::uint32_t(std::uint64_t(cam.frameBytes()) * 8 * 10'000'000 / cam.interval);
-  d.u8(30).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_FRAME_UNCOMPRESSED).u8(1).u8(0);
-  d.u16(cam.width).u16(cam.height).u32(bitRate).u32(bitRate).u32(cam.frameBytes());
-  d.u32(cam.interval).u8(1).u32(cam.interval);
-  // Colour matching: BT.709 primaries and transfer, BT.601 matrix (the UVC defaults).
-  d.u8(6).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_COLORFORMAT).u8(1).u8(1).u8(4);
+  // Two formats, no per-format controls.
+  d.u8(15).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_INPUT_HEADER).u8(2).u16(0).u8(kStreamingEndpoint);
+  d.u8(0).u8(2).u8(0).u8(0).u8(0).u8(1).u8(0).u8(0);
+  // Format 1: YUY2, 16 bits per pixel; format 2: NV12, 12 bits per pixel (what a Raspberry Pi
+  // camera gives through libcamera). One frame descriptor each.
+  for (const Format f : {Format::kYuyv, Format::kNv12}) {
+    const bool yuyv = f == Format::kYuyv;
+    d.u8(27).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_FORMAT_UNCOMPRESSED).u8(unsigned(f)).u8(1);
+    d.raw({std::uint8_t(yuyv ? 'Y' : 'N'), std::uint8_t(yuyv ? 'U' : 'V'),
+           std::uint8_t(yuyv ? 'Y' : '1'), std::uint8_t(yuyv ? '2' : '2'), 0x00, 0x00, 0x10, 0x00,
+           0x80, 0x00, 0x00, 0xaa, 0x00, 0x38, 0x9b, 0x71});
+    d.u8(yuyv ? 16 : 12).u8(1).u8(0).u8(0).u8(0).u8(0);
+    // Frame 1: the one size at the one interval.
+    const std::uint32_t bitRate =
+        std::uint32_t(std::uint64_t(cam.frameBytes(f)) * 8 * 10'000'000 / cam.interval);
+    d.u8(30).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_FRAME_UNCOMPRESSED).u8(1).u8(0);
+    d.u16(cam.width).u16(cam.height).u32(bitRate).u32(bitRate).u32(cam.frameBytes(f));
+    d.u32(cam.interval).u8(1).u32(cam.interval);
+    // Colour matching: BT.709 primaries and transfer, BT.601 matrix (the UVC defaults).
+    d.u8(6).u8(USB_DT_CS_INTERFACE).u8(UVC_VS_COLORFORMAT).u8(1).u8(1).u8(4);
+  }
   d.put16(vsHeader + 4, unsigned(d.b.size() - vsHeader));
   d.u8(7).u8(USB_DT_ENDPOINT).u8(kStreamingEndpoint).u8(USB_ENDPOINT_XFER_BULK);
   d.u16(kBulkMaxPacket).u8(0);
@@ -188,9 +210,15 @@ struct ControlReply {
 
 class UvcDevice {
  public:
-  UvcDevice(Camera cam, std::vector<std::vector<std::uint8_t>> frames, long hold, const char* name)
-      : cam_(cam), frames_(std::move(frames)), hold_(hold), name_(name) {
-    defaults(probe_);
+  // `grey`: the frames, width x height grey levels each.
+  UvcDevice(Camera cam, const std::vector<std::vector<std::uint8_t>>& grey, long hold,
+            const char* name)
+      : cam_(cam), hold_(hold), name_(name) {
+    for (const std::vector<std::uint8_t>& g : grey) {
+      yuyv_.push_back(greyToYuyv(g));
+      nv12_.push_back(greyToNv12(g));
+    }
+    defaults(probe_, Format::kYuyv);
     commit_ = probe_;
   }
 
@@ -264,7 +292,8 @@ class UvcDevice {
         // there is.
         uvc_streaming_control asked{};
         std::memcpy(&asked, out.data(), std::min(out.size(), sizeof asked));
-        defaults(target);
+        defaults(target,
+                 asked.bFormatIndex == unsigned(Format::kNv12) ? Format::kNv12 : Format::kYuyv);
         if (&target == &commit_) {
           std::printf("%s: commit: format %u frame %u interval %u\n", name_, asked.bFormatIndex,
                       asked.bFrameIndex, asked.dwFrameInterval);
@@ -281,8 +310,9 @@ class UvcDevice {
       case UVC_GET_MIN:
       case UVC_GET_MAX:
       case UVC_GET_DEF: {
+        // The limits of the format being negotiated; the default is the first format.
         uvc_streaming_control d;
-        defaults(d);
+        defaults(d, req.bRequest == UVC_GET_DEF ? Format::kYuyv : Format(target.bFormatIndex));
         r.data = asBytes(d);
         return r;
       }
@@ -304,8 +334,9 @@ class UvcDevice {
   // The next payload of the stream for a bulk IN transfer of `length` (> 2) bytes, in `out`;
   // true when it was the frame's last (the next waits for nextFrameNs()).
   bool payload(std::size_t length, std::vector<std::uint8_t>& out) {
-    const std::size_t index = hold_ > 0 ? std::size_t(framesSent_ / hold_) % frames_.size() : 0;
-    const std::vector<std::uint8_t>& frame = frames_[index];
+    const std::size_t index = hold_ > 0 ? std::size_t(framesSent_ / hold_) % yuyv_.size() : 0;
+    const std::vector<std::uint8_t>& frame =
+        commit_.bFormatIndex == unsigned(Format::kNv12) ? nv12_[index] : yuyv_[index];
     const std::size_t n = std::min(length - 2, frame.size() - offset_);
     const bool last = offset_ + n == frame.size();
     out.resize(2 + n);
@@ -325,13 +356,13 @@ class UvcDevice {
   }
 
  private:
-  void defaults(uvc_streaming_control& c) const {
+  void defaults(uvc_streaming_control& c, Format f) const {
     c = {};
     c.bmHint = 1;  // dwFrameInterval fixed
-    c.bFormatIndex = 1;
+    c.bFormatIndex = std::uint8_t(f);
     c.bFrameIndex = 1;
     c.dwFrameInterval = cam_.interval;
-    c.dwMaxVideoFrameSize = cam_.frameBytes();
+    c.dwMaxVideoFrameSize = cam_.frameBytes(f);
     // uvcvideo's bulk transfers are at most 32 packets; a payload of exactly one transfer lets
     // every transfer carry its own payload header.
     c.dwMaxPayloadTransferSize = 32 * kBulkMaxPacket;
@@ -343,7 +374,8 @@ class UvcDevice {
   }
 
   Camera cam_;
-  std::vector<std::vector<std::uint8_t>> frames_;
+  std::vector<std::vector<std::uint8_t>> yuyv_;
+  std::vector<std::vector<std::uint8_t>> nv12_;
   long hold_;
   const char* name_;
   uvc_streaming_control probe_{};
