@@ -103,6 +103,10 @@ int run(const std::string& format, unsigned width, unsigned height, long frames,
     completed.done.push_back(r);
     completed.cv.notify_one();
   });
+  // A USB camera unplugged mid-run: libcamera's signal, printed when it comes.
+  camera->disconnected.connect(&completed, [] {
+    std::printf("libcamera_probe: camera disconnected at %.3f s\n", double(monotonicNs()) / 1e9);
+  });
   if (camera->start() < 0) return fail("start failed"), 1;
   for (std::unique_ptr<Request>& r : requests)
     if (camera->queueRequest(r.get()) < 0) return fail("queueRequest failed"), 1;
