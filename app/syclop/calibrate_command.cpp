@@ -15,6 +15,7 @@
 
 #include "calibrate_report.hpp"
 #include "cli_common.hpp"
+#include "locate_json.hpp"
 #include "syclop/algo/calibration/calibrator.hpp"
 #include "syclop/formats/image_io.hpp"
 #include "syclop/formats/pattern_file.hpp"
@@ -138,7 +139,8 @@ int runCalibrate(const CalibrateArgs& a) {
 
   // The parameter table: the joint solution (written) beside the paper's per-image protocol,
   // with the standard error of the image mean (image SD / sqrt(images)) to compare with sigma.
-  const auto jv = joint.sensor.calibVector(), nv = nominal->calibVector();
+  const auto jv = joint.sensor.calibVector();
+  const auto nv = nominal->calibVector();
   const Mat<double, kSensorParams, 1> meanError =
       st.spread / std::sqrt(double(std::max(st.averaged, 1)));
   std::printf(
@@ -191,7 +193,8 @@ int runCalibrate(const CalibrateArgs& a) {
   // less precise (its standard error is the larger) wherever the images' errors dominate.
   std::printf("output: the joint solution (one sensor, one box pose per image)");
   if (st.averaged > 1) {
-    int smaller = 0, free = 0;
+    int smaller = 0;
+    int free = 0;
     double worstZ = 0;
     for (int k = 0; k < kSensorParams; ++k) {
       if (!(joint.sigma[k] > 0)) continue;
@@ -241,8 +244,11 @@ int runCalibrate(const CalibrateArgs& a) {
     std::printf("report: %s (%zu overlays, residuals, residual-norm; PNG and SVG)\n",
                 a.report.c_str(), used.size());
   }
-  std::printf("{\"rms_px\":%.6f,\"images\":%d,\"points\":%d}\n", joint.rmsPx, int(used.size()),
-              joint.inliers);
+  nlohmann::ordered_json summary;
+  summary["rms_px"] = jsonNumber(joint.rmsPx, 6);
+  summary["images"] = used.size();
+  summary["points"] = joint.inliers;
+  std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
 

@@ -60,7 +60,7 @@ Result<std::vector<PaperRow>> loadPaperTable(const std::string& path) {
 }
 
 double wrapDeg(double d) {
-  return std::remainder(d, 360.0);
+  return wrapDegrees(d);
 }
 
 struct Row {
@@ -132,7 +132,11 @@ int runTable4(const ExperimentArgs& a) {
       "   Ry      Rz      |  planar    Rz     |  planar    Rz\n"
       "    |  (mm)     (mm)    |  (mm)     (mm)    (deg)    |  (mm)      (mm)      (mm)   (deg)  "
       " (deg)   (deg)     |   (mm)    (deg)   |   (mm)    (deg)\n");
-  double maxPlanar = 0, sum2 = 0, maxRz = 0, paperMax = 0, paperSum2 = 0;
+  double maxPlanar = 0;
+  double sum2 = 0;
+  double maxRz = 0;
+  double paperMax = 0;
+  double paperSum2 = 0;
   int valid = 0;
   for (const Row& r : rows) {
     const Pose<double>& o = r.ours.pose;
@@ -140,15 +144,18 @@ int runTable4(const ExperimentArgs& a) {
     const double rzErr = wrapDeg(radToDeg(o.r.z() - r.truth.r.z()));
     const double rzDeg = wrapDeg(radToDeg(o.r.z())) < 0 ? wrapDeg(radToDeg(o.r.z())) + 360
                                                         : wrapDeg(radToDeg(o.r.z()));
-    double pPlanar = NAN, pRz = NAN;
+    double pPlanar = NAN;
+    double pRz = NAN;
     if (r.paper) {
       pPlanar = std::hypot(r.paper->x - r.truth.t.x(), r.paper->y - r.truth.t.y());
       pRz = wrapDeg(r.paper->rz - radToDeg(r.truth.r.z()));
-      paperMax = std::max(paperMax, pPlanar), paperSum2 += pPlanar * pPlanar;
+      paperMax = std::max(paperMax, pPlanar);
+      paperSum2 += pPlanar * pPlanar;
     }
     if (r.ours.valid) {
       ++valid;
-      maxPlanar = std::max(maxPlanar, planar), sum2 += planar * planar;
+      maxPlanar = std::max(maxPlanar, planar);
+      sum2 += planar * planar;
       maxRz = std::max(maxRz, std::abs(rzErr));
     }
     std::printf(
@@ -178,9 +185,12 @@ int runTable4(const ExperimentArgs& a) {
       "max rz %.3f deg, %d/%zu valid; wrote %s/table4.csv, table4.png and table4.svg\n",
       paperMax, std::sqrt(paperSum2 / double(rows.size())), maxPlanar, std::sqrt(sum2 / n), maxRz,
       valid, rows.size(), a.out.c_str());
-  std::printf(
-      "{\"max_planar_mm\":%.3f, \"rms_planar_mm\":%.3f, \"max_rz_deg\":%.4f, \"valid\":%d}\n",
-      maxPlanar, std::sqrt(sum2 / n), maxRz, valid);
+  nlohmann::ordered_json summary;
+  summary["max_planar_mm"] = jsonNumber(maxPlanar, 3);
+  summary["rms_planar_mm"] = jsonNumber(std::sqrt(sum2 / n), 3);
+  summary["max_rz_deg"] = jsonNumber(maxRz, 4);
+  summary["valid"] = valid;
+  std::printf("%s\n", summary.dump().c_str());
   return valid == int(rows.size()) ? 0 : kExitDataError;
 }
 

@@ -17,7 +17,8 @@ target_compile_definitions(test_cli_decode PRIVATE SYCLOP_DECODE="$<TARGET_FILE:
 add_dependencies(test_cli_decode syclop_decode)
 
 # The map tools (survey, check) on the recorded frames: seconds, not a unit test.
-syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli LIBS syclop::hal)
+syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli
+                LIBS syclop::hal nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_map syclop)
 
@@ -38,3 +39,9 @@ add_dependencies(test_cli_robustness syclop)
 syclop_add_test(test_cli_policy SOURCES test_cli_policy.cpp LABEL cli)
 target_compile_definitions(test_cli_policy PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_policy syclop)
+
+# Strict JSON from `syclop locate`, also for frames with nothing in them (a second or two).
+syclop_add_test(test_cli_json SOURCES test_cli_json.cpp LABEL cli
+                LIBS syclop::hal nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_json PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_json syclop)

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 
@@ -120,6 +121,7 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
                                    " --fixed 1,5,9 -o " + out + frames("random"));
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const std::string summary = lastLine(r.out);
+  EXPECT_NO_THROW((void)nlohmann::json::parse(summary)) << summary;  // strict JSON
   EXPECT_EQ(jsonField(summary, "landmarks"), 12) << summary;
   EXPECT_EQ(jsonField(summary, "frames"), 20) << summary;
   EXPECT_LT(jsonField(summary, "rms_px"), 0.03) << summary;  // measured 0.016
@@ -170,6 +172,7 @@ TEST(CliExperiment, Table4WritesItsTableAndItsPlots) {
   auto r = runTool(SYCLOP_CLI, "experiment table4 --out " + out);
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const std::string summary = lastLine(r.out);
+  EXPECT_NO_THROW((void)nlohmann::json::parse(summary)) << summary;  // strict JSON
   EXPECT_EQ(jsonField(summary, "valid"), 21) << summary;
   EXPECT_LT(jsonField(summary, "max_planar_mm"), 0.37) << summary;  // 2x the measured 0.183
   const std::string csv = test::slurp(out + "/table4.csv");

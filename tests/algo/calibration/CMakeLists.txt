@@ -14,8 +14,9 @@ syclop_add_test(test_calibration_images
   SOURCES test_pattern_detector.cpp test_calibration_accuracy.cpp
   LABEL frames LIBS syclop_calib_fixture)
 
+find_package(nlohmann_json REQUIRED)
 syclop_add_test(test_cli_calibrate SOURCES test_cli_calibrate.cpp LABEL cli
-  LIBS syclop_calib_fixture)
+  LIBS syclop_calib_fixture nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_calibrate PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_calibrate syclop)
 

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "../../app/run_command.hpp"
@@ -53,7 +54,8 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
   }
   const std::string blank = dir + "-blank.png";
   ASSERT_TRUE(writeImage(blank, Image(768, 576, 0)));
-  const std::string out = dir + "-sensor.toml", report = dir + "-report";
+  const std::string out = dir + "-sensor.toml";
+  const std::string report = dir + "-report";
   const test::CommandResult r =
       test::runTool(kCli, kArgs + files + blank + " -o " + out + " --report " + report);
   ASSERT_EQ(r.exitCode, 0) << r.err << r.out;
@@ -68,6 +70,7 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
     EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
   const std::string json = lastLine(r.out);
   EXPECT_EQ(json.front(), '{') << json;
+  EXPECT_NO_THROW((void)nlohmann::json::parse(json)) << json;  // strict JSON
   EXPECT_EQ(jsonNumber(json, "images"), 5) << json;
   EXPECT_LE(jsonNumber(json, "rms_px"), 0.15) << json;
   EXPECT_GE(jsonNumber(json, "points"), 1700) << json;
@@ -112,7 +115,8 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
 // writes no sensor file; a missing pattern file is named.
 TEST(CliCalibrate, NoUsableImageFails) {
   const std::string dir = tempBase();
-  const std::string blank = dir + "-only-blank.png", out = dir + "-none.toml";
+  const std::string blank = dir + "-only-blank.png";
+  const std::string out = dir + "-none.toml";
   ASSERT_TRUE(writeImage(blank, Image(768, 576, 0)));
   test::CommandResult r = test::runTool(kCli, kArgs + blank + " -o " + out);
   EXPECT_EQ(r.exitCode, 1);
@@ -132,7 +136,8 @@ TEST(CliCalibrate, NoUsableImageFails) {
 // paper's Figure 5): calibrating the nominal sensor from that one image gives it back.
 TEST(CliCalibrate, RenderedPatternImageCalibrates) {
   const std::string dir = tempBase();
-  const std::string img = dir + "-figure5.png", out = dir + "-figure5.toml";
+  const std::string img = dir + "-figure5.png";
+  const std::string out = dir + "-figure5.toml";
   test::CommandResult r =
       test::runTool(kCli,
                     "render --sensor board/sensors/syclop-paper.toml --map board/maps/calib-box "
