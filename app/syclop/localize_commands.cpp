@@ -27,7 +27,9 @@ namespace {
 
 struct BaseArgs {
   std::string sensor, map, output, area;
-  double grid = kDefaultGridMm, orientStep = kDefaultOrientStepDeg, height = kDefaultHeightMm;
+  double grid = kDefaultGridMm;
+  double orientStep = kDefaultOrientStepDeg;
+  double height = kDefaultHeightMm;
   int threads = int(std::max(1u, std::thread::hardware_concurrency()));
 };
 

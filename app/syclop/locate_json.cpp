@@ -12,7 +12,7 @@ nlohmann::ordered_json jsonNumber(double v, int decimals) {
 }
 
 std::string locateJson(const std::string& frame, const LocalizeResult& r, double ms) {
-  double rz = radToDeg(std::remainder(r.pose.r.z(), 2 * kPi<double>));
+  double rz = radToDeg(wrapAngle(r.pose.r.z()));
   if (rz < 0) rz += 360;
   nlohmann::ordered_json j;
   j["frame"] = frame;

@@ -15,7 +15,9 @@
 namespace syclop::cli {
 
 struct Colour {
-  double r = 0, g = 0, b = 0;
+  double r = 0;
+  double g = 0;
+  double b = 0;
 };
 
 inline constexpr Colour kPlotBlack{0, 0, 0};

@@ -23,7 +23,8 @@ struct RenderArgs {
   // The options as given on the command line; only those given override the camera's.
   RenderOptions given;
   std::vector<std::function<void(RenderOptions&)>> overrides;
-  bool exact = false, virtualPoint = false;
+  bool exact = false;
+  bool virtualPoint = false;
 };
 
 // "X,Y,Z" as three finite numbers; `option` names the flag, `units` the expected form.

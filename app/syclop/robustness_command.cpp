@@ -87,8 +87,7 @@ FrameResult classify(const LocalizeResult& r, const Pose<double>& truth, double 
   f.planarMm = (r.pose.t - truth.t).head<2>().norm();
   f.heightMm = std::abs(r.pose.t.z() - truth.t.z());
   for (int k = 0; k < 3; ++k)
-    f.angleDeg =
-        std::max(f.angleDeg, std::abs(std::remainder(radToDeg(r.pose.r[k] - truth.r[k]), 360.0)));
+    f.angleDeg = std::max(f.angleDeg, std::abs(wrapDegrees(radToDeg(r.pose.r[k] - truth.r[k]))));
   const double mm = std::max(f.planarMm, f.heightMm);
   if (mm <= kRightMm && f.angleDeg <= kRightDeg)
     f.outcome = Outcome::kRight;
@@ -142,7 +141,11 @@ Result<std::vector<std::pair<int, int>>> selectLevels(const std::string& only) {
 
 // The tally of one level or of more.
 struct Tally {
-  int frames = 0, right = 0, off = 0, confidentWrong = 0, invalid = 0;
+  int frames = 0;
+  int right = 0;
+  int off = 0;
+  int confidentWrong = 0;
+  int invalid = 0;
   // Of the valid poses: the worst planar error and angle error (NaN, null in JSON, when none
   // is valid).
   double worstMm = NAN;

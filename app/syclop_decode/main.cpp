@@ -35,7 +35,10 @@ struct Options {
 };
 
 struct Truth {
-  double x = 0, y = 0, rz = 0;  // mm, mm, degrees
+  // mm, mm, degrees
+  double x = 0;
+  double y = 0;
+  double rz = 0;
 };
 
 // truth.csv through hal's reader; `path` is the file or its folder.
@@ -122,7 +125,7 @@ std::optional<Comparison> Decoder::compare(const can::PoseGroup& g) {
   if (!g.status.valid) return c;
   const double d = std::hypot(g.xy.xMm - c.truth.x, g.xy.yMm - c.truth.y);
   c.planarMm = d;
-  c.rzDeg = std::fmod(g.zRz.rzDeg - c.truth.rz + 540.0, 360.0) - 180.0;
+  c.rzDeg = wrapDegrees(g.zRz.rzDeg - c.truth.rz);
   summary_.sumSquares += d * d;
   summary_.worst = std::max(summary_.worst, d);
   ++summary_.compared;

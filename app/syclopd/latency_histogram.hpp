@@ -33,7 +33,8 @@ class LatencyHistogram {
   std::array<std::uint32_t, kBins> bins_{};
   std::uint64_t count_ = 0;
   std::uint64_t sumNs_ = 0;
-  MonoNs min_ = 0, max_ = 0;
+  MonoNs min_ = 0;
+  MonoNs max_ = 0;
 };
 
 }  // namespace syclop

@@ -10,8 +10,6 @@ namespace syclop {
 
 namespace {
 
-// A jump this large in a source's sequence is a restart of its counter, not lost frames.
-constexpr std::uint32_t kMaxSequenceStep = 1u << 20;
 // Frames pulled in one triggered step while looking for the one after the edge.
 constexpr int kMaxStaleFrames = 64;
 
@@ -54,8 +52,7 @@ void PoseLoop::countSequence(std::uint32_t seq, bool countGaps) {
   const std::uint64_t resets = parts_.source.counters().resets;
   std::uint32_t step = 1;
   if (haveSeq_ && resets == lastResets_) {
-    step = seq - lastSourceSeq_;  // modulo 2^32: a wrapping counter stays continuous
-    if (step == 0 || step > kMaxSequenceStep) step = 1;
+    step = sequenceStep(lastSourceSeq_, seq);
   }
   haveSeq_ = true;
   lastResets_ = resets;

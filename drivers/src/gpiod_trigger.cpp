@@ -56,7 +56,8 @@ struct GpiodTrigger::Impl {
   std::unique_ptr<gpiod_edge_event_buffer, BufferDeleter> buffer;
   bool haveSeqno = false;
   unsigned long lastSeqno = 0;
-  MonoNs backoffNs = 0, retryAt = 0;
+  MonoNs backoffNs = 0;
+  MonoNs retryAt = 0;
   TriggerCounters counters;
   char error[160] = {};
 

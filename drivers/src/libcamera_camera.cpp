@@ -114,14 +114,16 @@ struct LibcameraCamera::Impl {
   ExposureSetting setting;
   UniqueFd wake;  // eventfd: libcamera thread -> loop
   std::array<int, kRing> ring{};
-  std::atomic<unsigned> head{0}, tail{0};  // head: producer (libcamera), tail: consumer (loop)
+  // head: producer (libcamera), tail: consumer (loop)
+  std::atomic<unsigned> head{0};
+  std::atomic<unsigned> tail{0};
   std::atomic<bool> disconnected{false};
   bool streaming = false;
   int out = -1;
-  MonoNs lastFrameNs = 0, backoffNs = 0, retryAt = 0;
-  bool haveSeq = false;
-  unsigned lastSeq = 0;
-  std::uint32_t seq = 0;
+  MonoNs lastFrameNs = 0;
+  MonoNs backoffNs = 0;
+  MonoNs retryAt = 0;
+  FrameSequence sequence;
   FrameSourceCounters counters;
   char error[200] = {};
 
@@ -297,7 +299,7 @@ struct LibcameraCamera::Impl {
     }
     streaming = true;
     disconnected = false;
-    haveSeq = false;
+    sequence.restart();
     lastFrameNs = clock.now();
     backoffNs = options.backoffMinNs;
     return true;
@@ -421,16 +423,7 @@ FrameStatus LibcameraCamera::acquire(MonoNs deadline, Frame* frame) {
     libcamera::FrameBuffer* fb = s.requests[std::size_t(index)]->buffers().begin()->second;
     const libcamera::FrameMetadata& md = fb->metadata();
     s.lastFrameNs = now;
-    std::uint32_t step = 1;
-    if (s.haveSeq) {
-      step = md.sequence - s.lastSeq;
-      if (step == 0 || step > (1u << 20)) step = 1;
-      s.counters.gaps += step - 1;
-    }
-    if (s.haveSeq || s.counters.frames + s.counters.corrupt > 0) s.seq += step;
-    s.haveSeq = true;
-    s.lastSeq = md.sequence;
-    frame->seq = s.seq;
+    frame->seq = s.sequence.next(md.sequence, &s.counters);
     // libcamera stamps with the V4L2 buffer time: CLOCK_MONOTONIC (equal to BOOTTIME on a board
     // that never suspends).
     frame->captureNs = MonoNs(md.timestamp);

@@ -376,7 +376,7 @@ bool V4l2Camera::open(MonoNs now) {
   }
   state_ = State::kStreaming;
   lastFrameNs_ = now;
-  haveSeq_ = false;
+  sequence_.restart();
   backoffNs_ = options_.backoffMinNs;
   log_.printf(LogLevel::kNotice,
               "camera %s: streaming %dx%d %s (%d bytes per line), %u buffers; exposure %s, gain %s",
@@ -478,18 +478,7 @@ FrameStatus V4l2Camera::acquire(MonoNs deadline, Frame* frame) {
 
     const MonoNs got = clock_.now();
     lastFrameNs_ = got;
-    std::uint32_t step = 1;
-    if (haveSeq_) {
-      step = b.sequence - lastDriverSeq_;
-      if (step == 0 || step > (1u << 20)) step = 1;  // a driver that restarted its count
-      counters_.gaps += step - 1;
-      seq_ += step;
-    } else if (counters_.frames + counters_.corrupt > 0) {
-      seq_ += 1;  // first frame after a reset: continue our own count
-    }
-    haveSeq_ = true;
-    lastDriverSeq_ = b.sequence;
-    frame->seq = seq_;
+    frame->seq = sequence_.next(b.sequence, &counters_);
     const bool monotonic =
         (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
     frame->captureNs = monotonic ? MonoNs(b.timestamp.tv_sec) * kNsPerSecond +

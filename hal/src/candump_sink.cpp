@@ -63,7 +63,8 @@ SendResult CandumpSink::send(std::span<const CanFrame> frames) {
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);
     const std::uint64_t us = std::uint64_t(ts.tv_sec) * 1000000u + std::uint64_t(ts.tv_nsec / 1000);
-    std::size_t used = 0, batch = 0;
+    std::size_t used = 0;
+    std::size_t batch = 0;
     for (; batch < kBatch && i + batch < frames.size(); ++batch) {
       const std::size_t n = formatCandumpLine(us, interface_, frames[i + batch],
                                               std::span<char>(buffer + used, kCandumpLineMax));

@@ -64,7 +64,8 @@ std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
                                            const BaseGrid& grid, int threads, bool progress) {
   std::vector<BaseEntry16> entries(grid.entryCount());
   // Threads take one position (all its orientations) at a time.
-  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
   const std::size_t chunk = std::size_t(grid.orientations);
   const auto work = [&] {
     for (;;) {

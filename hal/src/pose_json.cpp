@@ -97,7 +97,7 @@ class JsonLine {
 
 // Radians to degrees in [-180, 180], or [0, 360) for the heading, as on the CAN bus.
 double tiltDeg(double rad) {
-  return radToDeg(std::remainder(rad, 2 * kPi<double>));
+  return radToDeg(wrapAngle(rad));
 }
 double headingDeg(double rad) {
   const double deg = tiltDeg(rad);

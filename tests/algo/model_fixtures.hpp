@@ -42,8 +42,10 @@ Mat<double, 2, 3> pointDifferences(PixelOf&& pixelOf, const Pose<double>& pose,
                                    const Vec3<double>& pw, double h) {
   Mat<double, 2, 3> n;
   for (int k = 0; k < 3; ++k) {
-    Vec3<double> a = pw, b = pw;
-    a[k] += h, b[k] -= h;
+    Vec3<double> a = pw;
+    Vec3<double> b = pw;
+    a[k] += h;
+    b[k] -= h;
     n.col(k) = (pixelOf(pose, a) - pixelOf(pose, b)) / (2 * h);
   }
   return n;
@@ -56,7 +58,8 @@ Mat<double, 2, 6> poseDifferences(PixelOf&& pixelOf, const Pose<double>& pose,
   for (int k = 0; k < 6; ++k) {
     const double h = k < 3 ? hMm : hRad;
     Mat<double, 6, 1> a = pose.toVector(), b = a;
-    a[k] += h, b[k] -= h;
+    a[k] += h;
+    b[k] -= h;
     n.col(k) =
         (pixelOf(Pose<double>::fromVector(a), pw) - pixelOf(Pose<double>::fromVector(b), pw)) /
         (2 * h);

@@ -25,7 +25,8 @@ void forEachMirrorPixel(const SensorModel<double>& m, const PoseTransform<double
 // sensor and for one whose camera centre is 3.5 mm off the axis.
 TEST(ExactModel, BackProjectThenProjectIsIdentity) {
   SensorParams<double> offAxis = test::paperSensor();
-  offAxis.ct.x() += 3.0, offAxis.ct.y() -= 1.8;
+  offAxis.ct.x() += 3.0;
+  offAxis.ct.y() -= 1.8;
   std::mt19937 rng(3);
   for (const SensorParams<double>& sp : {test::paperSensor(), offAxis}) {
     const SensorModel<double> m(sp);
@@ -68,7 +69,8 @@ TEST(ExactModel, AgreesWithVirtualModelWhenCameraOnAxis) {
 TEST(ExactModel, VirtualPointGapOfPaperSensor) {
   const SensorModel<double> m(test::paperSensor());
   const PoseTransform<double> pose(Pose<double>{});
-  double worst = 0, sum2 = 0;
+  double worst = 0;
+  double sum2 = 0;
   int n = 0;
   Vec2<double> worstPx;
   forEachMirrorPixel(m, pose, 2.0, [&](const Vec2<double>& px, const Ray<double>& ray) {
@@ -98,7 +100,8 @@ TEST(ExactModel, RimIsTheImageOfTheRimCircle) {
   const SensorParams<double>& p = m.params();
   Vec2<double> centre;
   ASSERT_TRUE(projectPinhole(p, p.ct, &centre));  // the apex
-  double minR = 1e9, maxR = 0;
+  double minR = 1e9;
+  double maxR = 0;
   for (int k = 0; k < 72; ++k) {
     const double a = k * 2 * kPi<double> / 72;
     Vec2<double> rim;
@@ -108,7 +111,9 @@ TEST(ExactModel, RimIsTheImageOfTheRimCircle) {
                                                    p.mirrorRadius * std::sin(a), p.mirrorHeight)),
                        &rim));
     const Vec2<double> dir = (rim - centre).normalized();
-    double lo = 20, hi = 400;  // the ray hits the mirror at lo and misses at hi
+    // the ray hits the mirror at lo and misses at hi
+    double lo = 20;
+    double hi = 400;
     Ray<double> ray;
     ASSERT_TRUE(backProjectCone(m, Vec2<double>(centre + lo * dir), &ray));
     for (int it = 0; it < 50; ++it) {
@@ -116,7 +121,8 @@ TEST(ExactModel, RimIsTheImageOfTheRimCircle) {
       (backProjectCone(m, Vec2<double>(centre + mid * dir), &ray) ? lo : hi) = mid;
     }
     EXPECT_NEAR(lo, (rim - centre).norm(), 0.01);
-    minR = std::min(minR, lo), maxR = std::max(maxR, lo);
+    minR = std::min(minR, lo);
+    maxR = std::max(maxR, lo);
   }
   std::printf("rim radius %.2f..%.2f px\n", minR, maxR);
   EXPECT_GT(minR, 262);

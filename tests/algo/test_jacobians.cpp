@@ -24,7 +24,9 @@ TEST(Jacobians, MatchCentralDifferences) {
   std::mt19937 rng(20261212);
   const SensorParams<double> sp = test::paperSensor();
   const SensorModel<double> model(sp);
-  double worstPoint = 0, worstPose = 0, worstSensor = 0;
+  double worstPoint = 0;
+  double worstPose = 0;
+  double worstSensor = 0;
   int done = 0;
   while (done < kSamples) {
     const Pose<double> pose = test::randomPose(rng);
@@ -48,9 +50,11 @@ TEST(Jacobians, MatchCentralDifferences) {
     const double steps[kSensorParams] = {1e-3, 1e-3, 1e-3, 1e-3, 1e-9,
                                          1e-6, 1e-6, 1e-4, 1e-4, 1e-4};
     for (int k = 0; k < kSensorParams; ++k) {
-      SensorParams<double> a = sp, b = sp;
+      SensorParams<double> a = sp;
+      SensorParams<double> b = sp;
       Mat<double, kSensorParams, 1> va = sp.calibVector(), vb = va;
-      va[k] += steps[k], vb[k] -= steps[k];
+      va[k] += steps[k];
+      vb[k] -= steps[k];
       a.setCalibVector(va), b.setCalibVector(vb);
       nSensor.col(k) =
           (pixelOf(SensorModel<double>(a), pose, pw) - pixelOf(SensorModel<double>(b), pose, pw)) /

@@ -40,7 +40,9 @@ inline CommandResult runTool(const std::string& tool, const std::string& args,
   static int calls = 0;
   const std::string base = testing::TempDir() + "/syclop-cmd-" + std::to_string(getpid()) + "-" +
                            std::to_string(calls++);
-  const std::string in = base + ".in", out = base + ".out", err = base + ".err";
+  const std::string in = base + ".in";
+  const std::string out = base + ".out";
+  const std::string err = base + ".err";
   std::ofstream(in, std::ios::binary) << stdinText;
   const std::string cmd = "cd '" SYCLOP_SOURCE_DIR "' && '" + tool + "' " + args + " <'" + in +
                           "' >'" + out + "' 2>'" + err + "'";

@@ -53,7 +53,8 @@ TEST(CliProject, ExactModel) {
   const auto v = runTool(SYCLOP_CLI, "project " + kSensor + " " + kPose, kPoints);
   const auto e = runTool(SYCLOP_CLI, "project --exact " + kSensor + " " + kPose, kPoints);
   ASSERT_EQ(e.exitCode, 0) << e.err;
-  const auto a = numbers(v.out), b = numbers(e.out);
+  const auto a = numbers(v.out);
+  const auto b = numbers(e.out);
   ASSERT_EQ(b.size(), 5u);
   for (int i = 0; i < 3; ++i) {
     EXPECT_LT(std::hypot(a[i][0] - b[i][0], a[i][1] - b[i][1]), 0.6);

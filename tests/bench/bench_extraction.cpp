@@ -19,11 +19,15 @@ Image syntheticFrame() {
   std::normal_distribution<float> noise(0, 2);
   for (int j = 0; j < 576; ++j)
     for (int i = 0; i < 768; ++i) {
-      const double x = i - 392.8, y = j - 283.6, r = std::hypot(x, y), az = std::atan2(y, x);
+      const double x = i - 392.8;
+      const double y = j - 283.6;
+      const double r = std::hypot(x, y);
+      const double az = std::atan2(y, x);
       if (r > 265) continue;  // housing
       // Checker targets every 30 degrees at radius 150, clutter bars and discs elsewhere.
       const double a = std::fmod(az + 8 * kPi<double>, kPi<double> / 6) - kPi<double> / 12;
-      const double t = a * r, rr = r - 150;
+      const double t = a * r;
+      const double rr = r - 150;
       float v = 230;
       if (std::abs(t) < 8 && std::abs(rr) < 30) v = (t > 0) == (rr > 0) ? 25 : 230;
       if (std::abs(t) > 14 && std::hypot(std::abs(t) - 22, std::fmod(r, 40) - 20) < 6) v = 25;

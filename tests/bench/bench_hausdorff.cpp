@@ -71,7 +71,8 @@ struct Scene {
       frame.push(toPixels(q.x) + noise(rng), toPixels(q.y) + noise(rng));
     }
     for (int i = 0; i < 26; ++i) {
-      const double r = radius(rng), a = angle(rng);
+      const double r = radius(rng);
+      const double a = angle(rng);
       frame.push(384 + r * std::cos(a), 288 + r * std::sin(a));
     }
   }

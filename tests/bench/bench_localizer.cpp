@@ -52,7 +52,9 @@ void BM_Locate(benchmark::State& state) {
   const bool tracking = state.range(0) != 0;
   const double copyUs = bench::copyFrameUs(d.frames.at(0));
   bench::Samples total, extract, scan, search, refine, solve;
-  int valid = 0, tracked = 0, n = 0;
+  int valid = 0;
+  int tracked = 0;
+  int n = 0;
   double points = 0;
   Pose<double> prior = d.truth.front();
   std::size_t k = 0;

@@ -40,7 +40,8 @@ void BM_RenderFrame(benchmark::State& state) {
   const Renderer renderer(SensorParams<double>{}, bvh);
   RenderOptions o;
   o.supersample = int(state.range(0));
-  o.blurSigma = 0.7, o.noiseSigma = 2;
+  o.blurSigma = 0.7;
+  o.noiseSigma = 2;
   o.threads = int(state.range(1));
   for (auto _ : state) benchmark::DoNotOptimize(renderer.render(kPose, o));
   state.counters["samples/s"] =
@@ -70,7 +71,8 @@ void BM_FinishFrame(benchmark::State& state) {
   const Renderer renderer(SensorParams<double>{}, bvh);
   RenderOptions o;
   o.supersample = 1;
-  o.blurSigma = 0.7, o.noiseSigma = 2;
+  o.blurSigma = 0.7;
+  o.noiseSigma = 2;
   const GreyImage grey = renderer.trace(kPose, o);
   for (auto _ : state) benchmark::DoNotOptimize(renderer.finish(grey, o));
 }

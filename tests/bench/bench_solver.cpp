@@ -31,7 +31,8 @@ std::vector<Problem> makeProblems() {
   std::vector<Problem> out(kProblems);
   for (int i = 0; i < kProblems; ++i) {
     Pose<double> truth = test::trajectoryPose(i % test::kTrajectoryPositions);
-    truth.r.x() = degToRad(0.1 * ((i % 3) - 1)), truth.r.y() = degToRad(-0.1 * ((i % 5) - 2));
+    truth.r.x() = degToRad(0.1 * ((i % 3) - 1));
+    truth.r.y() = degToRad(-0.1 * ((i % 5) - 2));
     const PoseTransform<double> tf(truth);
     for (int k = 0; k < test::kSceneLandmarks; ++k) {
       Vec2<double> px;
@@ -59,7 +60,9 @@ void solveBench(benchmark::State& state, ProjectionModel model, bool outliers = 
   opt.model = model;
   const PoseSolver solver(SensorModel<double>(SensorParams<double>{}), opt);
   size_t i = 0;
-  int valid = 0, iterations = 0, solves = 0;
+  int valid = 0;
+  int iterations = 0;
+  int solves = 0;
   for (auto _ : state) {
     const Problem& p = problems[i++ % kProblems];
     const PoseSolution s = solver.solve(p.matches, p.start);

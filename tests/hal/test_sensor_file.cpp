@@ -58,7 +58,10 @@ TEST(SensorFile, CommittedDefaultIsSpecSection2) {
 // Property: format then parse returns the same parameters to the last bit.
 TEST(SensorFile, FormatRoundTrips) {
   SensorParams<double> p;
-  p.au = 1017.123456789012, p.k1 = -1.234567e-7, p.crx = 0.001234567, p.ct.z() = 211.5;
+  p.au = 1017.123456789012;
+  p.k1 = -1.234567e-7;
+  p.crx = 0.001234567;
+  p.ct.z() = 211.5;
   const auto r = parseSensorFile(formatSensorFile(p, "calibrated\nby test"), "x.toml");
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->calibVector(), p.calibVector());

@@ -5,7 +5,8 @@
 namespace syclop::test {
 
 struct AllocCounts {
-  long news = 0, mallocs = 0;
+  long news = 0;
+  long mallocs = 0;
 };
 
 // Calls so far since the program started.

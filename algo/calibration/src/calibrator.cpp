@@ -36,8 +36,8 @@ struct Problem {
   double unseenCost = 0;
 };
 
-SensorParams<double> sensorOf(const Problem& pb, const VecX& x) {
-  SensorParams<double> s = pb.nominal;
+SensorParams<double> sensorOf(const Problem& problem, const VecX& x) {
+  SensorParams<double> s = problem.nominal;
   s.setCalibVector(x.head<kSensorParams>());
   return s;
 }
@@ -57,54 +57,58 @@ struct Evaluation {
 };
 
 // Projection with the Jacobians d/dP_C and d/dsensor of the solve's model.
-Visibility project(const Problem& pb, const ExactCalibrationProjector& exact,
+Visibility project(const Problem& problem, const ExactCalibrationProjector& exact,
                    const Vec3<double>& pc, Vec2<double>* px, Mat23* jCone, Mat2S* jSensor) {
-  if (pb.opt.model == ProjectionModel::kExact) return exact.project(pc, px, jCone, jSensor);
+  if (problem.opt.model == ProjectionModel::kExact) return exact.project(pc, px, jCone, jSensor);
   return projectVirtualCone<double>(exact.model(), pc, px, jCone, jSensor);
 }
 
-void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* ev) {
-  const ExactCalibrationProjector exact(sensorOf(pb, x));
+void evaluate(const Problem& problem, const VecX& x, bool withJacobian, Evaluation* ev) {
+  const ExactCalibrationProjector exact(sensorOf(problem, x));
   ev->cost = 0;
   ev->seen = 0;
-  ev->residual.resize(pb.images.size());
-  ev->seenPoint.resize(pb.images.size());
+  ev->residual.resize(problem.images.size());
+  ev->seenPoint.resize(problem.images.size());
   if (withJacobian) {
-    ev->normal.setZero(pb.freeCount, pb.freeCount);
-    ev->gradient.setZero(pb.freeCount);
+    ev->normal.setZero(problem.freeCount, problem.freeCount);
+    ev->gradient.setZero(problem.freeCount);
   }
-  for (size_t i = 0; i < pb.images.size(); ++i) {
-    const CalibrationImage& img = pb.images[i];
+  for (size_t i = 0; i < problem.images.size(); ++i) {
+    const CalibrationImage& img = problem.images[i];
     const PoseTransform<double> tf(poseOf(x, i));
     ev->residual[i].assign(img.points.size(), Vec2<double>::Zero());
     ev->seenPoint[i].assign(img.points.size(), false);
     // Free indices of this image's local unknowns: 10 sensor, then its 6 pose parameters.
     std::array<int, kSensorParams + kPerImage> idx;
-    for (int k = 0; k < kSensorParams; ++k) idx[size_t(k)] = pb.column[size_t(k)];
+    for (int k = 0; k < kSensorParams; ++k) idx[size_t(k)] = problem.column[size_t(k)];
     for (int k = 0; k < kPerImage; ++k)
-      idx[size_t(kSensorParams + k)] = pb.column[size_t(kSensorParams + kPerImage * int(i) + k)];
+      idx[size_t(kSensorParams + k)] =
+          problem.column[size_t(kSensorParams + kPerImage * int(i) + k)];
     for (size_t p = 0; p < img.points.size(); ++p) {
-      if (!pb.active[i][p]) continue;
+      if (!problem.active[i][p]) continue;
       const CalibrationPoint& cp = img.points[p];
       const Vec3<double> pc = tf.toCone(cp.box);
       Vec2<double> px;
       Mat23 jCone;
       Mat2S jSensor = Mat2S::Zero();
-      if (project(pb, exact, pc, &px, withJacobian ? &jCone : nullptr,
+      if (project(problem, exact, pc, &px, withJacobian ? &jCone : nullptr,
                   withJacobian ? &jSensor : nullptr) != Visibility::kSeen ||
           !px.allFinite()) {
-        ev->cost += pb.unseenCost;
+        ev->cost += problem.unseenCost;
         continue;
       }
       const Vec2<double> r = px - cp.pixel;
       ev->residual[i][p] = r;
       ev->seenPoint[i][p] = true;
       ++ev->seen;
-      const double s = r.squaredNorm(), d = pb.opt.huberPx;
-      double rho = s, w = 1;
-      if (pb.huber && s > d * d) {
+      const double s = r.squaredNorm();
+      const double d = problem.opt.huberPx;
+      double rho = s;
+      double w = 1;
+      if (problem.huber && s > d * d) {
         const double n = std::sqrt(s);
-        rho = 2 * d * n - d * d, w = d / n;
+        rho = 2 * d * n - d * d;
+        w = d / n;
       }
       ev->cost += 0.5 * rho;
       if (!withJacobian) continue;
@@ -142,22 +146,22 @@ struct CalibrationLmProblem {
   double toleranceCost(const Evaluation& ev) const { return ev.cost; }
 };
 
-// Levenberg-Marquardt from *x over the free unknowns of pb.
-LmRun runLm(const Problem& pb, VecX* x) {
+// Levenberg-Marquardt from *x over the free unknowns of problem.
+LmRun runLm(const Problem& problem, VecX* x) {
   return minimizeLmFrom<Evaluation>(
-      CalibrationLmProblem{pb}, lmSettingsOf(pb.opt), x,
-      [&](const Evaluation& ev) { return ev.seen * 2 >= pb.freeCount; });
+      CalibrationLmProblem{problem}, lmSettingsOf(problem.opt), x,
+      [&](const Evaluation& ev) { return ev.seen * 2 >= problem.freeCount; });
 }
 
 // Which unknowns move: the sensor's unless fixed (or `posesOnly`), every pose parameter.
-void setFree(Problem* pb, bool posesOnly) {
-  const int n = kSensorParams + kPerImage * int(pb->images.size());
-  pb->column.assign(size_t(n), -1);
-  pb->freeCount = 0;
+void setFree(Problem* problem, bool posesOnly) {
+  const int n = kSensorParams + kPerImage * int(problem->images.size());
+  problem->column.assign(size_t(n), -1);
+  problem->freeCount = 0;
   for (int k = 0; k < n; ++k) {
     const bool sensor = k < kSensorParams;
-    if (sensor && (posesOnly || pb->opt.fixed[size_t(k)])) continue;
-    pb->column[size_t(k)] = pb->freeCount++;
+    if (sensor && (posesOnly || problem->opt.fixed[size_t(k)])) continue;
+    problem->column[size_t(k)] = problem->freeCount++;
   }
 }
 
@@ -168,7 +172,8 @@ ExactCalibrationProjector::ExactCalibrationProjector(const SensorParams<double>&
   for (int k = kCrx; k < kSensorParams; ++k) {
     const double h = kSteps[size_t(k - kCrx)];
     Mat<double, kSensorParams, 1> v = sensor.calibVector();
-    SensorParams<double> sp = sensor, sm = sensor;
+    SensorParams<double> sp = sensor;
+    SensorParams<double> sm = sensor;
     v[k] += h;
     sp.setCalibVector(v);
     v[k] -= 2 * h;
@@ -208,31 +213,32 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
   // say about it, and a point near the rim must not drop out of view (and out of the cost) as
   // the parameters move on the way to the solution.
   SensorParams<double> unlimited = nominal_;
-  unlimited.mirrorRadius *= 2, unlimited.mirrorHeight *= 2;
-  Problem pb{unlimited, opt, images, {}, {}, 0, true, 0};
+  unlimited.mirrorRadius *= 2;
+  unlimited.mirrorHeight *= 2;
+  Problem problem{unlimited, opt, images, {}, {}, 0, true, 0};
   const double frame2 =
       double(nominal_.width) * nominal_.width + double(nominal_.height) * nominal_.height;
-  pb.unseenCost = 0.5 * (2 * opt.huberPx * std::sqrt(frame2) - opt.huberPx * opt.huberPx);
+  problem.unseenCost = 0.5 * (2 * opt.huberPx * std::sqrt(frame2) - opt.huberPx * opt.huberPx);
   VecX x(kSensorParams + kPerImage * Eigen::Index(images.size()));
   x.head<kSensorParams>() = nominal_.calibVector();
   for (size_t i = 0; i < images.size(); ++i) {
     x.segment<kPerImage>(kSensorParams + kPerImage * Eigen::Index(i)) =
         images[i].initialPose.toVector();
-    pb.active.emplace_back(images[i].points.size(), true);
+    problem.active.emplace_back(images[i].points.size(), true);
   }
 
   // The box poses first with the nominal sensor, so that the full solve starts near its basin;
   // then everything, robustly; then on the inliers with the squared loss until they settle.
-  setFree(&pb, true);
-  LmRun run = runLm(pb, &x);
+  setFree(&problem, true);
+  LmRun run = runLm(problem, &x);
   out.iterations += run.iterations;
-  setFree(&pb, false);
-  run = runLm(pb, &x);
+  setFree(&problem, false);
+  run = runLm(problem, &x);
   out.iterations += run.iterations;
   Evaluation ev;
   for (int pass = 0; pass < opt.maxOutlierPasses && converged(run.termination); ++pass) {
-    for (auto& a : pb.active) std::fill(a.begin(), a.end(), true);
-    evaluate(pb, x, false, &ev);
+    for (auto& a : problem.active) std::fill(a.begin(), a.end(), true);
+    evaluate(problem, x, false, &ev);
     // The threshold from a robust spread: the RMS of the better 80 % of the points.
     std::vector<double> norms;
     for (size_t i = 0; i < images.size(); ++i)
@@ -244,29 +250,30 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
     for (size_t k = 0; k < m && k < norms.size(); ++k) core += norms[k] * norms[k];
     const double rmsCore = norms.empty() ? 0 : std::sqrt(core / double(m));
     const double thr = std::max(opt.outlierPx, opt.outlierSigmas * rmsCore);
-    std::vector<std::vector<bool>> next = pb.active;
+    std::vector<std::vector<bool>> next = problem.active;
     for (size_t i = 0; i < images.size(); ++i)
       for (size_t p = 0; p < images[i].points.size(); ++p)
         next[i][p] = ev.seenPoint[i][p] && ev.residual[i][p].norm() <= thr;
-    const bool settled = pass > 0 && !pb.huber && next == pb.active;
-    pb.active = next;
+    const bool settled = pass > 0 && !problem.huber && next == problem.active;
+    problem.active = next;
     if (settled) break;
-    pb.huber = false;
-    run = runLm(pb, &x);
+    problem.huber = false;
+    run = runLm(problem, &x);
     out.iterations += run.iterations;
   }
   out.termination = run.termination;
   out.converged = converged(run.termination);
-  out.sensor = sensorOf(pb, x);
-  out.sensor.mirrorRadius = nominal_.mirrorRadius, out.sensor.mirrorHeight = nominal_.mirrorHeight;
+  out.sensor = sensorOf(problem, x);
+  out.sensor.mirrorRadius = nominal_.mirrorRadius;
+  out.sensor.mirrorHeight = nominal_.mirrorHeight;
 
   // Residuals of every point at the solution, statistics and covariance over the inliers.
-  std::vector<std::vector<bool>> inlier = pb.active;
-  for (auto& a : pb.active) std::fill(a.begin(), a.end(), true);
-  evaluate(pb, x, false, &ev);
-  pb.active = inlier;
+  std::vector<std::vector<bool>> inlier = problem.active;
+  for (auto& a : problem.active) std::fill(a.begin(), a.end(), true);
+  evaluate(problem, x, false, &ev);
+  problem.active = inlier;
   Evaluation fin;
-  evaluate(pb, x, true, &fin);
+  evaluate(problem, x, true, &fin);
   double s2 = 0;
   for (size_t i = 0; i < images.size(); ++i) {
     ImageCalibration ic;
@@ -289,7 +296,7 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
     out.images.push_back(std::move(ic));
   }
   out.rmsPx = out.inliers ? std::sqrt(s2 / out.inliers) : 0;
-  const int dof = 2 * out.inliers - pb.freeCount;
+  const int dof = 2 * out.inliers - problem.freeCount;
   out.sigmaPx = dof > 0 ? std::sqrt(s2 / dof) : 0;
 
   const MatX& a = fin.normal;
@@ -301,9 +308,9 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
     if (eig.info() == Eigen::Success && eig.eigenvalues().maxCoeff() > 0) {
       out.reciprocalCondition = eig.eigenvalues().minCoeff() / eig.eigenvalues().maxCoeff();
       const VecX v = eig.eigenvectors().col(0);
-      out.weakestDirection.assign(pb.column.size(), 0);
-      for (size_t k = 0; k < pb.column.size(); ++k)
-        if (pb.column[k] >= 0) out.weakestDirection[k] = v[pb.column[k]];
+      out.weakestDirection.assign(problem.column.size(), 0);
+      for (size_t k = 0; k < problem.column.size(); ++k)
+        if (problem.column[k] >= 0) out.weakestDirection[k] = v[problem.column[k]];
     }
     const Eigen::LLT<MatX> llt(a);
     if (llt.info() == Eigen::Success) {
@@ -311,14 +318,14 @@ CalibrationResult Calibrator::solve(std::span<const CalibrationImage> images) co
       const double sig2 = out.sigmaPx * out.sigmaPx;
       for (int r = 0; r < kSensorParams; ++r)
         for (int c = 0; c < kSensorParams; ++c)
-          if (pb.column[size_t(r)] >= 0 && pb.column[size_t(c)] >= 0)
-            out.covariance(r, c) = sig2 * inv(pb.column[size_t(r)], pb.column[size_t(c)]);
+          if (problem.column[size_t(r)] >= 0 && problem.column[size_t(c)] >= 0)
+            out.covariance(r, c) = sig2 * inv(problem.column[size_t(r)], problem.column[size_t(c)]);
       for (size_t i = 0; i < images.size(); ++i)
         for (int r = 0; r < kPerImage; ++r)
           for (int c = 0; c < kPerImage; ++c)
             out.images[i].poseCovariance(r, c) =
-                sig2 * inv(pb.column[size_t(kSensorParams + kPerImage * int(i) + r)],
-                           pb.column[size_t(kSensorParams + kPerImage * int(i) + c)]);
+                sig2 * inv(problem.column[size_t(kSensorParams + kPerImage * int(i) + r)],
+                           problem.column[size_t(kSensorParams + kPerImage * int(i) + c)]);
     }
   }
   out.sigma = out.covariance.diagonal().cwiseMax(0).cwiseSqrt();

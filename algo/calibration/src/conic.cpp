@@ -24,7 +24,11 @@ double Conic::value(const Vec2<double>& p) const {
 
 Vec2<double> Conic::gradient(const Vec2<double>& p) const {
   const Vec2<double> q = (p - origin) / scale;
-  const double a = coef[0], b = coef[1], c = coef[2], d = coef[3], e = coef[4];
+  const double a = coef[0];
+  const double b = coef[1];
+  const double c = coef[2];
+  const double d = coef[3];
+  const double e = coef[4];
   return Vec2<double>(2 * a * q.x() + b * q.y() + d, b * q.x() + 2 * c * q.y() + e) / scale;
 }
 
@@ -40,7 +44,11 @@ double Conic::distance(const Vec2<double>& p) const {
 }
 
 std::optional<Conic::Ellipse> Conic::ellipse() const {
-  const double a = coef[0], b = coef[1], c = coef[2], d = coef[3], e = coef[4];
+  const double a = coef[0];
+  const double b = coef[1];
+  const double c = coef[2];
+  const double d = coef[3];
+  const double e = coef[4];
   if (b != 0 || !(a > 0 && c > 0)) return std::nullopt;
   // A (x + D/2A)^2 + C (y + E/2C)^2 = 1 + D^2/4A + E^2/4C.
   const double k = 1 + d * d / (4 * a) + e * e / (4 * c);
@@ -56,7 +64,9 @@ std::optional<Conic> fitConic(std::span<const Vec2<double>> points, ConicKind ki
                               const Vec2<double>& origin, double scale) {
   if (points.size() < 6) return std::nullopt;
   Conic c;
-  c.kind = kind, c.origin = origin, c.scale = scale;
+  c.kind = kind;
+  c.origin = origin;
+  c.scale = scale;
   std::vector<double> w(points.size(), 1.0);
   for (int pass = 0; pass < 2; ++pass) {
     Mat<double, 5, 5> n = Mat<double, 5, 5>::Zero();
@@ -94,8 +104,13 @@ double conicRms(const Conic& c, std::span<const Vec2<double>> points) {
 
 int intersectLine(const Conic& c, const Vec2<double>& p, const Vec2<double>& d, double t[2]) {
   // Q(p + t d) = qa t^2 + qb t + qc in normalised coordinates.
-  const Vec2<double> q = (p - c.origin) / c.scale, e = d / c.scale;
-  const double a = c.coef[0], b = c.coef[1], cc = c.coef[2], dd = c.coef[3], ee = c.coef[4];
+  const Vec2<double> q = (p - c.origin) / c.scale;
+  const Vec2<double> e = d / c.scale;
+  const double a = c.coef[0];
+  const double b = c.coef[1];
+  const double cc = c.coef[2];
+  const double dd = c.coef[3];
+  const double ee = c.coef[4];
   const double qa = a * e.x() * e.x() + b * e.x() * e.y() + cc * e.y() * e.y();
   const double qb = 2 * a * q.x() * e.x() + b * (q.x() * e.y() + q.y() * e.x()) +
                     2 * cc * q.y() * e.y() + dd * e.x() + ee * e.y();
@@ -110,9 +125,11 @@ int intersectLine(const Conic& c, const Vec2<double>& p, const Vec2<double>& d, 
   if (disc < 0) return 0;
   // The numerically stable pair of roots.
   const double s = -0.5 * (qb + std::copysign(std::sqrt(disc), qb));
-  double t0 = s / qa, t1 = s != 0 ? qc / s : t0;
+  double t0 = s / qa;
+  double t1 = s != 0 ? qc / s : t0;
   if (t0 > t1) std::swap(t0, t1);
-  t[0] = t0, t[1] = t1;
+  t[0] = t0;
+  t[1] = t1;
   return 2;
 }
 

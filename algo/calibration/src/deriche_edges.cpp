@@ -40,19 +40,29 @@ Recursion derivative(double alpha) {
 // constant beyond its ends, so each recursion starts in its steady state for that constant.
 void filterLine(const Recursion& f, const float* x, int stride, int n, float* y, float* tmp) {
   const float gain = 1 / (1 - f.b1 - f.b2);
-  float xm1 = x[0], ym1 = (f.a0 + f.a1) * x[0] * gain, ym2 = ym1;
+  float xm1 = x[0];
+  float ym1 = (f.a0 + f.a1) * x[0] * gain;
+  float ym2 = ym1;
   for (int k = 0; k < n; ++k) {
     const float xk = x[k * stride];
     const float v = f.a0 * xk + f.a1 * xm1 + f.b1 * ym1 + f.b2 * ym2;
     tmp[k] = v;
-    xm1 = xk, ym2 = ym1, ym1 = v;
+    xm1 = xk;
+    ym2 = ym1;
+    ym1 = v;
   }
   const float xl = x[(n - 1) * stride];
-  float xp1 = xl, xp2 = xl, yp1 = (f.a2 + f.a3) * xl * gain, yp2 = yp1;
+  float xp1 = xl;
+  float xp2 = xl;
+  float yp1 = (f.a2 + f.a3) * xl * gain;
+  float yp2 = yp1;
   for (int k = n - 1; k >= 0; --k) {
     const float v = f.a2 * xp1 + f.a3 * xp2 + f.b1 * yp1 + f.b2 * yp2;
     y[k * stride] = tmp[k] + v;
-    xp2 = xp1, xp1 = x[k * stride], yp2 = yp1, yp1 = v;
+    xp2 = xp1;
+    xp1 = x[k * stride];
+    yp2 = yp1;
+    yp1 = v;
   }
 }
 
@@ -70,7 +80,9 @@ void filterColumns(const Recursion& f, const std::vector<float>& in, int w, int 
     for (int i = 0; i < w; ++i) {
       const float v = f.a0 * x[i] + f.a1 * xm1[i] + f.b1 * ym1[i] + f.b2 * ym2[i];
       y[i] = v;
-      xm1[i] = x[i], ym2[i] = ym1[i], ym1[i] = v;
+      xm1[i] = x[i];
+      ym2[i] = ym1[i];
+      ym1[i] = v;
     }
   }
   std::vector<float> xp1(w), xp2(w), yp1(w), yp2(w);
@@ -83,7 +95,10 @@ void filterColumns(const Recursion& f, const std::vector<float>& in, int w, int 
     for (int i = 0; i < w; ++i) {
       const float v = f.a2 * xp1[i] + f.a3 * xp2[i] + f.b1 * yp1[i] + f.b2 * yp2[i];
       y[i] += v;
-      xp2[i] = xp1[i], xp1[i] = x[i], yp2[i] = yp1[i], yp1[i] = v;
+      xp2[i] = xp1[i];
+      xp1[i] = x[i];
+      yp2[i] = yp1[i];
+      yp1[i] = v;
     }
   }
 }
@@ -99,14 +114,17 @@ void filterRows(const Recursion& f, const std::vector<float>& in, int w, int h,
 }  // namespace
 
 GradientImage dericheGradient(const ImageView& image, double alpha) {
-  const int w = image.width, h = image.height;
+  const int w = image.width;
+  const int h = image.height;
   GradientImage g;
-  g.width = w, g.height = h;
+  g.width = w;
+  g.height = h;
   if (w <= 0 || h <= 0) return g;
   std::vector<float> src(size_t(w) * h);
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) src[size_t(j) * w + i] = image.at(i, j);
-  const Recursion s = smoothing(alpha), d = derivative(alpha);
+  const Recursion s = smoothing(alpha);
+  const Recursion d = derivative(alpha);
   std::vector<float> tmp;
   filterColumns(s, src, w, h, &tmp);
   filterRows(d, tmp, w, h, &g.gx);
@@ -117,7 +135,8 @@ GradientImage dericheGradient(const ImageView& image, double alpha) {
 
 std::vector<EdgePoint> detectEdges(const ImageView& image, const EdgeOptions& o) {
   const GradientImage g = dericheGradient(image, o.alpha);
-  const int w = g.width, h = g.height;
+  const int w = g.width;
+  const int h = g.height;
   std::vector<EdgePoint> out;
   if (w < 5 || h < 5) return out;
   std::vector<float> mag(size_t(w) * h);
@@ -152,7 +171,8 @@ std::vector<EdgePoint> detectEdges(const ImageView& image, const EdgeOptions& o)
     while (!stack.empty()) {
       const size_t c = stack.back();
       stack.pop_back();
-      const int ci = int(c % size_t(w)), cj = int(c / size_t(w));
+      const int ci = int(c % size_t(w));
+      const int cj = int(c / size_t(w));
       for (int dj = -1; dj <= 1; ++dj)
         for (int di = -1; di <= 1; ++di) {
           const size_t n = size_t(cj + dj) * w + (ci + di);
@@ -173,7 +193,8 @@ std::vector<EdgePoint> detectEdges(const ImageView& image, const EdgeOptions& o)
       e.position = horizontal ? Vec2<double>(i + offset[k], j) : Vec2<double>(i, j + offset[k]);
       e.magnitude = mag[k];
       e.normal = Vec2<double>(g.gx[k], g.gy[k]) / mag[k];
-      e.i = i, e.j = j;
+      e.i = i;
+      e.j = j;
       out.push_back(e);
     }
   return out;

@@ -36,11 +36,13 @@ bool fitEdge(const EdgeNearCorner& e, const Vec2<double>& centre, const EdgeCorn
   const double c2 = known ? 0.5 * e.curvature : 0;
   Mat<double, 3, 3> a = Mat<double, 3, 3>::Zero();
   Mat<double, 3, 1> b = Mat<double, 3, 1>::Zero();
-  int neg = 0, pos = 0;
+  int neg = 0;
+  int pos = 0;
   std::vector<Vec2<double>> used;
   for (const EdgePoint& p : e.points) {
     const Vec2<double> d = p.position - centre;
-    const double s = d.dot(out->t), h = d.dot(out->n) - c2 * s * s;
+    const double s = d.dot(out->t);
+    const double h = d.dot(out->n) - c2 * s * s;
     if (std::abs(s) < o.exclusionPx || std::abs(s) > e.halfWindow) continue;
     if (prev && std::abs(prev->residual(p.position)) > o.gatePx) continue;
     const Mat<double, 3, 1> row(1, s, terms == 3 ? s * s : 0);
@@ -98,8 +100,10 @@ std::optional<EdgeCorner> intersectEdges(const EdgeNearCorner& a, const EdgeNear
   }
   EdgeCorner c;
   c.position = q;
-  c.pointsA = fa.count, c.pointsB = fb.count;
-  c.rmsA = fa.rms, c.rmsB = fb.rms;
+  c.pointsA = fa.count;
+  c.pointsB = fb.count;
+  c.rmsA = fa.rms;
+  c.rmsB = fb.rms;
   return c;
 }
 

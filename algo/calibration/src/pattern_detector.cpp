@@ -27,12 +27,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double wrapAngle(double a) {
-  while (a > kPi<double>) a -= 2 * kPi<double>;
-  while (a <= -kPi<double>) a += 2 * kPi<double>;
-  return a;
-}
-
 int mod(int a, int n) {
   return ((a % n) + n) % n;
 }
@@ -43,9 +37,11 @@ double cross(const Vec2<double>& a, const Vec2<double>& b) {
 
 // Bilinear grey level, 0 outside the image.
 double sample(const ImageView& img, const Vec2<double>& p) {
-  const int i = int(std::floor(p.x())), j = int(std::floor(p.y()));
+  const int i = int(std::floor(p.x()));
+  const int j = int(std::floor(p.y()));
   if (i < 0 || j < 0 || i + 1 >= img.width || j + 1 >= img.height) return 0;
-  const double fx = p.x() - i, fy = p.y() - j;
+  const double fx = p.x() - i;
+  const double fy = p.y() - j;
   return (1 - fy) * ((1 - fx) * img.at(i, j) + fx * img.at(i + 1, j)) +
          fy * ((1 - fx) * img.at(i, j + 1) + fx * img.at(i + 1, j + 1));
 }
@@ -112,7 +108,9 @@ PatternDetector::PatternDetector(const CalibrationPattern& pattern,
     apex = Vec2<double>(nominal.width / 2.0, nominal.height / 2.0);
   centreGuess_ = apex;
   // Orientation of the image relative to the box, from two corners of the reference face.
-  const int f = pattern.referenceFace, c = pattern.referenceColumn, r = pattern.referenceRow;
+  const int f = pattern.referenceFace;
+  const int c = pattern.referenceColumn;
+  const int r = pattern.referenceRow;
   Vec2<double> p0, p1, p2;
   if (projectExactCone(nominal_, pattern.corner(f, c, r + 0.5), &p0) == Visibility::kSeen &&
       projectExactCone(nominal_, pattern.corner(f, c + 1, r + 0.5), &p1) == Visibility::kSeen &&
@@ -136,20 +134,25 @@ PatternDetector::PatternDetector(const CalibrationPattern& pattern,
 }
 
 PatternDetector::Prediction PatternDetector::predict(double yaw) const {
-  Prediction pr;
-  const int ng = pattern_.verticalEdges(), per = pattern_.edgesPerFace();
-  pr.edgeDirection.assign(size_t(ng), kNaN);
-  pr.ringRadius.assign(size_t(ng), std::vector<double>(size_t(pattern_.rows + 1), kNaN));
+  Prediction prediction;
+  const int edgeCount = pattern_.verticalEdges();
+  const int per = pattern_.edgesPerFace();
+  prediction.edgeDirection.assign(size_t(edgeCount), kNaN);
+  prediction.ringRadius.assign(size_t(edgeCount),
+                               std::vector<double>(size_t(pattern_.rows + 1), kNaN));
   Pose<double> pose;
   pose.r.z() = yaw;
   const PoseTransform<double> tf(pose);
   auto project = [&](const Vec3<double>& box, Vec2<double>* px) {
     return projectExactCone(nominal_, tf.toCone(box), px) == Visibility::kSeen;
   };
-  for (int g = 0; g < ng; ++g) {
-    const int f = g / per, c = g % per;
-    Vec2<double> inner = Vec2<double>::Zero(), outer = Vec2<double>::Zero();
-    double rin = 1e300, rout = -1;
+  for (int g = 0; g < edgeCount; ++g) {
+    const int f = g / per;
+    const int c = g % per;
+    Vec2<double> inner = Vec2<double>::Zero();
+    Vec2<double> outer = Vec2<double>::Zero();
+    double rin = 1e300;
+    double rout = -1;
     for (int r = 0; r <= pattern_.rows; ++r) {
       Vec2<double> px;
       if (!project(pattern_.corner(f, c, r), &px)) continue;
@@ -160,13 +163,13 @@ PatternDetector::Prediction PatternDetector::predict(double yaw) const {
     }
     if (rout > rin + 10) {
       const Vec2<double> d = outer - inner;
-      pr.edgeDirection[size_t(g)] = std::atan2(d.y(), d.x());
+      prediction.edgeDirection[size_t(g)] = std::atan2(d.y(), d.x());
     }
     if (c + 1 >= per) continue;
     for (int r = 0; r <= pattern_.rows; ++r) {
       Vec2<double> px;
       if (project(pattern_.corner(f, c + 0.5, r), &px))
-        pr.ringRadius[size_t(g)][size_t(r)] = (px - centreGuess_).norm();
+        prediction.ringRadius[size_t(g)][size_t(r)] = (px - centreGuess_).norm();
     }
   }
   Vec2<double> px;
@@ -174,9 +177,9 @@ PatternDetector::Prediction PatternDetector::predict(double yaw) const {
   if (project(pattern_.corner(f, pattern_.referenceColumn + 0.5, pattern_.referenceRow + 0.5),
               &px)) {
     const Vec2<double> d = px - centreGuess_;
-    pr.markAngle = std::atan2(d.y(), d.x());
+    prediction.markAngle = std::atan2(d.y(), d.x());
   }
-  return pr;
+  return prediction;
 }
 
 // One detection's state, handed from stage to stage (a nested type: it reads the detector's
@@ -185,12 +188,16 @@ struct PatternDetector::Work {
   const PatternDetector& det;
   const ImageView& image;
   PatternDetection& out;
-  int ng = 0, per = 0, gMark = 0;  // vertical edges, edges per face, the mark's first edge
-  std::vector<int> lineOfPoint;    // per edge point: its radial line, or -1
-  std::vector<int> curvePoints;    // edge points with a near-radial gradient
-  int markLine = -1;               // the mark's interval [markLine, markLine + 1]
-  double markInner = 0, markOuter = 0;
-  Prediction pr;                                   // at the yaw the mark gives
+  // vertical edges, edges per face, the mark's first edge
+  int edgeCount = 0;
+  int per = 0;
+  int gMark = 0;
+  std::vector<int> lineOfPoint;  // per edge point: its radial line, or -1
+  std::vector<int> curvePoints;  // edge points with a near-radial gradient
+  int markLine = -1;             // the mark's interval [markLine, markLine + 1]
+  double markInner = 0;
+  double markOuter = 0;
+  Prediction prediction;                           // at the yaw the mark gives
   std::vector<int> lineOfEdge;                     // per vertical edge g: its line, or -1
   std::vector<std::vector<Segment>> segmentsOf;    // per interval g: labelled segments
   std::vector<std::pair<double, double>> ringMap;  // per interval g: r = a + b r_nominal
@@ -199,7 +206,8 @@ struct PatternDetector::Work {
 
   Work(const PatternDetector& d, const ImageView& img, PatternDetection& o)
       : det(d), image(img), out(o) {
-    ng = d.pattern_.verticalEdges(), per = d.pattern_.edgesPerFace();
+    edgeCount = d.pattern_.verticalEdges();
+    per = d.pattern_.edgesPerFace();
     gMark = d.pattern_.referenceFace * per + d.pattern_.referenceColumn;
   }
 
@@ -283,11 +291,14 @@ struct PatternDetector::Work {
       if (k < byRadius.size() && byRadius[k].first - byRadius[k - 1].first <= o.clusterGapPx)
         continue;
       Segment s;
-      double amin = 1e9, amax = -1e9, rs = 0;
+      double amin = 1e9;
+      double amax = -1e9;
+      double rs = 0;
       for (size_t m = start; m < k; ++m) {
         const double a =
             wrapAngle(angleOf(out.edges[size_t(byRadius[m].second)].position) - la.angle);
-        amin = std::min(amin, a), amax = std::max(amax, a);
+        amin = std::min(amin, a);
+        amax = std::max(amax, a);
         rs += byRadius[m].first;
         s.members.push_back(byRadius[m].second);
       }
@@ -324,7 +335,8 @@ struct PatternDetector::Work {
           if (std::abs(s.radius - r) < o.ringContinuityPx) return true;
       return false;
     };
-    double best = -1e9, second = -1e9;
+    double best = -1e9;
+    double second = -1e9;
     for (int j = 0; j < nl; ++j) {
       std::vector<double> bounds;
       for (const Segment& s : segs[size_t(j)])
@@ -332,17 +344,23 @@ struct PatternDetector::Work {
       const double width = widths[size_t(j)];
       const double am = out.lines[size_t(j)].angle + 0.5 * width;
       for (size_t s = 0; s + 1 < bounds.size(); ++s) {
-        const double r0 = bounds[s], r1 = bounds[s + 1], rm = 0.5 * (r0 + r1);
+        const double r0 = bounds[s];
+        const double r1 = bounds[s + 1];
+        const double rm = 0.5 * (r0 + r1);
         auto at = [&](double da, double dr) {
-          const double a = am + da * width, r = rm + dr * (r1 - r0);
+          const double a = am + da * width;
+          const double r = rm + dr * (r1 - r0);
           return sample(image, out.centre + r * Vec2<double>(std::cos(a), std::sin(a)));
         };
         const double corners =
             0.25 * (at(-0.32, -0.32) + at(0.32, -0.32) + at(-0.32, 0.32) + at(0.32, 0.32));
         const double score = at(0, 0) - corners;
         if (score > best) {
-          second = best, best = score;
-          markLine = j, markInner = r0, markOuter = r1;
+          second = best;
+          best = score;
+          markLine = j;
+          markInner = r0;
+          markOuter = r1;
           out.markPixel = out.centre + rm * Vec2<double>(std::cos(am), std::sin(am));
         } else if (score > second) {
           second = score;
@@ -355,7 +373,7 @@ struct PatternDetector::Work {
                   " grey levels)");
     if (second > 0.6 * best) return fail("reference mark ambiguous: two candidates");
     out.yaw = -wrapAngle(angleOf(out.markPixel) - det.predict(0).markAngle) / det.angleSign_;
-    pr = det.predict(out.yaw);
+    prediction = det.predict(out.yaw);
     return true;
   }
 
@@ -365,27 +383,33 @@ struct PatternDetector::Work {
     const int nl = int(out.lines.size());
     const double gate = det.options_.lineGate;
     const bool up = det.angleSign_ > 0;
-    const int jLo = up ? markLine : (markLine + 1) % nl, jHi = up ? (markLine + 1) % nl : markLine;
-    out.lineEdge[size_t(jLo)] = gMark, out.lineEdge[size_t(jHi)] = gMark + 1;
-    int cur = jHi, gCur = gMark + 1;  // g unwrapped: gMark .. gMark + ng - 1
+    const int jLo = up ? markLine : (markLine + 1) % nl;
+    const int jHi = up ? (markLine + 1) % nl : markLine;
+    out.lineEdge[size_t(jLo)] = gMark;
+    out.lineEdge[size_t(jHi)] = gMark + 1;
+    // g unwrapped: gMark .. gMark + edgeCount - 1
+    int cur = jHi;
+    int gCur = gMark + 1;
     for (int t = 1; t < nl - 1; ++t) {
       const int j = mod(jHi + (up ? t : -t), nl);
       const double obs = wrapAngle(out.lines[size_t(j)].angle - out.lines[size_t(cur)].angle);
       int bestM = 0;
-      double bestErr = 1e9, bestTol = 0;
-      for (int m = 1; m <= 3 && gCur + m < gMark + ng; ++m) {
-        const double e0 = pr.edgeDirection[size_t(mod(gCur, ng))];
-        const double e1 = pr.edgeDirection[size_t(mod(gCur + m, ng))];
-        const double eb = pr.edgeDirection[size_t(mod(gCur + m - 1, ng))];
+      double bestErr = 1e9;
+      double bestTol = 0;
+      for (int m = 1; m <= 3 && gCur + m < gMark + edgeCount; ++m) {
+        const double e0 = prediction.edgeDirection[size_t(mod(gCur, edgeCount))];
+        const double e1 = prediction.edgeDirection[size_t(mod(gCur + m, edgeCount))];
+        const double eb = prediction.edgeDirection[size_t(mod(gCur + m - 1, edgeCount))];
         if (!std::isfinite(e0 + e1 + eb)) continue;
         const double err = std::abs(obs - wrapAngle(e1 - e0));
         if (err < bestErr) bestErr = err, bestM = m, bestTol = gate * std::abs(wrapAngle(e1 - eb));
       }
       if (bestM == 0 || bestErr > bestTol) continue;  // a line that is no vertical edge
-      cur = j, gCur += bestM;
-      out.lineEdge[size_t(j)] = mod(gCur, ng);
+      cur = j;
+      gCur += bestM;
+      out.lineEdge[size_t(j)] = mod(gCur, edgeCount);
     }
-    lineOfEdge.assign(size_t(ng), -1);
+    lineOfEdge.assign(size_t(edgeCount), -1);
     for (int j = 0; j < nl; ++j)
       if (out.lineEdge[size_t(j)] >= 0) lineOfEdge[size_t(out.lineEdge[size_t(j)])] = j;
     for (size_t k = 0; k < out.edges.size(); ++k)
@@ -396,10 +420,11 @@ struct PatternDetector::Work {
   // affine map r = a + b r_nominal, carried from the mark's interval outwards both ways.
   bool labelRows() {
     const CalibrationPattern& pat = det.pattern_;
-    segmentsOf.assign(size_t(ng), {});
-    ringMap.assign(size_t(ng), {kNaN, kNaN});
-    const std::vector<double>& nom = pr.ringRadius[size_t(gMark)];
-    const int r0 = pat.referenceRow, r1 = r0 + 1;
+    segmentsOf.assign(size_t(edgeCount), {});
+    ringMap.assign(size_t(edgeCount), {kNaN, kNaN});
+    const std::vector<double>& nom = prediction.ringRadius[size_t(gMark)];
+    const int r0 = pat.referenceRow;
+    const int r1 = r0 + 1;
     const double in = det.radiusSign_ > 0 ? markInner : markOuter;
     const double outR = det.radiusSign_ > 0 ? markOuter : markInner;
     if (!std::isfinite(nom[size_t(r0)] + nom[size_t(r1)]))
@@ -410,26 +435,31 @@ struct PatternDetector::Work {
     if (!(b0 > 0.8 && b0 < 1.25))
       return fail("the reference mark's square has an unexpected size (" +
                   std::to_string(int(std::lround(100 * b0))) + " % of the nominal)");
-    double a = a0, b = b0;
-    for (int t = 0; t < ng / 2; ++t) labelInterval(mod(gMark + t, ng), &a, &b);
-    a = a0, b = b0;
-    for (int t = 1; t <= ng - ng / 2; ++t) labelInterval(mod(gMark - t, ng), &a, &b);
+    double a = a0;
+    double b = b0;
+    for (int t = 0; t < edgeCount / 2; ++t) labelInterval(mod(gMark + t, edgeCount), &a, &b);
+    a = a0;
+    b = b0;
+    for (int t = 1; t <= edgeCount - edgeCount / 2; ++t)
+      labelInterval(mod(gMark - t, edgeCount), &a, &b);
     return true;
   }
 
   void labelInterval(int g, double* a, double* b) {
-    const int ja = lineOfEdge[size_t(g)], jb = lineOfEdge[size_t(mod(g + 1, ng))];
+    const int ja = lineOfEdge[size_t(g)];
+    const int jb = lineOfEdge[size_t(mod(g + 1, edgeCount))];
     if (g % per == per - 1 || ja < 0 || jb < 0) return;
     const RadialLine& la = out.lines[size_t(ja)];
     const RadialLine& lb = out.lines[size_t(jb)];
     std::vector<Segment> segs =
         det.angleSign_ > 0 ? segmentsBetween(la, lb) : segmentsBetween(lb, la);
-    const std::vector<double>& nom = pr.ringRadius[size_t(g)];
+    const std::vector<double>& nom = prediction.ringRadius[size_t(g)];
     std::vector<int> best(nom.size(), -1);
     std::vector<double> bestErr(nom.size(), 1e9);
     for (size_t s = 0; s < segs.size(); ++s) {
       int row = -1;
-      double err = 1e9, gate = 0;
+      double err = 1e9;
+      double gate = 0;
       for (size_t r = 0; r < nom.size(); ++r) {
         if (!std::isfinite(nom[r])) continue;
         const double e = std::abs(segs[s].radius - (*a + *b * nom[r]));
@@ -438,18 +468,29 @@ struct PatternDetector::Work {
         if (r > 0 && std::isfinite(nom[r - 1])) spacing = std::abs(nom[r] - nom[r - 1]);
         if (r + 1 < nom.size() && std::isfinite(nom[r + 1]))
           spacing = std::min(spacing, std::abs(nom[r + 1] - nom[r]));
-        err = e, row = int(r), gate = det.options_.ringGate * *b * spacing;
+        err = e;
+        row = int(r);
+        gate = det.options_.ringGate * *b * spacing;
       }
       if (row >= 0 && err < gate && err < bestErr[size_t(row)])
         best[size_t(row)] = int(s), bestErr[size_t(row)] = err;
     }
     // Refit the map on this interval's labels (least squares of the radii on the nominal ones).
-    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    double sw = 0;
+    double sx = 0;
+    double sy = 0;
+    double sxx = 0;
+    double sxy = 0;
     for (size_t r = 0; r < nom.size(); ++r) {
       if (best[r] < 0) continue;
       segs[size_t(best[r])].row = int(r);
-      const double x = nom[r], y = segs[size_t(best[r])].radius;
-      sw += 1, sx += x, sy += y, sxx += x * x, sxy += x * y;
+      const double x = nom[r];
+      const double y = segs[size_t(best[r])].radius;
+      sw += 1;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
     }
     if (sw >= 2) {
       const double d = sw * sxx - sx * sx;
@@ -489,12 +530,15 @@ struct PatternDetector::Work {
         const auto ge = robustFit(ConicKind::kGeneral);
         if (!el || !ge) continue;
         DetectedArc arc;
-        arc.face = f, arc.row = r;
-        arc.ellipse = *el, arc.general = *ge;
+        arc.face = f;
+        arc.row = r;
+        arc.ellipse = *el;
+        arc.general = *ge;
         std::vector<Vec2<double>> common;
         for (const Vec2<double>& p : pts)
           if (el->distance(p) < 1.0 && ge->distance(p) < 1.0) common.push_back(p);
-        arc.ellipseRms = conicRms(*el, common), arc.generalRms = conicRms(*ge, common);
+        arc.ellipseRms = conicRms(*el, common);
+        arc.generalRms = conicRms(*ge, common);
         const ConicChoice choice = det.options_.conic;
         arc.generalKept = choice == ConicChoice::kGeneral ||
                           (choice == ConicChoice::kBetterFit && arc.generalRms < arc.ellipseRms);
@@ -503,13 +547,16 @@ struct PatternDetector::Work {
         const std::vector<Vec2<double>> kept = nearConic(arc.kept(), pts);
         if (kept.empty()) continue;
         const double ref = angleOf(kept[0]);
-        double lo = 0, hi = 0;
+        double lo = 0;
+        double hi = 0;
         for (const Vec2<double>& p : kept) {
           const double a = wrapAngle(angleOf(p) - ref);
-          lo = std::min(lo, a), hi = std::max(hi, a);
+          lo = std::min(lo, a);
+          hi = std::max(hi, a);
           arc.radius += (p - out.centre).norm() / double(kept.size());
         }
-        arc.angleFrom = ref + lo, arc.span = hi - lo;
+        arc.angleFrom = ref + lo;
+        arc.span = hi - lo;
         arcOf[size_t(f)][size_t(r)] = int(out.arcs.size());
         out.arcs.push_back(arc);
         for (int k : idx) out.edgeClass[size_t(k)] = 2;
@@ -518,11 +565,12 @@ struct PatternDetector::Work {
 
   // Radius of row r in interval g: its segment's if found, else the interval's map.
   double rowRadius(int g, int r) const {
-    if (g < 0 || g >= ng || g % per == per - 1) return kNaN;
+    if (g < 0 || g >= edgeCount || g % per == per - 1) return kNaN;
     for (const Segment& s : segmentsOf[size_t(g)])
       if (s.row == r) return s.radius;
     const auto [a, b] = ringMap[size_t(g)];
-    const double n = r >= 0 && r <= det.pattern_.rows ? pr.ringRadius[size_t(g)][size_t(r)] : kNaN;
+    const double n =
+        r >= 0 && r <= det.pattern_.rows ? prediction.ringRadius[size_t(g)][size_t(r)] : kNaN;
     return std::isfinite(a) ? a + b * n : kNaN;
   }
   bool hasSegment(int g, int r) const {
@@ -571,14 +619,16 @@ struct PatternDetector::Work {
 
   bool refineCorner(int f, int c, int r, CalibrationPoint* cp) const {
     const PatternDetectorOptions& o = det.options_;
-    const int g = f * per + c, j = lineOfEdge[size_t(g)];
+    const int g = f * per + c;
+    const int j = lineOfEdge[size_t(g)];
     const RadialLine& line = out.lines[size_t(j)];
     const double near = 0.5 * (rowRadius(g - 1, r) + rowRadius(g, r));
     Vec2<double> q;
     if (!meet(j, f, r, near, &q)) return false;
     // Windows: short of the neighbouring corners (along the line rows r +- 1, along the curve
     // columns c +- 1) and of the rim, the same length on both sides of the corner.
-    double wLine = 1e9, wCurve = 1e9;
+    double wLine = 1e9;
+    double wCurve = 1e9;
     for (int dr : {-1, 1}) {
       const double rr = 0.5 * (rowRadius(g - 1, r + dr) + rowRadius(g, r + dr));
       Vec2<double> qn;
@@ -599,8 +649,10 @@ struct PatternDetector::Work {
     const Conic& conic = out.arcs[size_t(arcOf[size_t(f)][size_t(r)])].kept();
     const Vec2<double> gq = conic.gradient(q).normalized();
     EdgeNearCorner ea, eb;
-    ea.tangent = line.direction, ea.halfWindow = wLine;
-    eb.tangent = Vec2<double>(-gq.y(), gq.x()), eb.halfWindow = wCurve;
+    ea.tangent = line.direction;
+    ea.halfWindow = wLine;
+    eb.tangent = Vec2<double>(-gq.y(), gq.x());
+    eb.halfWindow = wCurve;
     // The curve's window is short (a square's width, 4..20 px), too short to fit its bend
     // without much noise, and a straight fit of a bent edge is off by kappa <s^2> / 2 (0.15 px
     // at the rim). The arc's conic gives the bend: Q(q + s t + h n) = 0 to second order is
@@ -610,9 +662,10 @@ struct PatternDetector::Work {
 
     // The edge points near each edge's global fit, with the gradient across it.
     const double tangentSin = std::sin(degToRad(25.0));
-    std::vector<EdgePoint> pa, pb;
+    std::vector<EdgePoint> sideA, sideB;
     const int rad = int(std::ceil(std::max(wLine, wCurve))) + 2;
-    const int ci = int(std::lround(q.x())), cj = int(std::lround(q.y()));
+    const int ci = int(std::lround(q.x()));
+    const int cj = int(std::lround(q.y()));
     for (int y = std::max(0, cj - rad); y <= std::min(image.height - 1, cj + rad); ++y)
       for (int x = std::max(0, ci - rad); x <= std::min(image.width - 1, ci + rad); ++x) {
         const int k = atPixel[size_t(y) * image.width + x];
@@ -620,17 +673,20 @@ struct PatternDetector::Work {
         const EdgePoint& e = out.edges[size_t(k)];
         if (std::abs(e.normal.dot(ea.tangent)) < tangentSin &&
             line.distance(e.position) < o.gatherPx)
-          pa.push_back(e);
+          sideA.push_back(e);
         else if (std::abs(e.normal.dot(eb.tangent)) < tangentSin &&
                  conic.distance(e.position) < o.gatherPx)
-          pb.push_back(e);
+          sideB.push_back(e);
       }
-    ea.points = pa, eb.points = pb;
+    ea.points = sideA;
+    eb.points = sideB;
     const auto corner = intersectEdges(ea, eb, q, o.corner);
     if (!corner) return false;
     cp->pixel = corner->position;
     cp->initial = q;
-    cp->face = f, cp->column = c, cp->row = r;
+    cp->face = f;
+    cp->column = c;
+    cp->row = r;
     cp->box = det.pattern_.corner(f, c, r);
     return true;
   }

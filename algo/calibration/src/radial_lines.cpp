@@ -67,23 +67,21 @@ bool fitLine(std::span<const EdgePoint> edges, const std::vector<int>& idx, cons
   out->direction = dir;
   out->point = mean + dir * dir.dot(c - mean);
   out->angle = std::atan2(dir.y(), dir.x());
-  double rmin = 1e300, rmax = 0, ss = 0;
+  double rmin = 1e300;
+  double rmax = 0;
+  double ss = 0;
   for (int k : idx) {
     const double r = (edges[size_t(k)].position - c).norm();
-    rmin = std::min(rmin, r), rmax = std::max(rmax, r);
+    rmin = std::min(rmin, r);
+    rmax = std::max(rmax, r);
     const double d = out->distance(edges[size_t(k)].position);
     ss += d * d;
   }
-  out->rMin = rmin, out->rMax = rmax;
+  out->rMin = rmin;
+  out->rMax = rmax;
   out->rmsPx = std::sqrt(ss / double(idx.size()));
   out->points = int(idx.size());
   return true;
-}
-
-double wrapAngle(double a) {
-  while (a > kPi<double>) a -= 2 * kPi<double>;
-  while (a <= -kPi<double>) a += 2 * kPi<double>;
-  return a;
 }
 
 }  // namespace
@@ -139,7 +137,8 @@ RadialLines findRadialLines(std::span<const EdgePoint> edges, const Vec2<double>
   for (double a : peaks) {
     const Vec2<double> dir(std::cos(a), std::sin(a));
     RadialLine ray;
-    ray.point = c, ray.direction = dir;
+    ray.point = c;
+    ray.direction = dir;
     std::vector<int> idx;
     for (int k : cand) {
       const Vec2<double> d = edges[size_t(k)].position - c;

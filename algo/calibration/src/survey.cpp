@@ -99,15 +99,15 @@ struct Problem {
   double unseenCost = 0;  // the cost of an observation whose landmark is out of sight
 };
 
-Pose<double> poseOf(const Problem& pb, const VecX& x, int frame) {
-  const int c = pb.layout.frameColumn[size_t(frame)];
-  if (c < 0) return pb.poses[size_t(frame)];
+Pose<double> poseOf(const Problem& problem, const VecX& x, int frame) {
+  const int c = problem.layout.frameColumn[size_t(frame)];
+  if (c < 0) return problem.poses[size_t(frame)];
   return Pose<double>::fromVector(x.segment<kPoseParams>(c));
 }
 
-Vec3<double> positionOf(const Problem& pb, const VecX& x, int landmark) {
-  const int c = pb.layout.landmarkColumn[size_t(landmark)];
-  if (c < 0) return pb.positions[size_t(landmark)];
+Vec3<double> positionOf(const Problem& problem, const VecX& x, int landmark) {
+  const int c = problem.layout.landmarkColumn[size_t(landmark)];
+  if (c < 0) return problem.positions[size_t(landmark)];
   return x.segment<3>(c);
 }
 
@@ -120,33 +120,34 @@ struct Evaluation {
   VecX gradient;  // J^T W r
 };
 
-void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* ev) {
-  const size_t n = pb.observations.size();
+void evaluate(const Problem& problem, const VecX& x, bool withJacobian, Evaluation* ev) {
+  const size_t n = problem.observations.size();
   ev->cost = 0;
   ev->seen = 0;
   ev->residual.assign(n, Vec2<double>::Zero());
   ev->seenObservation.assign(n, false);
   if (withJacobian) {
-    ev->normal.setZero(pb.layout.count, pb.layout.count);
-    ev->gradient.setZero(pb.layout.count);
+    ev->normal.setZero(problem.layout.count, problem.layout.count);
+    ev->gradient.setZero(problem.layout.count);
   }
   for (size_t k = 0; k < n; ++k) {
-    if (!pb.active[k]) continue;
-    const SurveyObservation& o = pb.observations[k];
+    if (!problem.active[k]) continue;
+    const SurveyObservation& o = problem.observations[k];
     // Only observations joining an adjusted frame to an adjusted or fixed landmark: a held
     // pose or a landmark left where the tape put it would bias the rest.
-    if (pb.layout.frameColumn[size_t(o.frame)] < 0 ||
-        (pb.layout.landmarkColumn[size_t(o.landmark)] < 0 && !pb.fixed[size_t(o.landmark)]))
+    if (problem.layout.frameColumn[size_t(o.frame)] < 0 ||
+        (problem.layout.landmarkColumn[size_t(o.landmark)] < 0 &&
+         !problem.fixed[size_t(o.landmark)]))
       continue;
-    const PoseTransform<double> tf(poseOf(pb, x, o.frame));
+    const PoseTransform<double> tf(poseOf(problem, x, o.frame));
     Vec2<double> px;
     Mat<double, 2, 3> jPoint;
     Mat<double, 2, kPoseParams> jPose;
     const Visibility vis =
-        projectExact<double>(pb.sensor, tf, positionOf(pb, x, o.landmark), &px,
+        projectExact<double>(problem.sensor, tf, positionOf(problem, x, o.landmark), &px,
                              withJacobian ? &jPoint : nullptr, withJacobian ? &jPose : nullptr);
     if (vis != Visibility::kSeen || !px.allFinite()) {
-      ev->cost += pb.unseenCost;
+      ev->cost += problem.unseenCost;
       continue;
     }
     const Vec2<double> r = px - o.pixel;
@@ -154,10 +155,10 @@ void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* e
     ev->seenObservation[k] = true;
     ++ev->seen;
     const double s = r.squaredNorm();
-    const double d = pb.huberPx;
+    const double d = problem.huberPx;
     double rho = s;
     double w = 1;
-    if (pb.huber && s > d * d) {
+    if (problem.huber && s > d * d) {
       const double norm = std::sqrt(s);
       rho = 2 * d * norm - d * d;
       w = d / norm;
@@ -170,8 +171,8 @@ void evaluate(const Problem& pb, const VecX& x, bool withJacobian, Evaluation* e
     j.leftCols<kPoseParams>() = jPose;
     j.rightCols<3>() = jPoint;
     std::array<int, 9> column;
-    const int fc = pb.layout.frameColumn[size_t(o.frame)];
-    const int lc = pb.layout.landmarkColumn[size_t(o.landmark)];
+    const int fc = problem.layout.frameColumn[size_t(o.frame)];
+    const int lc = problem.layout.landmarkColumn[size_t(o.landmark)];
     for (int a = 0; a < kPoseParams; ++a) column[size_t(a)] = fc < 0 ? -1 : fc + a;
     for (int a = 0; a < 3; ++a) column[size_t(kPoseParams + a)] = lc < 0 ? -1 : lc + a;
     for (int a = 0; a < 9; ++a) {
@@ -196,11 +197,11 @@ struct BundleLmProblem {
   double toleranceCost(const Evaluation& ev) const { return ev.cost; }
 };
 
-LmRun adjust(const Problem& pb, const SurveyOptions& opt, VecX* x) {
-  if (pb.layout.count == 0) return {Termination::kTooFewObservations, 0};
+LmRun adjust(const Problem& problem, const SurveyOptions& opt, VecX* x) {
+  if (problem.layout.count == 0) return {Termination::kTooFewObservations, 0};
   return minimizeLmFrom<Evaluation>(
-      BundleLmProblem{pb}, lmSettingsOf(opt), x,
-      [&](const Evaluation& ev) { return ev.seen * 2 >= pb.layout.count; });
+      BundleLmProblem{problem}, lmSettingsOf(opt), x,
+      [&](const Evaluation& ev) { return ev.seen * 2 >= problem.layout.count; });
 }
 
 // Distance of p from the line through a and b (mm).
@@ -240,21 +241,23 @@ Layout layoutFor(std::span<const SurveyObservation> observations, const std::vec
   return layout;
 }
 
-VecX unknownsOf(const Problem& pb) {
-  VecX x(pb.layout.count);
-  for (size_t f = 0; f < pb.poses.size(); ++f)
-    if (pb.layout.frameColumn[f] >= 0)
-      x.segment<kPoseParams>(pb.layout.frameColumn[f]) = pb.poses[f].toVector();
-  for (size_t l = 0; l < pb.positions.size(); ++l)
-    if (pb.layout.landmarkColumn[l] >= 0)
-      x.segment<3>(pb.layout.landmarkColumn[l]) = pb.positions[l];
+VecX unknownsOf(const Problem& problem) {
+  VecX x(problem.layout.count);
+  for (size_t f = 0; f < problem.poses.size(); ++f)
+    if (problem.layout.frameColumn[f] >= 0)
+      x.segment<kPoseParams>(problem.layout.frameColumn[f]) = problem.poses[f].toVector();
+  for (size_t l = 0; l < problem.positions.size(); ++l)
+    if (problem.layout.landmarkColumn[l] >= 0)
+      x.segment<3>(problem.layout.landmarkColumn[l]) = problem.positions[l];
   return x;
 }
 
 // Writes the unknowns back into the held values, so that the next layout starts from them.
-void storeUnknowns(const VecX& x, Problem* pb) {
-  for (size_t f = 0; f < pb->poses.size(); ++f) pb->poses[f] = poseOf(*pb, x, int(f));
-  for (size_t l = 0; l < pb->positions.size(); ++l) pb->positions[l] = positionOf(*pb, x, int(l));
+void storeUnknowns(const VecX& x, Problem* problem) {
+  for (size_t f = 0; f < problem->poses.size(); ++f)
+    problem->poses[f] = poseOf(*problem, x, int(f));
+  for (size_t l = 0; l < problem->positions.size(); ++l)
+    problem->positions[l] = positionOf(*problem, x, int(l));
 }
 
 // The observations to keep: seen, and within max(outlierPx, outlierSigmas x the RMS of the
@@ -318,11 +321,11 @@ SurveyResult LandmarkSurvey::solve(std::span<const Landmark> landmarks,
   }
 
   std::vector<SurveyObservation> observations;
-  Problem pb{sensor_, {}, {}, out.poses, {}, fixed, {}, true, opt.huberPx, 0};
-  for (const Landmark& l : landmarks) pb.positions.push_back(l.position);
+  Problem problem{sensor_, {}, {}, out.poses, {}, fixed, {}, true, opt.huberPx, 0};
+  for (const Landmark& l : landmarks) problem.positions.push_back(l.position);
   const SensorParams<double>& sp = sensor_.params();
   const double frame2 = double(sp.width) * sp.width + double(sp.height) * sp.height;
-  pb.unseenCost = 0.5 * (2 * opt.huberPx * std::sqrt(frame2) - opt.huberPx * opt.huberPx);
+  problem.unseenCost = 0.5 * (2 * opt.huberPx * std::sqrt(frame2) - opt.huberPx * opt.huberPx);
   LmRun run;
   VecX x;
   Evaluation ev;
@@ -331,54 +334,54 @@ SurveyResult LandmarkSurvey::solve(std::span<const Landmark> landmarks,
     observations.clear();
     for (size_t f = 0; f < frames.size(); ++f) {
       std::vector<Landmark> current(landmarks.begin(), landmarks.end());
-      for (size_t l = 0; l < current.size(); ++l) current[l].position = pb.positions[l];
-      associateLandmarks(sensor_, pb.poses[f], current, frames[f].points, opt.gatesPx[g], int(f),
-                         &observations);
+      for (size_t l = 0; l < current.size(); ++l) current[l].position = problem.positions[l];
+      associateLandmarks(sensor_, problem.poses[f], current, frames[f].points, opt.gatesPx[g],
+                         int(f), &observations);
     }
-    pb.observations = observations;
-    pb.active.assign(observations.size(), true);
-    pb.huber = true;
-    pb.layout = layoutFor(observations, pb.active, fixed, frames.size(), opt);
-    x = unknownsOf(pb);
-    run = adjust(pb, opt, &x);
+    problem.observations = observations;
+    problem.active.assign(observations.size(), true);
+    problem.huber = true;
+    problem.layout = layoutFor(observations, problem.active, fixed, frames.size(), opt);
+    x = unknownsOf(problem);
+    run = adjust(problem, opt, &x);
     out.iterations += run.iterations;
-    storeUnknowns(x, &pb);
+    storeUnknowns(x, &problem);
     // Then, at the last gate, the outliers out and the squared loss on the rest until settled.
     const bool last = g + 1 == opt.gatesPx.size();
     for (int pass = 0; last && pass < opt.maxOutlierPasses && converged(run.termination); ++pass) {
-      pb.active.assign(observations.size(), true);
-      evaluate(pb, x, false, &ev);
-      const std::vector<bool> keep = inliersOf(ev, pb.active, opt);
-      const bool settled = pass > 0 && keep == pb.active;
-      pb.active = keep;
+      problem.active.assign(observations.size(), true);
+      evaluate(problem, x, false, &ev);
+      const std::vector<bool> keep = inliersOf(ev, problem.active, opt);
+      const bool settled = pass > 0 && keep == problem.active;
+      problem.active = keep;
       if (settled) break;
-      pb.huber = false;
-      pb.layout = layoutFor(observations, pb.active, fixed, frames.size(), opt);
-      x = unknownsOf(pb);
-      run = adjust(pb, opt, &x);
+      problem.huber = false;
+      problem.layout = layoutFor(observations, problem.active, fixed, frames.size(), opt);
+      x = unknownsOf(problem);
+      run = adjust(problem, opt, &x);
       out.iterations += run.iterations;
-      storeUnknowns(x, &pb);
+      storeUnknowns(x, &problem);
     }
   }
   out.termination = run.termination;
-  out.poses = pb.poses;
+  out.poses = problem.poses;
   out.observations = observations;
 
   int fixedSeen = 0;
-  for (size_t f = 0; f < frames.size(); ++f) out.frameUsed[f] = pb.layout.frameColumn[f] >= 0;
-  if (pb.layout.count == 0 ||
+  for (size_t f = 0; f < frames.size(); ++f) out.frameUsed[f] = problem.layout.frameColumn[f] >= 0;
+  if (problem.layout.count == 0 ||
       std::none_of(out.frameUsed.begin(), out.frameUsed.end(), [](bool u) { return u; })) {
     out.status = SurveyStatus::kTooFewFrames;
     return out;
   }
 
   // Residuals of every observation; statistics and covariance over the inliers.
-  std::vector<bool> inlier = pb.active;
-  pb.active.assign(observations.size(), true);
-  evaluate(pb, x, false, &ev);
-  pb.active = inlier;
+  std::vector<bool> inlier = problem.active;
+  problem.active.assign(observations.size(), true);
+  evaluate(problem, x, false, &ev);
+  problem.active = inlier;
   Evaluation fin;
-  evaluate(pb, x, true, &fin);
+  evaluate(problem, x, true, &fin);
   out.residualPx = ev.residual;
   out.inlier.assign(observations.size(), false);
   double sumSq = 0;
@@ -398,25 +401,25 @@ SurveyResult LandmarkSurvey::solve(std::span<const Landmark> landmarks,
     landmarkFrames[size_t(o.landmark)][size_t(o.frame)] = true;
   }
   out.rmsPx = out.inliers ? std::sqrt(sumSq / out.inliers) : 0;
-  const int dof = 2 * out.inliers - pb.layout.count;
+  const int dof = 2 * out.inliers - problem.layout.count;
   out.sigmaPx = dof > 0 ? std::sqrt(sumSq / dof) : 0;
-  MatX covariance =
-      MatX::Constant(pb.layout.count, pb.layout.count, std::numeric_limits<double>::infinity());
+  MatX covariance = MatX::Constant(problem.layout.count, problem.layout.count,
+                                   std::numeric_limits<double>::infinity());
   const Eigen::LDLT<MatX> ldlt(fin.normal);
   if (ldlt.info() == Eigen::Success)
-    covariance =
-        out.sigmaPx * out.sigmaPx * ldlt.solve(MatX::Identity(pb.layout.count, pb.layout.count));
+    covariance = out.sigmaPx * out.sigmaPx *
+                 ldlt.solve(MatX::Identity(problem.layout.count, problem.layout.count));
 
   for (size_t l = 0; l < landmarks.size(); ++l) {
     SurveyedLandmark& s = out.landmarks[l];
-    s.position = pb.positions[l];
+    s.position = problem.positions[l];
     s.correction = s.position - landmarks[l].position;
     s.frames = int(std::count(landmarkFrames[l].begin(), landmarkFrames[l].end(), true));
     // Of this landmark's inlier observations: how many there are is not kept, so the RMS uses
     // the sum over its frames' observations (one per frame).
     s.rmsPx = s.frames ? std::sqrt(landmarkSumSq[l] / s.frames) : 0;
     if (s.fixed && s.frames > 0) ++fixedSeen;
-    const int c = pb.layout.landmarkColumn[l];
+    const int c = problem.layout.landmarkColumn[l];
     s.surveyed = c >= 0;
     if (s.fixed) continue;
     if (!s.surveyed) {

@@ -16,7 +16,9 @@
 namespace syclop {
 namespace {
 
-bool weaker(const ImagePoint& a, const ImagePoint& b) {
+// Orders the strongest first: std::sort with it gives strongest-first, and the heap of the
+// candidates has its weakest on top (the one to drop when a stronger comes).
+bool strongerFirst(const ImagePoint& a, const ImagePoint& b) {
   return a.strength > b.strength;
 }
 
@@ -46,18 +48,23 @@ constexpr float kCandidateShape = 0.36f;
 // smoothed for that reaches one more pixel for the neighbours and one for the derivatives.
 constexpr int kClimb = 3;
 constexpr int kPatchReach = kClimb + 2;
-constexpr int kPatchW = 16, kPatchH = 2 * kPatchReach + 1;  // i - 5 .. i + 10: one vector
+// i - 5 .. i + 10: one vector
+constexpr int kPatchW = 16;
+constexpr int kPatchH = 2 * kPatchReach + 1;
 // Full-resolution pixels about a saddle maximum i that the tests and the fit read: refine()
 // reads from 6 px before to 7 px after floor(q), q within 2.5 px of the start, so i - 9 .. i + 9;
 // the rings (up to kMaxRingRadius, interpolated) about the maximum and the fitted point stay
 // within that. One pixel spare.
 constexpr int kReach = 10;
-constexpr int kWindowW = 32, kWindowH = 2 * kReach + 1;  // i - 16 .. i + 15: whole vectors
+// i - 16 .. i + 15: whole vectors
+constexpr int kWindowW = 32;
+constexpr int kWindowH = 2 * kReach + 1;
 constexpr int kWindowLeft = kWindowW / 2;
 // The fitted point moves up to 2.5 px from its maximum, and its ring is interpolated.
 constexpr int kMaxRingRadius = kReach - 4;
 // The noise is sampled in blocks of kNoiseBlock x kNoiseBlock px every kNoiseStep px (about 130).
-constexpr int kNoiseBlock = 8, kNoiseStep = 40;
+constexpr int kNoiseBlock = 8;
+constexpr int kNoiseStep = 40;
 
 #if defined(__x86_64__)
 #define SYCLOP_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
@@ -195,11 +202,16 @@ inline bool isMaximum(const std::int32_t* o, const std::int32_t* up, const std::
 // Catmull-Rom weights of the 4 samples about t in [0, 1) and of the derivative; bilinear
 // interpolation would bias the symmetry fit of refine() by up to ~0.05 px on sharp corners.
 void catmullRom(float t, float* w, float* dw) {
-  const float t2 = t * t, t3 = t2 * t;
-  w[0] = 0.5f * (-t3 + 2 * t2 - t), w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
-  w[2] = 0.5f * (-3 * t3 + 4 * t2 + t), w[3] = 0.5f * (t3 - t2);
-  dw[0] = 0.5f * (-3 * t2 + 4 * t - 1), dw[1] = 0.5f * (9 * t2 - 10 * t);
-  dw[2] = 0.5f * (-9 * t2 + 8 * t + 1), dw[3] = 0.5f * (3 * t2 - 2 * t);
+  const float t2 = t * t;
+  const float t3 = t2 * t;
+  w[0] = 0.5f * (-t3 + 2 * t2 - t);
+  w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
+  w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
+  w[3] = 0.5f * (t3 - t2);
+  dw[0] = 0.5f * (-3 * t2 + 4 * t - 1);
+  dw[1] = 0.5f * (9 * t2 - 10 * t);
+  dw[2] = 0.5f * (-9 * t2 + 8 * t + 1);
+  dw[3] = 0.5f * (3 * t2 - 2 * t);
 }
 
 // Offset in [-0.5, 0.5] of the peak of the parabola through (-1, a), (0, b), (1, c), b >= a, c.
@@ -240,7 +252,8 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
     }
   Vec2<double> apex;
   projectPinhole(sensor.params(), sensor.params().ct, &apex);
-  apexU_ = float(apex.x()), apexV_ = float(apex.y());
+  apexU_ = float(apex.x());
+  apexV_ = float(apex.y());
   const int m = std::max(config_.rimMargin, 1);
   const auto inDisc = [&](int i, int j) {
     return i >= 0 && j >= 0 && i < width_ && j < height_ && disc[size_t(j) * width_ + i];
@@ -269,18 +282,26 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   // saddle strength (2 half pixels) and the quick ring test read.
   const int pad = std::max(2, quickR_);
   halfSpans_.assign(halfHeight_, Span{0, 0});
-  boxX0_ = halfWidth_, boxY0_ = halfHeight_, boxX1_ = 0, boxY1_ = 0;
+  boxX0_ = halfWidth_;
+  boxY0_ = halfHeight_;
+  boxX1_ = 0;
+  boxY1_ = 0;
   for (int j = 0; j < halfHeight_; ++j) {
-    const Span a = spans_[2 * j], b = spans_[2 * j + 1];
+    const Span a = spans_[2 * j];
+    const Span b = spans_[2 * j + 1];
     const Span s{(std::max(a.begin, b.begin) + 1) / 2, std::min(a.end, b.end) / 2};
     if (a.end <= a.begin || b.end <= b.begin || s.end <= s.begin) continue;
     halfSpans_[j] = s;
-    boxX0_ = std::min(boxX0_, s.begin - pad), boxX1_ = std::max(boxX1_, s.end + pad);
-    boxY0_ = std::min(boxY0_, j - pad), boxY1_ = std::max(boxY1_, j + 1 + pad);
+    boxX0_ = std::min(boxX0_, s.begin - pad);
+    boxX1_ = std::max(boxX1_, s.end + pad);
+    boxY0_ = std::min(boxY0_, j - pad);
+    boxY1_ = std::max(boxY1_, j + 1 + pad);
   }
   // The 2 x 2 sums reach one half pixel beyond the box on every side.
-  boxX0_ = std::max(boxX0_, 1), boxY0_ = std::max(boxY0_, 1);
-  boxX1_ = std::min(boxX1_, halfWidth_ - 1), boxY1_ = std::min(boxY1_, halfHeight_ - 1);
+  boxX0_ = std::max(boxX0_, 1);
+  boxY0_ = std::max(boxY0_, 1);
+  boxX1_ = std::min(boxX1_, halfWidth_ - 1);
+  boxY1_ = std::min(boxY1_, halfHeight_ - 1);
   // The response of row j is needed where the maximum test of rows j - 1 .. j + 1 reads it.
   responseSpans_.assign(halfHeight_, Span{0, 0});
   for (int j = 1; j + 1 < halfHeight_; ++j) {
@@ -302,8 +323,10 @@ LandmarkExtractor::LandmarkExtractor(const SensorModel<double>& sensor,
   hot_.assign(size_t(halfWidth_ + 8) * (lag_ + 2), 0);
   // The noise blocks: whole in the search region (convex, so its first and last rows tell).
   for (int j = 0; j + kNoiseBlock <= height_; j += kNoiseStep) {
-    const Span top = spans_[j], bottom = spans_[j + kNoiseBlock - 1];
-    const int begin = std::max(top.begin, bottom.begin), end = std::min(top.end, bottom.end);
+    const Span top = spans_[j];
+    const Span bottom = spans_[j + kNoiseBlock - 1];
+    const int begin = std::max(top.begin, bottom.begin);
+    const int end = std::min(top.end, bottom.end);
     for (int i = begin; i + kNoiseBlock <= end; i += kNoiseStep)
       noiseBlocks_.push_back(j * width_ + i);
   }
@@ -365,7 +388,8 @@ float LandmarkExtractor::estimateNoise(const ImageView& frame) {
 // Smooths the full-resolution frame in the window of pixel (i, j) (windows may overlap, and
 // smoothing a pixel twice writes the same value); false when the window leaves the frame.
 bool LandmarkExtractor::smoothWindow(const ImageView& frame, int i, int j) {
-  const int x0 = i - kWindowLeft, y0 = j - kReach;
+  const int x0 = i - kWindowLeft;
+  const int y0 = j - kReach;
   if (x0 < 2 || y0 < 2 || x0 + kWindowW > width_ - 2 || y0 + kWindowH > height_ - 2) return false;
   smoothWindowPixels(frame.row(y0) + x0, frame.stride, blockBlur_.data(),
                      &smooth_[size_t(y0) * width_ + x0], width_);
@@ -375,26 +399,36 @@ bool LandmarkExtractor::smoothWindow(const ImageView& frame, int i, int j) {
 // From pixel (i, j) uphill on the full-resolution saddle strength to its maximum, which must
 // lie within kClimb px; returns the strength there (0 when there is none) and moves (i, j) to it.
 std::int32_t LandmarkExtractor::climbToMaximum(const ImageView& frame, int* i, int* j) {
-  const int i0 = *i, j0 = *j, x0 = i0 - kPatchReach, y0 = j0 - kPatchReach;
+  const int i0 = *i;
+  const int j0 = *j;
+  const int x0 = i0 - kPatchReach;
+  const int y0 = j0 - kPatchReach;
   if (x0 < 2 || y0 < 2 || x0 + kPatchW > width_ - 2 || y0 + kPatchH > height_ - 2) return 0;
   smoothPatchPixels(frame.row(y0) + x0, frame.stride, blockBlur_.data(),
                     &smooth_[size_t(y0) * width_ + x0], width_);
   const auto strength = [&](int x, int y) {
     return saddleAt(&smooth_[size_t(y) * width_ + x], width_);
   };
-  int ci = i0, cj = j0;
+  int ci = i0;
+  int cj = j0;
   std::int32_t best = strength(ci, cj);
   for (;;) {
-    int bi = ci, bj = cj;
+    int bi = ci;
+    int bj = cj;
     std::int32_t top = best;
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx)
         if (dx != 0 || dy != 0)
-          if (const std::int32_t r = strength(ci + dx, cj + dy); r > top)
-            top = r, bi = ci + dx, bj = cj + dy;
+          if (const std::int32_t r = strength(ci + dx, cj + dy); r > top) {
+            top = r;
+            bi = ci + dx;
+            bj = cj + dy;
+          }
     if (bi == ci && bj == cj) break;
     if (std::abs(bi - i0) > kClimb || std::abs(bj - j0) > kClimb) return 0;
-    ci = bi, cj = bj, best = top;
+    ci = bi;
+    cj = bj;
+    best = top;
   }
   *i = ci, *j = cj;
   return best;
@@ -402,8 +436,10 @@ std::int32_t LandmarkExtractor::climbToMaximum(const ImageView& frame, int* i, i
 
 // Bilinear interpolation of the smoothed frame at (u, v), in grey levels.
 float LandmarkExtractor::smoothedAt(float u, float v) const {
-  const int i = int(std::floor(u)), j = int(std::floor(v));
-  const float fu = u - float(i), fv = v - float(j);
+  const int i = int(std::floor(u));
+  const int j = int(std::floor(v));
+  const float fu = u - float(i);
+  const float fv = v - float(j);
   const std::uint16_t* p = &smooth_[size_t(j) * width_ + i];
   return kSmoothToGrey * ((1 - fv) * ((1 - fu) * float(p[0]) + fu * float(p[1])) +
                           fv * ((1 - fu) * float(p[width_]) + fu * float(p[width_ + 1])));
@@ -411,9 +447,11 @@ float LandmarkExtractor::smoothedAt(float u, float v) const {
 
 // In the search region: the pixel nearest (u, v) in the spans and out of the apex's disc.
 bool LandmarkExtractor::inRegion(float u, float v) const {
-  const int i = int(std::lround(u)), j = int(std::lround(v));
+  const int i = int(std::lround(u));
+  const int j = int(std::lround(v));
   if (j < 0 || j >= height_ || i < spans_[j].begin || i >= spans_[j].end) return false;
-  const float du = u - apexU_, dv = v - apexV_;
+  const float du = u - apexU_;
+  const float dv = v - apexV_;
   return du * du + dv * dv >= float(config_.innerRadius * config_.innerRadius);
 }
 
@@ -427,9 +465,12 @@ int LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, i
                        {p[r * w], p[-r * w]},
                        {p[d * w + d], p[-d * w - d]},
                        {p[d * w - d], p[-d * w + d]}};
-  int lo = 1 << 30, hi = -1, asym = 0;
+  int lo = 1 << 30;
+  int hi = -1;
+  int asym = 0;
   for (const auto& pair : a) {
-    lo = std::min({lo, pair[0], pair[1]}), hi = std::max({hi, pair[0], pair[1]});
+    lo = std::min({lo, pair[0], pair[1]});
+    hi = std::max({hi, pair[0], pair[1]});
     asym += std::abs(pair[0] - pair[1]);
   }
   const int range = hi - lo;
@@ -442,10 +483,14 @@ int LandmarkExtractor::quickSymmetryTest(const std::uint16_t* p, int w, int r, i
 // symmetry tests are fractions of that range, so they do not depend on the grey levels.
 float LandmarkExtractor::sectorTest(float u, float v) const {
   float s[kRingSamples];
-  float lo = 1e9f, hi = -1e9f, mean = 0;
+  float lo = 1e9f;
+  float hi = -1e9f;
+  float mean = 0;
   for (int k = 0; k < kRingSamples; ++k) {
     s[k] = smoothedAt(u + ring_[k].u, v + ring_[k].v);
-    lo = std::min(lo, s[k]), hi = std::max(hi, s[k]), mean += s[k];
+    lo = std::min(lo, s[k]);
+    hi = std::max(hi, s[k]);
+    mean += s[k];
   }
   mean /= kRingSamples;
   const float range = hi - lo;
@@ -477,7 +522,9 @@ float LandmarkExtractor::sectorTest(float u, float v) const {
     return 0;
   }
   // Sign changes about the mean, with a dead band so noise at a sector boundary counts once.
-  int changes = 0, last = 0, first = 0;
+  int changes = 0;
+  int last = 0;
+  int first = 0;
   const float band = 0.15f * range;
   for (int k = 0; k < kRingSamples; ++k) {
     const int sign = s[k] > mean + band ? 1 : (s[k] < mean - band ? -1 : 0);
@@ -497,7 +544,9 @@ float LandmarkExtractor::sectorTest(float u, float v) const {
 // All samples q + d share q's fractional part, hence their Catmull-Rom weights: per iteration
 // the smoothed image is interpolated along the rows once, then down the columns.
 bool LandmarkExtractor::refine(float* u, float* v) const {
-  constexpr int kHalf = 5, kSide = 2 * kHalf + 1, kRows = kSide + 3;
+  constexpr int kHalf = 5;
+  constexpr int kSide = 2 * kHalf + 1;
+  constexpr int kRows = kSide + 3;
   static const auto kWeight = [] {
     std::array<std::array<float, kSide>, kHalf + 1> w{};
     for (int dy = 0; dy <= kHalf; ++dy)
@@ -505,10 +554,13 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
         w[dy][dx + kHalf] = std::exp(-float(dx * dx + dy * dy) / (2.0f * 3.0f * 3.0f));
     return w;
   }();
-  const float u0 = *u, v0 = *v;
-  float qu = u0, qv = v0;
+  const float u0 = *u;
+  const float v0 = *v;
+  float qu = u0;
+  float qv = v0;
   for (int it = 0; it < 8; ++it) {
-    const int i = int(std::floor(qu)), j = int(std::floor(qv));
+    const int i = int(std::floor(qu));
+    const int j = int(std::floor(qv));
     float wu[4], dwu[4], wv[4], dwv[4];
     catmullRom(qu - float(i), wu, dwu);
     catmullRom(qv - float(j), wv, dwv);
@@ -517,7 +569,10 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
     for (int r = 0; r < kRows; ++r) {
       const std::uint16_t* p = &smooth_[size_t(j - kHalf - 1 + r) * width_ + (i - kHalf - 1)];
       for (int c = 0; c < kSide; ++c) {
-        const float a = p[c], b = p[c + 1], d = p[c + 2], e = p[c + 3];
+        const float a = p[c];
+        const float b = p[c + 1];
+        const float d = p[c + 2];
+        const float e = p[c + 3];
         row[r][c] = wu[0] * a + wu[1] * b + wu[2] * d + wu[3] * e;
         rowDu[r][c] = dwu[0] * a + dwu[1] * b + dwu[2] * d + dwu[3] * e;
       }
@@ -526,29 +581,48 @@ bool LandmarkExtractor::refine(float* u, float* v) const {
     float val[kSide][kSide], gu[kSide][kSide], gv[kSide][kSide];
     for (int y = 0; y < kSide; ++y)
       for (int c = 0; c < kSide; ++c) {
-        float s0 = 0, s1 = 0, s2 = 0;
+        float s0 = 0;
+        float s1 = 0;
+        float s2 = 0;
         for (int k = 0; k < 4; ++k) {
-          s0 += wv[k] * row[y + k][c], s1 += wv[k] * rowDu[y + k][c], s2 += dwv[k] * row[y + k][c];
+          s0 += wv[k] * row[y + k][c];
+          s1 += wv[k] * rowDu[y + k][c];
+          s2 += dwv[k] * row[y + k][c];
         }
-        val[y][c] = s0, gu[y][c] = s1, gv[y][c] = s2;
+        val[y][c] = s0;
+        gu[y][c] = s1;
+        gv[y][c] = s2;
       }
-    float a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
+    float a11 = 0;
+    float a12 = 0;
+    float a22 = 0;
+    float b1 = 0;
+    float b2 = 0;
     for (int dy = 0; dy <= kHalf; ++dy)
       for (int dx = -kHalf; dx <= kHalf; ++dx) {
         if (dy == 0 && dx <= 0) continue;
-        const int py = kHalf + dy, px = kHalf + dx, my = kHalf - dy, mx = kHalf - dx;
+        const int py = kHalf + dy;
+        const int px = kHalf + dx;
+        const int my = kHalf - dy;
+        const int mx = kHalf - dx;
         const float w = kWeight[dy][dx + kHalf];
         const float r = val[py][px] - val[my][mx];
-        const float ju = gu[py][px] - gu[my][mx], jv = gv[py][px] - gv[my][mx];
-        a11 += w * ju * ju, a12 += w * ju * jv, a22 += w * jv * jv;
-        b1 += w * ju * r, b2 += w * jv * r;
+        const float ju = gu[py][px] - gu[my][mx];
+        const float jv = gv[py][px] - gv[my][mx];
+        a11 += w * ju * ju;
+        a12 += w * ju * jv;
+        a22 += w * jv * jv;
+        b1 += w * ju * r;
+        b2 += w * jv * r;
       }
     const float det = a11 * a22 - a12 * a12;
     if (!(det > 1e-6f * (a11 + a22) * (a11 + a22))) return false;
-    float su = -(a22 * b1 - a12 * b2) / det, sv = -(a11 * b2 - a12 * b1) / det;
+    float su = -(a22 * b1 - a12 * b2) / det;
+    float sv = -(a11 * b2 - a12 * b1) / det;
     const float n = std::abs(su) + std::abs(sv);
     if (n > 1.0f) su /= n, sv /= n;  // at most one pixel per step
-    qu += su, qv += sv;
+    qu += su;
+    qv += sv;
     if (std::abs(qu - u0) > 2.5f || std::abs(qv - v0) > 2.5f) return false;
     if (n < 1e-3f) break;
   }
@@ -582,18 +656,19 @@ void LandmarkExtractor::findCandidates(int j) {
       // Half pixel i covers pixels 2i and 2i + 1: its centre is at 2i + 0.5.
       const float u = 2.0f * (float(i) + peakOffset(o[i - 1], r, o[i + 1])) + 0.5f;
       const float v = 2.0f * (float(j) + peakOffset(up[i], r, dn[i])) + 0.5f;
-      const float du = u - apexU_, dv = v - apexV_;
+      const float du = u - apexU_;
+      const float dv = v - apexV_;
       if (du * du + dv * dv < r2Inner) continue;
       const ImagePoint c{u, v, float(r) / (kHalfScale * kResponseScale)};
       // Appended until the capacity is reached, then kept as a min-heap of the strongest.
       if (int(candidates_.size()) < config_.maxCandidates) {
         candidates_.push_back(c);
         if (int(candidates_.size()) == config_.maxCandidates)
-          std::make_heap(candidates_.begin(), candidates_.end(), weaker);
+          std::make_heap(candidates_.begin(), candidates_.end(), strongerFirst);
       } else if (c.strength > candidates_.front().strength) {
-        std::pop_heap(candidates_.begin(), candidates_.end(), weaker);
+        std::pop_heap(candidates_.begin(), candidates_.end(), strongerFirst);
         candidates_.back() = c;
-        std::push_heap(candidates_.begin(), candidates_.end(), weaker);
+        std::push_heap(candidates_.begin(), candidates_.end(), strongerFirst);
       }
     }
   }
@@ -634,7 +709,7 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   }
   for (; nextMaxima < boxY1_; ++nextMaxima)
     if (halfSpans_[nextMaxima].end > halfSpans_[nextMaxima].begin) findCandidates(nextMaxima);
-  std::sort(candidates_.begin(), candidates_.end(), weaker);  // strongest first
+  std::sort(candidates_.begin(), candidates_.end(), strongerFirst);  // strongest first
 
   // Each candidate on the full-resolution frame, smoothed only about the candidates: the
   // saddle maximum there, its strength and quick ring test, then the sector test, the
@@ -643,13 +718,15 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   climbed_.clear();
   accepted_.clear();
   for (const ImagePoint& c : candidates_) {
-    int i = int(c.u), j = int(c.v);
+    int i = int(c.u);
+    int j = int(c.v);
     const std::int32_t r = climbToMaximum(frame, &i, &j);
     if (!(float(r) > minStrength_ * kResponseScale) || !inRegion(float(i), float(j))) continue;
     const std::int32_t at = j * width_ + i;  // two candidates often climb to one maximum
     if (std::find(climbed_.begin(), climbed_.end(), at) != climbed_.end()) continue;
     climbed_.push_back(at);
-    float u = float(i), v = float(j);
+    float u = float(i);
+    float v = float(j);
     const float strength = float(r) / kResponseScale;
     // S / C^2 with the contrast C of the ring, at the maximum and at the fitted point.
     const auto shaped = [&](float contrast) {
@@ -662,7 +739,7 @@ int LandmarkExtractor::extract(const ImageView& frame, std::span<ImagePoint> out
   }
   // The strongest first, by their full-resolution strength; of two maxima of one saddle, which
   // refine to the same point, the stronger.
-  std::sort(accepted_.begin(), accepted_.end(), weaker);
+  std::sort(accepted_.begin(), accepted_.end(), strongerFirst);
   int n = 0;
   for (const ImagePoint& p : accepted_) {
     if (n == int(out.size())) break;

@@ -34,7 +34,8 @@ Taps taps(double x0, double sigma, int kr) {
   const int ix = int(std::floor(x0));
   t.first = ix - kr;
   t.n = 2 * kr + 2;
-  const double norm = 1.0 / (std::sqrt(2 * kPi<double>) * sigma), is2 = 1.0 / (sigma * sigma);
+  const double norm = 1.0 / (std::sqrt(2 * kPi<double>) * sigma);
+  const double is2 = 1.0 / (sigma * sigma);
   for (int k = 0; k < t.n; ++k) {
     const double d = x0 - (t.first + k);  // point minus pixel centre
     const double g = norm * std::exp(-0.5 * d * d * is2);
@@ -52,39 +53,56 @@ struct Grid {
 
 void smoothGrid(const ImageView& img, const Vec2<double>& base, int n, double sigma, int kr,
                 Grid* g) {
-  const Taps tx = taps(base.x(), sigma, kr), ty = taps(base.y(), sigma, kr);
+  const Taps tx = taps(base.x(), sigma, kr);
+  const Taps ty = taps(base.y(), sigma, kr);
   double h[kMaxRows][kMaxGrid], hd[kMaxRows][kMaxGrid];  // filtered along x: value, d/dx
   const int rows = n + ty.n - 1;
   for (int r = 0; r < rows; ++r) {
     const std::uint8_t* src = img.row(ty.first + r) + tx.first;
     for (int i = 0; i < n; ++i) {
-      double a = 0, d = 0;
+      double a = 0;
+      double d = 0;
       for (int k = 0; k < tx.n; ++k) a += tx.w[k] * src[i + k], d += tx.dw[k] * src[i + k];
-      h[r][i] = a, hd[r][i] = d;
+      h[r][i] = a;
+      hd[r][i] = d;
     }
   }
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
-      double v = 0, gx = 0, gy = 0;
+      double v = 0;
+      double gx = 0;
+      double gy = 0;
       for (int k = 0; k < ty.n; ++k) {
         v += ty.w[k] * h[j + k][i];
         gx += ty.w[k] * hd[j + k][i];
         gy += ty.dw[k] * h[j + k][i];
       }
-      g->v[j][i] = v, g->gx[j][i] = gx, g->gy[j][i] = gy;
+      g->v[j][i] = v;
+      g->gx[j][i] = gx;
+      g->gy[j][i] = gy;
     }
 }
 
 // det of the Hessian of J at p (one point).
 double hessianDet(const ImageView& img, const Vec2<double>& p, double sigma, int kr) {
-  const Taps tx = taps(p.x(), sigma, kr), ty = taps(p.y(), sigma, kr);
-  double xx = 0, yy = 0, xy = 0;
+  const Taps tx = taps(p.x(), sigma, kr);
+  const Taps ty = taps(p.y(), sigma, kr);
+  double xx = 0;
+  double yy = 0;
+  double xy = 0;
   for (int r = 0; r < ty.n; ++r) {
     const std::uint8_t* src = img.row(ty.first + r) + tx.first;
-    double a = 0, d = 0, d2 = 0;
-    for (int k = 0; k < tx.n; ++k)
-      a += tx.w[k] * src[k], d += tx.dw[k] * src[k], d2 += tx.d2w[k] * src[k];
-    xx += ty.w[r] * d2, yy += ty.d2w[r] * a, xy += ty.dw[r] * d;
+    double a = 0;
+    double d = 0;
+    double d2 = 0;
+    for (int k = 0; k < tx.n; ++k) {
+      a += tx.w[k] * src[k];
+      d += tx.dw[k] * src[k];
+      d2 += tx.d2w[k] * src[k];
+    }
+    xx += ty.w[r] * d2;
+    yy += ty.d2w[r] * a;
+    xy += ty.dw[r] * d;
   }
   return xx * yy - xy * xy;
 }
@@ -96,7 +114,8 @@ std::optional<XCorner> refineXCorner(const ImageView& image, const Vec2<double>&
   if (o.radius < 2 || o.radius > kMaxRadius || !(o.smoothing >= 0.5 && o.smoothing <= 3))
     return std::nullopt;
   const int kr = int(std::ceil(3 * o.smoothing));
-  const int rad = o.radius, n = 2 * rad + 1;
+  const int rad = o.radius;
+  const int n = 2 * rad + 1;
   const double iw = 1.0 / (2 * 0.25 * rad * rad);  // window sigma rad / 2
   // Pixels the window and its kernel reach around q, with one more for floor().
   const auto inside = [&](const Vec2<double>& q) {
@@ -113,14 +132,17 @@ std::optional<XCorner> refineXCorner(const ImageView& image, const Vec2<double>&
 
     // Pairs (q + x, q - x) over half the window: r = J(q + x) - J(q - x) vanishes at the
     // centre of a point-symmetric pattern, and dr/dq = grad J(q + x) - grad J(q - x).
-    Eigen::Matrix2d a = Eigen::Matrix2d::Zero(), structure = Eigen::Matrix2d::Zero();
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Matrix2d structure = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     double wsum = 0;
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
-        const int dx = i - rad, dy = j - rad;
+        const int dx = i - rad;
+        const int dy = j - rad;
         if (dy < 0 || (dy == 0 && dx <= 0)) continue;
-        const int mi = n - 1 - i, mj = n - 1 - j;
+        const int mi = n - 1 - i;
+        const int mj = n - 1 - j;
         const double w = std::exp(-(dx * dx + dy * dy) * iw);
         const Eigen::Vector2d gp(grid.gx[j][i], grid.gy[j][i]),
             gm(grid.gx[mj][mi], grid.gy[mj][mi]);

@@ -129,27 +129,32 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   projectVirtual(sensor_, PoseTransform<double>(p), probe, &b);
   const double angA = std::atan2(a.y() - apexPx_.y(), a.x() - apexPx_.x());
   const double angB = std::atan2(b.y() - apexPx_.y(), b.x() - apexPx_.x());
-  imageTurn_ = std::remainder(angB - angA, 2 * kPi<double>) > 0 ? 1 : -1;
-  const double au = sensor.params().au, av = sensor.params().av, scale = std::sqrt(au * av);
+  imageTurn_ = wrapAngle(angB - angA) > 0 ? 1 : -1;
+  const double au = sensor.params().au;
+  const double av = sensor.params().av;
+  const double scale = std::sqrt(au * av);
   normal_ = Vec2<double>(scale / au, scale / av);
   normalMax_ = normal_.maxCoeff();
   // The lattice covers the base's positions and the fine search's reach about them.
   const GridShape fine(config_.fine);
   const double step = config_.fine.stepMm;
-  latticeX0_ = base_.grid.x0 - fine.n * step, latticeY0_ = base_.grid.y0 - fine.n * step;
+  latticeX0_ = base_.grid.x0 - fine.n * step;
+  latticeY0_ = base_.grid.y0 - fine.n * step;
   latticeNx_ = int(std::lround((base_.grid.nx - 1) * base_.grid.step / step)) + fine.side();
   latticeNy_ = int(std::lround((base_.grid.ny - 1) * base_.grid.step / step)) + fine.side();
   lattice_.resize(std::size_t(latticeNx_) * latticeNy_);
   for (int i = 0; i < latticeNx_; ++i)
     for (int j = 0; j < latticeNy_; ++j) {
-      const double x = latticeX0_ + i * step, y = latticeY0_ + j * step;
+      const double x = latticeX0_ + i * step;
+      const double y = latticeY0_ + j * step;
       ModelView& v = lattice_[std::size_t(i) * latticeNy_ + j];
       v = viewFrom(x, y, 0);
       v.turnSlack = measureTurnSlack(v, x, y);
       maxTurnSlack_ = std::max(maxTurnSlack_, v.turnSlack);
     }
   const int candidates = fine.side() * fine.side();
-  int yaws = fine.yaws(), views = 0;
+  int yaws = fine.yaws();
+  int views = 0;
   for (const SearchGrid& stage : kRefineStages) {
     const GridShape shape(stage);
     views = std::max(views, shape.side() * shape.side());
@@ -170,7 +175,8 @@ bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
 Localizer::ModelView Localizer::viewFrom(double x, double y, double rz) const {
   ModelView view;
   view.rz = float(rz);
-  const double c = std::cos(rz), s = std::sin(rz);
+  const double c = std::cos(rz);
+  const double s = std::sin(rz);
   for (int i = 0; i < nLandmarks_; ++i) {
     Vec2<double> px;
     if (!project(x, y, c, s, i, &px)) continue;
@@ -188,7 +194,8 @@ float Localizer::measureTurnSlack(const ModelView& view, double x, double y) con
   double worst = 0;
   for (int k = 1; k < kTurns; ++k) {
     const double a = view.rz + k * 2 * kPi<double> / kTurns;
-    const double c = std::cos(a), s = std::sin(a);
+    const double c = std::cos(a);
+    const double s = std::sin(a);
     for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
       const int i = std::countr_zero(m);
       Vec2<double> px;
@@ -231,7 +238,8 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
   // and the extracted points.
   const float tau =
       float(normalMax_) * (std::sqrt(float(boundSq)) + 2.0f) / kFixedOne + view.turnSlack;
-  const float invStep = float(1 / stepRad), twoPi = 2 * kPi<float>;
+  const float invStep = float(1 / stepRad);
+  const float twoPi = 2 * kPi<float>;
   // Turn offsets from the first turn, centred on the range so that one wrap suffices.
   const float centre = float(firstRad + 0.5 * (count - 1) * stepRad);
   const float half = float(0.5 * (count - 1));
@@ -247,7 +255,8 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
     const Polar* q = std::lower_bound(first, last, ri - tau,
                                       [](const Polar& p, float r) { return p.radius < r; });
     for (; q != last && q->radius <= ri + tau && near != all; ++q) {
-      const float dr = ri - q->radius, x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
+      const float dr = ri - q->radius;
+      const float x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
       if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
         near = all;
         break;
@@ -269,7 +278,8 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
     }
   }
   // Turns whose count >= k, comparing the bit planes with k from the top bit down.
-  std::uint64_t greater = 0, equal = all;
+  std::uint64_t greater = 0;
+  std::uint64_t equal = all;
   for (int p = kPlanes - 1; p >= 0; --p) {
     if ((k >> p) & 1) {
       equal &= plane[p];
@@ -284,11 +294,13 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
 int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double firstRad,
                           double stepRad, std::uint64_t turns, BaseEntry16* out) const {
   // The same bounds as the base: a point off the image is not seen.
-  const double maxU = sensor_.params().width - 1, maxV = sensor_.params().height - 1;
+  const double maxU = sensor_.params().width - 1;
+  const double maxV = sensor_.params().height - 1;
   int n = 0;
   for (; turns != 0; turns &= turns - 1, ++n) {
     const double rz = view.rz + firstRad + std::countr_zero(turns) * stepRad;
-    const double c = std::cos(rz), s = std::sin(rz);
+    const double c = std::cos(rz);
+    const double s = std::sin(rz);
     BaseEntry16& e = out[n];
     e = BaseEntry16{};
     for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
@@ -308,7 +320,8 @@ int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double f
 Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz,
                                         const SearchGrid& grid, std::int32_t boundSq) {
   const GridShape shape(grid);
-  const double stepRad = degToRad(grid.yawStepDeg), firstRad = rz - shape.nYaw * stepRad;
+  const double stepRad = degToRad(grid.yawStepDeg);
+  const double firstRad = rz - shape.nYaw * stepRad;
   ScanParams sp;
   sp.modelRank = config_.modelRank;
   sp.imageRank = std::min(config_.imageRank, image_.size());
@@ -353,9 +366,8 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
       const Hypothesis w{p.t.x(), p.t.y(), p.r.z(), scan.best[0].scoreSq};
       // A minimum at a sector boundary shows in both sectors: keep the better one only.
       int same = 0;
-      while (same < n &&
-             !(windows[same].x == w.x && windows[same].y == w.y &&
-               std::abs(std::remainder(windows[same].rz - w.rz, 2 * kPi<double>)) < sameWindowRad))
+      while (same < n && !(windows[same].x == w.x && windows[same].y == w.y &&
+                           std::abs(wrapAngle(windows[same].rz - w.rz)) < sameWindowRad))
         ++same;
       if (same < n) {
         if (windows[same].scoreSq <= w.scoreSq) continue;
@@ -380,7 +392,8 @@ int Localizer::latticeIndex(double x, double y) const {
 Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32_t boundSq) {
   const GridShape shape(config_.fine);
   const int ci = latticeIndex(window.x, window.y);
-  const int i0 = ci / latticeNy_, j0 = ci % latticeNy_;
+  const int i0 = ci / latticeNy_;
+  const int j0 = ci % latticeNy_;
   int n = 0;
   for (int i = std::max(i0 - shape.n, 0); i <= std::min(i0 + shape.n, latticeNx_ - 1); ++i)
     for (int j = std::max(j0 - shape.n, 0); j <= std::min(j0 + shape.n, latticeNy_ - 1); ++j)
@@ -405,7 +418,7 @@ int Localizer::searchWindows(std::span<const Hypothesis> windows, double ratio,
     bool known = false;
     for (int k = 0; k < n && !known; ++k)
       known = std::hypot(hyps[k].x - h.x, hyps[k].y - h.y) <= config_.fine.stepMm &&
-              std::abs(std::remainder(hyps[k].rz - h.rz, 2 * kPi<double>)) <= sameRad;
+              std::abs(wrapAngle(hyps[k].rz - h.rz)) <= sameRad;
     if (!known) n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
   }
   // Those found before a better one set the bound.
@@ -420,7 +433,8 @@ Localizer::Hypothesis Localizer::refine(const Hypothesis& start) {
     int n = 0;
     for (int ix = -shape.n; ix <= shape.n; ++ix)
       for (int iy = -shape.n; iy <= shape.n; ++iy, ++n) {
-        const double x = best.x + ix * stage.stepMm, y = best.y + iy * stage.stepMm;
+        const double x = best.x + ix * stage.stepMm;
+        const double y = best.y + iy * stage.stepMm;
         views_[n] = viewFrom(x, y, best.rz);
         views_[n].turnSlack = maxTurnSlack_;
         candidates_[n] = {n, x, y};
@@ -662,7 +676,7 @@ bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* po
       double best = tolerance;
       double signedBest = 0;
       for (int j = 0; j < nPoints_; ++j) {
-        const double off = std::remainder(polar_[j].angle - view.angle[i] - turn, 2 * kPi<double>);
+        const double off = wrapAngle(polar_[j].angle - view.angle[i] - turn);
         if (std::abs(off) <= best) {
           best = std::abs(off);
           signedBest = off;
@@ -811,7 +825,8 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   std::sort(polar_.begin(), polar_.begin() + nPoints_,
             [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
   r.searchUs = microsSince(t0);
-  LocalizeResult best = r, runnerUp = r;
+  LocalizeResult best = r;
+  LocalizeResult runnerUp = r;
   best.valid = runnerUp.valid = false;
   best.status = LocalizeStatus::kNoMatch;
   bool tried = false;
@@ -876,8 +891,11 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       r.solveUs += microsSince(t0);
     }
   }
-  best.extractUs = r.extractUs, best.searchUs = r.searchUs, best.scanUs = r.scanUs;
-  best.refineUs = r.refineUs, best.solveUs = r.solveUs;
+  best.extractUs = r.extractUs;
+  best.searchUs = r.searchUs;
+  best.scanUs = r.scanUs;
+  best.refineUs = r.refineUs;
+  best.solveUs = r.solveUs;
   if (best.valid && runnerUp.valid && runnerUp.inliers + 1 >= best.inliers &&
       (runnerUp.pose.t - best.pose.t).head<2>().norm() > config_.ambiguityMm) {
     best.valid = false;

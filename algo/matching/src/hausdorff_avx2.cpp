@@ -59,8 +59,10 @@ struct Avx2Ops {
     int i = 0;
     // Two blocks per pass share each broadcast of a model point.
     for (; i + 16 <= nPadded; i += 16) {
-      const __m256i p0 = load8(lanes + i), p1 = load8(lanes + i + 8);
-      __m256i best0 = _mm256_set1_epi32(INT32_MAX), best1 = best0;
+      const __m256i p0 = load8(lanes + i);
+      const __m256i p1 = load8(lanes + i + 8);
+      __m256i best0 = _mm256_set1_epi32(INT32_MAX);
+      __m256i best1 = best0;
       for (int j = 0; j < nq; ++j) {
         const __m256i qq = _mm256_set1_epi32(int(q[j]));
         best0 = _mm256_min_epi32(best0, distSq8(p0, qq));

@@ -36,7 +36,8 @@ struct NeonOps {
   }
 
   static std::int32_t minSqWithin(const Point16* b, int nPadded, Point16 q, std::int32_t) {
-    const int16x8_t qx = vdupq_n_s16(q.x), qy = vdupq_n_s16(q.y);
+    const int16x8_t qx = vdupq_n_s16(q.x);
+    const int16x8_t qy = vdupq_n_s16(q.y);
     int32x4_t best = vdupq_n_s32(INT32_MAX);
     for (int j = 0; j < nPadded; j += 8) {
       int32x4_t lo, hi;
@@ -50,7 +51,8 @@ struct NeonOps {
                        std::int32_t* out) {
     for (int i = 0; i < nPadded; i += 8) {
       const int16x8x2_t points = load8(lanes + i);
-      int32x4_t bestLo = vdupq_n_s32(INT32_MAX), bestHi = bestLo;
+      int32x4_t bestLo = vdupq_n_s32(INT32_MAX);
+      int32x4_t bestHi = bestLo;
       for (int j = 0; j < nq; ++j) {
         const Point16 p = unpackPoint(q[j]);
         int32x4_t lo, hi;

@@ -43,7 +43,8 @@ struct Sse41Ops {
   SYCLOP_HD_TARGET static std::int32_t minSqWithin(const Point16* b, int nPadded, Point16 q,
                                                    std::int32_t boundSq) {
     const __m128i qq = _mm_set1_epi32(int(packPoint(q)));
-    __m128i best0 = _mm_set1_epi32(INT32_MAX), best1 = best0;
+    __m128i best0 = _mm_set1_epi32(INT32_MAX);
+    __m128i best1 = best0;
     for (int j = 0; j < nPadded; j += 8) {
       best0 = _mm_min_epi32(best0, distSq4(load4(b + j), qq));
       best1 = _mm_min_epi32(best1, distSq4(load4(b + j + 4), qq));
@@ -60,8 +61,10 @@ struct Sse41Ops {
   SYCLOP_HD_TARGET static void allMinSq(const Point16* lanes, int nPadded, const std::uint32_t* q,
                                         int nq, std::int32_t* out) {
     for (int i = 0; i < nPadded; i += 8) {
-      const __m128i p0 = load4(lanes + i), p1 = load4(lanes + i + 4);
-      __m128i best0 = _mm_set1_epi32(INT32_MAX), best1 = best0;
+      const __m128i p0 = load4(lanes + i);
+      const __m128i p1 = load4(lanes + i + 4);
+      __m128i best0 = _mm_set1_epi32(INT32_MAX);
+      __m128i best1 = best0;
       for (int j = 0; j < nq; ++j) {
         const __m128i qq = _mm_set1_epi32(int(q[j]));
         best0 = _mm_min_epi32(best0, distSq4(p0, qq));

@@ -10,8 +10,10 @@
 namespace syclop {
 
 Pose<double> BaseGrid::pose(std::size_t index) const {
-  const std::size_t k = index % orientations, ij = index / orientations;
-  const std::size_t j = ij % ny, i = ij / ny;
+  const std::size_t k = index % orientations;
+  const std::size_t ij = index / orientations;
+  const std::size_t j = ij % ny;
+  const std::size_t i = ij / ny;
   Pose<double> p;
   p.t << x0 + double(i) * step, y0 + double(j) * step, z;
   p.r << 0, 0, double(k) * orientationStep();
@@ -21,7 +23,9 @@ Pose<double> BaseGrid::pose(std::size_t index) const {
 BaseGrid gridForArea(double xmin, double xmax, double ymin, double ymax, double step, double z,
                      int orientations) {
   BaseGrid g;
-  g.step = step, g.z = z, g.orientations = orientations;
+  g.step = step;
+  g.z = z;
+  g.orientations = orientations;
   g.nx = std::max(1, int(std::ceil((xmax - xmin) / step - 1e-9)));
   g.ny = std::max(1, int(std::ceil((ymax - ymin) / step - 1e-9)));
   // Centre the windows on the area.
@@ -32,10 +36,15 @@ BaseGrid gridForArea(double xmin, double xmax, double ymin, double ymax, double 
 
 BaseGrid gridForLandmarks(std::span<const Landmark> landmarks, double gridMm, double orientStepDeg,
                           double heightMm) {
-  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  double xmin = 1e300;
+  double xmax = -1e300;
+  double ymin = 1e300;
+  double ymax = -1e300;
   for (const Landmark& l : landmarks) {
-    xmin = std::min(xmin, l.position.x()), xmax = std::max(xmax, l.position.x());
-    ymin = std::min(ymin, l.position.y()), ymax = std::max(ymax, l.position.y());
+    xmin = std::min(xmin, l.position.x());
+    xmax = std::max(xmax, l.position.x());
+    ymin = std::min(ymin, l.position.y());
+    ymax = std::max(ymax, l.position.y());
   }
   return gridForArea(xmin, xmax, ymin, ymax, gridMm, heightMm,
                      int(std::lround(360.0 / orientStepDeg)));

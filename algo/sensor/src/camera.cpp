@@ -10,8 +10,11 @@ bool projectPinhole(const SensorParams<T>& p, const Vec3<T>& xk, Vec2<T>* px, Ma
                     Mat<T, 2, 5>* jIntrinsics) {
   if (!(xk.z() > T(0))) return false;
   const T iz = T(1) / xk.z();
-  const T xn = xk.x() * iz, yn = xk.y() * iz;
-  const T du = p.au * xn, dv = p.av * yn;  // undistorted offsets from the principal point
+  const T xn = xk.x() * iz;
+  const T yn = xk.y() * iz;
+  // undistorted offsets from the principal point
+  const T du = p.au * xn;
+  const T dv = p.av * yn;
   const T r2 = du * du + dv * dv;
   const T f = T(1) + p.k1 * r2;
   *px << p.u0 + du * f, p.v0 + dv * f;
@@ -38,7 +41,8 @@ bool projectPinhole(const SensorParams<T>& p, const Vec3<T>& xk, Vec2<T>* px, Ma
 
 template <typename T>
 bool unprojectPinhole(const SensorParams<T>& p, const Vec2<T>& px, Vec3<T>* ray) {
-  const T du = px.x() - p.u0, dv = px.y() - p.v0;
+  const T du = px.x() - p.u0;
+  const T dv = px.y() - p.v0;
   const T rd = std::sqrt(du * du + dv * dv);
   T scale = T(1);  // r_u / r_d
   if (rd > T(0) && p.k1 != T(0)) {

@@ -77,23 +77,28 @@ bool backProject(const SensorModel<T>& m, const PoseTransform<T>& pose, const Ve
 template <typename T>
 Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
                             Vec3<T>* mirrorPoint, Mat<T, 2, 3>* jCone) {
-  const T sa = m.sinAlpha(), ca = m.cosAlpha();
+  const T sa = m.sinAlpha();
+  const T ca = m.cosAlpha();
   const T rho = std::sqrt(pc.x() * pc.x() + pc.y() * pc.y());
   if (!(rho * ca - pc.z() * sa > T(0))) return Visibility::kBehindMirror;
   if (!(rho > T(0))) return Visibility::kOnAxis;
 
   const Vec3<T>& c = m.camCentre();
-  const T ga = c.y() * pc.y() - c.x() * pc.x(), gb = c.x() * pc.y() + c.y() * pc.x();
-  const T gc = pc.z() * c.x() + c.z() * pc.x(), ge = pc.z() * c.y() + c.z() * pc.y();
+  const T ga = c.y() * pc.y() - c.x() * pc.x();
+  const T gb = c.x() * pc.y() + c.y() * pc.x();
+  const T gc = pc.z() * c.x() + c.z() * pc.x();
+  const T ge = pc.z() * c.y() + c.z() * pc.y();
   const T irho = T(1) / rho;
-  T cp = pc.x() * irho, sp = pc.y() * irho;
+  T cp = pc.x() * irho;
+  T sp = pc.y() * irho;
   const T tol = T(64) * std::numeric_limits<T>::epsilon();
   bool converged = false;
   for (int it = 0; it < 30 && !converged; ++it) {
     const T pn = ca * (pc.x() * cp + pc.y() * sp) - sa * pc.z();
     const T cn = ca * (c.x() * cp + c.y() * sp) - sa * c.z();
     if (!(pn > T(0) && cn > T(0))) return Visibility::kNoSolution;
-    const T s2 = T(2) * sp * cp, c2 = cp * cp - sp * sp;
+    const T s2 = T(2) * sp * cp;
+    const T c2 = cp * cp - sp * sp;
     const T g = ca * (ga * s2 + gb * c2) - sa * (ge * cp - gc * sp);
     const T dg = T(2) * ca * (ga * c2 - gb * s2) + sa * (ge * sp + gc * cp);
     if (dg == T(0)) return Visibility::kNoSolution;
@@ -104,13 +109,15 @@ Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>*
     const T norm =
         std::abs(d) <= T(1e-3) ? T(1) - d2 * (T(0.5) - T(0.375) * d2) : T(1) / std::sqrt(T(1) + d2);
     const T ncp = (cp - d * sp) * norm;
-    sp = (sp + d * cp) * norm, cp = ncp;
+    sp = (sp + d * cp) * norm;
+    cp = ncp;
     converged = std::abs(d) <= tol;
   }
   if (!converged) return Visibility::kNoSolution;
 
   const Vec3<T> n(ca * cp, ca * sp, -sa), t(-sp, cp, T(0));
-  const T pn = pc.dot(n), cn = c.dot(n);
+  const T pn = pc.dot(n);
+  const T cn = c.dot(n);
   if (!(pn > T(0) && cn > T(0))) return Visibility::kNoSolution;
   const T s = cn + pn;
   const T lambda = cn / s;
@@ -123,18 +130,23 @@ Visibility projectExactCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>*
   if (mirrorPoint != nullptr) *mirrorPoint = x;
   if (jCone == nullptr) return Visibility::kSeen;
 
-  const T pt = pc.dot(t), ct = c.dot(t);
-  const T s2 = T(2) * sp * cp, c2 = cp * cp - sp * sp;
+  const T pt = pc.dot(t);
+  const T ct = c.dot(t);
+  const T s2 = T(2) * sp * cp;
+  const T c2 = cp * cp - sp * sp;
   const T dg = T(2) * ca * (ga * c2 - gb * s2) + sa * (ge * sp + gc * cp);
   const Mat<T, 1, 3> dphi = (ct * n.transpose() + cn * t.transpose()) / (-dg);
   // dX/dphi at fixed P, with dn/dphi = cos a t.
-  const T dpn = ca * pt, dcn = ca * ct;
+  const T dpn = ca * pt;
+  const T dcn = ca * ct;
   const Vec3<T> dpm = T(-2) * (dpn * n + pn * ca * t);
   const T is2 = T(1) / (s * s);
   const Vec3<T> dxPhi = ((dcn * pn - cn * dpn) * is2) * (pm - c) + lambda * dpm;
   // d(pixel)/d(X_C) times dX/dP, the outer products kept as 2-vectors times rows.
   const Mat<T, 2, 3> jx = jK * m.camRotation();
-  const Vec2<T> jq = jx * (pm - c), jn = jx * n, jphi = jx * dxPhi;
+  const Vec2<T> jq = jx * (pm - c);
+  const Vec2<T> jn = jx * n;
+  const Vec2<T> jphi = jx * dxPhi;
   *jCone = lambda * jx + (-cn * is2 * jq - T(2) * lambda * jn) * n.transpose() + jphi * dphi;
   return Visibility::kSeen;
 }

@@ -16,7 +16,8 @@ std::optional<SensorParamError> validateSensorParams(const SensorParams<double>&
     return SensorParamError{"camera.v0", "must lie inside the image (0..height-1)"};
   if (!finite(p.k1)) return SensorParamError{"camera.k1", "must be finite"};
   // The distortion must stay invertible out to the farthest corner: 1 + 3 k1 r^2 > 0.
-  const double du = std::max(p.u0, p.width - 1 - p.u0), dv = std::max(p.v0, p.height - 1 - p.v0);
+  const double du = std::max(p.u0, p.width - 1 - p.u0);
+  const double dv = std::max(p.v0, p.height - 1 - p.v0);
   if (1 + 3 * p.k1 * (du * du + dv * dv) <= 0)
     return SensorParamError{"camera.k1", "folds the image (1 + 3 k1 r^2 <= 0 inside the frame)"};
   const double maxTilt = degToRad(30.0);

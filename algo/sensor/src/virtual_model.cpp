@@ -10,11 +10,15 @@ namespace syclop {
 //   V = -cos2a (x, y, 0) + sin2a z e + (sin2a rho + cos2a z) z_hat.
 template <typename T>
 Vec3<T> virtualPoint(const SensorModel<T>& m, const Vec3<T>& pc, Mat3<T>* jac) {
-  const T x = pc.x(), y = pc.y(), z = pc.z();
+  const T x = pc.x();
+  const T y = pc.y();
+  const T z = pc.z();
   const T rho = std::sqrt(x * x + y * y);
   const T ir = T(1) / rho;
-  const T ex = x * ir, ey = y * ir;
-  const T s2 = m.sin2Alpha(), c2 = m.cos2Alpha();
+  const T ex = x * ir;
+  const T ey = y * ir;
+  const T s2 = m.sin2Alpha();
+  const T c2 = m.cos2Alpha();
   if (jac != nullptr) {
     const T ir3 = ir * ir * ir;
     const T sz = s2 * z * ir3;
@@ -28,8 +32,10 @@ Vec3<T> virtualPoint(const SensorModel<T>& m, const Vec3<T>& pc, Mat3<T>* jac) {
 template <typename T>
 Visibility projectVirtualCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T>* px,
                               Mat<T, 2, 3>* jCone, Mat<T, 2, kSensorParams>* jSensor) {
-  const T sa = m.sinAlpha(), ca = m.cosAlpha();
-  const T rho = std::sqrt(pc.x() * pc.x() + pc.y() * pc.y()), z = pc.z();
+  const T sa = m.sinAlpha();
+  const T ca = m.cosAlpha();
+  const T rho = std::sqrt(pc.x() * pc.x() + pc.y() * pc.y());
+  const T z = pc.z();
   // Step 3: in front of the generatrix, p . n > 0 with n = (cos a, -sin a).
   if (!(rho * ca - z * sa > T(0))) return Visibility::kBehindMirror;
   if (!(rho > T(0))) return Visibility::kOnAxis;
@@ -37,7 +43,8 @@ Visibility projectVirtualCone(const SensorModel<T>& m, const Vec3<T>& pc, Vec2<T
   // Step 5: the segment from the camera centre (0, -D) to the virtual point v meets the
   // generatrix s d at q = (0, -D) + lambda (v + (0, D)); q . n = 0 gives lambda, q_z the height.
   const T a = rho * sa + z * ca;
-  const T vr = T(2) * a * sa - rho, vz = T(2) * a * ca - z;
+  const T vr = T(2) * a * sa - rho;
+  const T vz = T(2) * a * ca - z;
   const T depth = m.camDepth();
   const T den = (vz + depth) * sa - vr * ca;
   if (den == T(0)) return Visibility::kOffMirror;

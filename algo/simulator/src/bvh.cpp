@@ -12,7 +12,8 @@ namespace {
 constexpr int kBins = 16;
 constexpr std::uint32_t kMaxLeaf = 8;
 constexpr int kMaxDepth = 60;  // traversal stack is 64; SAH trees of real maps stay near 25
-constexpr float kTraversalCost = 1.0f, kTriangleCost = 1.5f;
+constexpr float kTraversalCost = 1.0f;
+constexpr float kTriangleCost = 1.5f;
 
 struct Box {
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
@@ -29,7 +30,9 @@ struct Box {
   bool valid() const { return lo[0] <= hi[0]; }
   float area() const {
     if (!valid()) return 0;
-    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    const float dx = hi[0] - lo[0];
+    const float dy = hi[1] - lo[1];
+    const float dz = hi[2] - lo[2];
     return 2 * (dx * dy + dy * dz + dz * dx);
   }
 };
@@ -85,7 +88,8 @@ void Bvh::build(const Scene& scene) {
     const std::uint32_t count = task.end - task.begin;
 
     // Best binned SAH split over the three axes.
-    int bestAxis = -1, bestBin = 0;
+    int bestAxis = -1;
+    int bestBin = 0;
     float bestCost = std::numeric_limits<float>::max();
     for (int axis = 0; axis < 3 && count > 1; ++axis) {
       const float extent = centres.hi[axis] - centres.lo[axis];
@@ -105,7 +109,8 @@ void Bvh::build(const Scene& scene) {
       for (int b = kBins - 1; b > 0; --b) {
         acc.grow(binBox[b]);
         c += binCount[b];
-        rightArea[b] = acc.area(), rightCount[b] = c;
+        rightArea[b] = acc.area();
+        rightCount[b] = c;
       }
       acc = Box{};
       c = 0;
@@ -123,7 +128,8 @@ void Bvh::build(const Scene& scene) {
     const bool forceSplit = count > kMaxLeaf;
     if (task.depth >= kMaxDepth || count <= 1 || (!forceSplit && splitCost >= leafCost) ||
         (bestAxis < 0 && !forceSplit)) {
-      node.first = task.begin, node.count = count;
+      node.first = task.begin;
+      node.count = count;
       continue;
     }
 
@@ -144,7 +150,8 @@ void Bvh::build(const Scene& scene) {
     const std::uint32_t left = std::uint32_t(nodes_.size());
     nodes_.push_back({});
     nodes_.push_back({});
-    nodes_[task.node].first = left, nodes_[task.node].count = 0;
+    nodes_[task.node].first = left;
+    nodes_[task.node].count = 0;
     tasks.push_back({left, task.begin, mid, task.depth + 1});
     tasks.push_back({left + 1, mid, task.end, task.depth + 1});
   }
@@ -154,7 +161,8 @@ void Bvh::build(const Scene& scene) {
   for (size_t i = 0; i < n; ++i) {
     const SceneTriangle& st = scene.triangles[items[i].tri];
     const Vec3<double>& a = scene.vertices[st.v[0]];
-    const Vec3<double> e1 = scene.vertices[st.v[1]] - a, e2 = scene.vertices[st.v[2]] - a;
+    const Vec3<double> e1 = scene.vertices[st.v[1]] - a;
+    const Vec3<double> e2 = scene.vertices[st.v[2]] - a;
     Tri& t = tris_[i];
     for (int k = 0; k < 3; ++k)
       t.v0[k] = float(a[k]), t.e1[k] = float(e1[k]), t.e2[k] = float(e2[k]);
@@ -193,7 +201,8 @@ void traverseNearFirst(const Nodes& nodes, Slab&& slab, Leaf&& leaf, Cull&& cull
       leaf(nd);
     } else {
       float ta, tb;
-      const bool ha = slab(nodes[nd.first], &ta), hb = slab(nodes[nd.first + 1], &tb);
+      const bool ha = slab(nodes[nd.first], &ta);
+      const bool hb = slab(nodes[nd.first + 1], &tb);
       if (ha && hb) {
         // Nearer child first; the farther one is often culled by then.
         const bool aFirst = ta <= tb;
@@ -213,7 +222,8 @@ void traverseNearFirst(const Nodes& nodes, Slab&& slab, Leaf&& leaf, Cull&& cull
     while (top > 0) {
       --top;
       if (stackT[top] <= hidden) {
-        current = stack[top], found = true;
+        current = stack[top];
+        found = true;
         break;
       }
     }
@@ -240,11 +250,14 @@ bool Bvh::intersect(const Vec3<float>& origin, const Vec3<float>& dir, float tMi
   float best = tMax;
   std::uint32_t bestTri = std::numeric_limits<std::uint32_t>::max();
   const auto slab = [&](const Node& nd, float* tEnter) {
-    float t0 = tMin, t1 = best;
+    float t0 = tMin;
+    float t1 = best;
     for (int k = 0; k < 3; ++k) {
-      float a = (nd.lo[k] - o[k]) * inv[k], b = (nd.hi[k] - o[k]) * inv[k];
+      float a = (nd.lo[k] - o[k]) * inv[k];
+      float b = (nd.hi[k] - o[k]) * inv[k];
       if (a > b) std::swap(a, b);
-      t0 = std::max(t0, a), t1 = std::min(t1, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
     }
     *tEnter = t0;
     return t0 <= t1;
@@ -300,7 +313,9 @@ void Bvh::packetTriangle(const RayPacket& pk, const Tri& tr, std::uint32_t index
     const float pz = pk.dx[k] * tr.e2[1] - pk.dy[k] * tr.e2[0];
     const float det = tr.e1[0] * px + tr.e1[1] * py + tr.e1[2] * pz;
     const float invDet = 1.0f / det;
-    const float sx = pk.ox[k] - tr.v0[0], sy = pk.oy[k] - tr.v0[1], sz = pk.oz[k] - tr.v0[2];
+    const float sx = pk.ox[k] - tr.v0[0];
+    const float sy = pk.oy[k] - tr.v0[1];
+    const float sz = pk.oz[k] - tr.v0[2];
     const float u = (sx * px + sy * py + sz * pz) * invDet;
     const float qx = sy * tr.e1[2] - sz * tr.e1[1];
     const float qy = sz * tr.e1[0] - sx * tr.e1[2];
@@ -322,7 +337,9 @@ void Bvh::intersect(const RayPacket& pk, float tMin, PacketHits* hits, float* tH
     return 1.0f / (std::abs(d) < 1e-30f ? std::copysign(1e-30f, d) : d);
   };
   for (int k = 0; k < kN; ++k) {
-    ix[k] = reciprocal(pk.dx[k]), iy[k] = reciprocal(pk.dy[k]), iz[k] = reciprocal(pk.dz[k]);
+    ix[k] = reciprocal(pk.dx[k]);
+    iy[k] = reciprocal(pk.dy[k]);
+    iz[k] = reciprocal(pk.dz[k]);
     // An unused lane gets an empty interval, so no box and no triangle ever counts for it.
     best[k] = k < pk.count ? pk.tMax[k] : -1.0f;
     bestTri[k] = std::numeric_limits<std::uint32_t>::max();
@@ -335,9 +352,12 @@ void Bvh::intersect(const RayPacket& pk, float tMin, PacketHits* hits, float* tH
   const auto slab = [&](const Node& nd, float* entry) {
     alignas(64) float enter[kN];
     for (int k = 0; k < kN; ++k) {
-      const float ax = (nd.lo[0] - pk.ox[k]) * ix[k], bx = (nd.hi[0] - pk.ox[k]) * ix[k];
-      const float ay = (nd.lo[1] - pk.oy[k]) * iy[k], by = (nd.hi[1] - pk.oy[k]) * iy[k];
-      const float az = (nd.lo[2] - pk.oz[k]) * iz[k], bz = (nd.hi[2] - pk.oz[k]) * iz[k];
+      const float ax = (nd.lo[0] - pk.ox[k]) * ix[k];
+      const float bx = (nd.hi[0] - pk.ox[k]) * ix[k];
+      const float ay = (nd.lo[1] - pk.oy[k]) * iy[k];
+      const float by = (nd.hi[1] - pk.oy[k]) * iy[k];
+      const float az = (nd.lo[2] - pk.oz[k]) * iz[k];
+      const float bz = (nd.hi[2] - pk.oz[k]) * iz[k];
       const float t0 = maxOf(maxOf(maxOf(tMin, minOf(ax, bx)), minOf(ay, by)), minOf(az, bz));
       const float t1 = minOf(minOf(minOf(best[k], maxOf(ax, bx)), maxOf(ay, by)), maxOf(az, bz));
       enter[k] = t0 <= t1 ? t0 : kInf;

@@ -142,14 +142,21 @@ bool smoothCell(const Ray<double>& c00, const Ray<double>& c10, const Ray<double
 // The mirror ray at fraction (fx, fy) of a pixel from its corner 00 (both 0..1).
 Ray<double> interpolateCell(const Ray<double>& c00, const Ray<double>& c10, const Ray<double>& c01,
                             const Ray<double>& c11, double fx, double fy) {
-  const double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+  const double w00 = (1 - fx) * (1 - fy);
+  const double w10 = fx * (1 - fy);
+  const double w01 = (1 - fx) * fy;
+  const double w11 = fx * fy;
   return {w00 * c00.origin + w10 * c10.origin + w01 * c01.origin + w11 * c11.origin,
           w00 * c00.dir + w10 * c10.dir + w01 * c01.dir + w11 * c11.dir};
 }
 
 void setLane(RayPacket& pk, int k, const Vec3<double>& o, const Vec3<double>& d, float tMax) {
-  pk.ox[k] = float(o.x()), pk.oy[k] = float(o.y()), pk.oz[k] = float(o.z());
-  pk.dx[k] = float(d.x()), pk.dy[k] = float(d.y()), pk.dz[k] = float(d.z());
+  pk.ox[k] = float(o.x());
+  pk.oy[k] = float(o.y());
+  pk.oz[k] = float(o.z());
+  pk.dx[k] = float(d.x());
+  pk.dy[k] = float(d.y());
+  pk.dz[k] = float(d.z());
   pk.tMax[k] = tMax;
 }
 
@@ -190,7 +197,8 @@ void Renderer::traceVirtual(const PoseTransform<double>& pose, Workspace& ws) co
   constexpr int kMaxUpdates = 5;
   constexpr double kConverged = 1e-9;  // rad of azimuth: far below a thousandth of a pixel
   const Vec3<double>& c = model_.camCentre();
-  const double sa = model_.sinAlpha(), ca = model_.cosAlpha();
+  const double sa = model_.sinAlpha();
+  const double ca = model_.cosAlpha();
   const auto normalOf = [&](const Vec3<double>& v) {  // tangent plane at v's azimuth
     const double rho = std::hypot(v.x(), v.y());
     return Vec3<double>(ca * v.x() / rho, ca * v.y() / rho, -sa);
@@ -228,7 +236,8 @@ void Renderer::traceVirtual(const PoseTransform<double>& pose, Workspace& ws) co
       for (int l = 0; l < pk.count; ++l) {
         if (!hits.hit[l]) continue;
         const int k = lane[l];
-        found[k] = true, albedo[k] = hits.albedo[l];
+        found[k] = true;
+        albedo[k] = hits.albedo[l];
         s[k] = sHit[k] + kSteps[q] + double(t[l]) * (kSteps[q + 1] - kSteps[q]);
       }
     }
@@ -285,13 +294,15 @@ void Renderer::traceRows(const PoseTransform<double>& pose, const RenderOptions&
     return {std::max(i0, w.i0), std::min(i1, w.i1)};
   };
   // Corner rays of the band: corner (ci, cj) is the pixel corner (c0 + ci - 1/2, j0 + cj - 1/2).
-  int c0 = p.width, c1 = -1;
+  int c0 = p.width;
+  int c1 = -1;
   for (int j = j0; j < j1; ++j) {
     const auto [i0, i1] = span(j);
     if (i0 <= i1) c0 = std::min(c0, i0), c1 = std::max(c1, i1);
   }
   if (c1 < c0) return;
-  const int cols = c1 - c0 + 2, rows = j1 - j0 + 1;
+  const int cols = c1 - c0 + 2;
+  const int rows = j1 - j0 + 1;
   const bool interpolate = !o.exactSamples;
   if (interpolate) {
     ws.corner.resize(size_t(cols) * size_t(rows));
@@ -362,7 +373,8 @@ void Renderer::traceRows(const PoseTransform<double>& pose, const RenderOptions&
 bool Renderer::sampleRay(const Vec2<double>& px, bool exactSamples, Ray<double>* cone) const {
   if (exactSamples) return backProjectCone(model_, px, cone);
   // The pixel holding px, and px's fraction of it from its corner (i - 1/2, j - 1/2).
-  const double ci = std::floor(px.x() + 0.5) - 0.5, cj = std::floor(px.y() + 0.5) - 0.5;
+  const double ci = std::floor(px.x() + 0.5) - 0.5;
+  const double cj = std::floor(px.y() + 0.5) - 0.5;
   Ray<double> c[4];
   bool valid = true;
   for (int k = 0; k < 4; ++k)
@@ -455,7 +467,8 @@ GreyImage Renderer::expose(const Pose<double>& pose, const RenderOptions& o) con
 }
 
 Image Renderer::finish(const GreyImage& grey, const RenderOptions& o) const {
-  const int w = grey.width, h = grey.height;
+  const int w = grey.width;
+  const int h = grey.height;
   GreyImage v = grey;
 
   if (o.blurSigma > 0) {

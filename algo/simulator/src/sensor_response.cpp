@@ -36,7 +36,8 @@ double gaussianAt(std::uint64_t seed, NoiseStream stream, std::uint64_t index) {
 }  // namespace
 
 Image applySensorResponse(const GreyImage& irradiance, const RenderOptions& o) {
-  const int w = irradiance.width, h = irradiance.height;
+  const int w = irradiance.width;
+  const int h = irradiance.height;
   Image img(w, h);
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) {

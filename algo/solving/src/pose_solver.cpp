@@ -68,33 +68,34 @@ struct Problem {
   double unseenCost;  // F's share of a landmark the pose cannot see
 };
 
-Visibility projectWith(const Problem& pb, const PoseTransform<double>& tf, const Vec3<double>& pw,
-                       Vec2<double>* px, Mat26* jPose) {
-  if (pb.opt.model == ProjectionModel::kExact)
-    return projectExact<double>(pb.model, tf, pw, px, nullptr, jPose);
-  return projectVirtual<double>(pb.model, tf, pw, px, nullptr, jPose);
+Visibility projectWith(const Problem& problem, const PoseTransform<double>& tf,
+                       const Vec3<double>& pw, Vec2<double>* px, Mat26* jPose) {
+  if (problem.opt.model == ProjectionModel::kExact)
+    return projectExact<double>(problem.model, tf, pw, px, nullptr, jPose);
+  return projectVirtual<double>(problem.model, tf, pw, px, nullptr, jPose);
 }
 
-void evaluate(const Problem& pb, const Mask& active, const Pose<double>& x, Linearization* lin) {
+void evaluate(const Problem& problem, const Mask& active, const Pose<double>& x,
+              Linearization* lin) {
   const PoseTransform<double> tf(x);
   lin->normal.setZero();
   lin->gradient.setZero();
   lin->cost = 0;
   lin->unseenCost = 0;
   lin->seenCount = 0;
-  for (size_t i = 0; i < pb.matches.size(); ++i) {
+  for (size_t i = 0; i < problem.matches.size(); ++i) {
     lin->seen[i] = false;
     if (!active[i]) continue;
     Vec2<double> px;
     Mat26& j = lin->jacobian[i];
-    if (projectWith(pb, tf, pb.matches[i].world, &px, &j) != Visibility::kSeen || !px.allFinite() ||
-        !j.allFinite()) {
-      lin->cost += pb.unseenCost;
-      lin->unseenCost += pb.unseenCost;
+    if (projectWith(problem, tf, problem.matches[i].world, &px, &j) != Visibility::kSeen ||
+        !px.allFinite() || !j.allFinite()) {
+      lin->cost += problem.unseenCost;
+      lin->unseenCost += problem.unseenCost;
       continue;
     }
-    const Vec2<double> r = px - pb.matches[i].pixel;
-    const LossValue l = evalLoss(pb.opt.loss, r.squaredNorm(), pb.opt.lossScalePx);
+    const Vec2<double> r = px - problem.matches[i].pixel;
+    const LossValue l = evalLoss(problem.opt.loss, r.squaredNorm(), problem.opt.lossScalePx);
     lin->seen[i] = true;
     ++lin->seenCount;
     lin->residual[i] = r;
@@ -125,18 +126,147 @@ struct PoseLmProblem {
 
 // Levenberg-Marquardt from *x over the active matches; *cur must hold the evaluation at *x and
 // holds the one at the returned *x; *spare is scratch.
-LmRun runLm(const Problem& pb, const Mask& active, Pose<double>* x, Linearization** cur,
+LmRun runLm(const Problem& problem, const Mask& active, Pose<double>* x, Linearization** cur,
             Linearization** spare) {
-  const PoseSolverOptions& opt = pb.opt;
+  const PoseSolverOptions& opt = problem.opt;
   // Six unknowns need three seen points.
   if ((*cur)->seenCount < 3) return {Termination::kTooFewObservations, 0};
-  LmSettings settings;
-  settings.maxIterations = opt.maxIterations;
-  settings.initialDamping = opt.initialDamping;
-  settings.gradientTolerance = opt.gradientTolerancePx;
-  settings.stepTolerance = opt.stepTolerancePx;
-  settings.costTolerance = opt.costTolerance;
-  return minimizeLm(PoseLmProblem{pb, active}, settings, x, cur, spare);
+  return minimizeLm(PoseLmProblem{problem, active}, lmSettingsOf(opt), x, cur, spare);
+}
+
+}  // namespace
+
+namespace {
+
+bool finiteInput(std::span<const Correspondence> matches, const Pose<double>& initial) {
+  bool finite = initial.toVector().allFinite();
+  for (const Correspondence& c : matches)
+    finite = finite && c.pixel.allFinite() && c.world.allFinite();
+  return finite;
+}
+
+bool isInlier(const Linearization& l, size_t i, double thresholdSquared) {
+  return l.seen[i] && l.residual[i].squaredNorm() <= thresholdSquared;
+}
+
+// The robust solve from `initial` over every match, then refits on the inliers until the set
+// settles: a first robust pass may still be pulled far enough by gross outliers to misjudge a
+// borderline match, which the next pass corrects. *active ends as the last pass's matches and
+// *cur as the evaluation at *x over them.
+LmRun fitWithInliers(const Problem& problem, size_t n, Pose<double>* x, Mask* active,
+                     Linearization** cur, Linearization** spare, int* iterations) {
+  const PoseSolverOptions& opt = problem.opt;
+  std::fill_n(active->begin(), n, true);
+  evaluate(problem, *active, *x, *cur);
+  LmRun run = runLm(problem, *active, x, cur, spare);
+  *iterations = run.iterations;
+  const double thresholdSquared = opt.inlierThresholdPx * opt.inlierThresholdPx;
+  const Mask all = *active;
+  for (int pass = 0; pass < kMaxRefits && opt.refitInliers && converged(run.termination); ++pass) {
+    if (*active != all) evaluate(problem, all, *x, *cur);  // judge every match at x
+    Mask inliers{};
+    int count = 0;
+    for (size_t i = 0; i < n; ++i) count += (inliers[i] = isInlier(**cur, i, thresholdSquared));
+    if (inliers == *active || count < 3) break;
+    *active = inliers;
+    evaluate(problem, *active, *x, *cur);
+    run = runLm(problem, *active, x, cur, spare);
+    *iterations += run.iterations;
+  }
+  return run;
+}
+
+// Final classification of every match at x into out's statuses, residuals, inliers and RMS; the
+// matches left out of the last pass are projected here, with their Jacobian in case they now
+// fall within the threshold and join the inliers. Returns the inliers' normal matrix
+// J^T W J and, in *weightedSum2, their sum of w r^2.
+Mat6 classifyMatches(const Problem& problem, const Mask& active, const Pose<double>& x,
+                     Linearization* fin, PoseSolution* out, double* weightedSum2) {
+  const PoseSolverOptions& opt = problem.opt;
+  const std::span<const Correspondence> matches = problem.matches;
+  const size_t n = matches.size();
+  const PoseTransform<double> tf(x);
+  for (size_t i = 0; i < n; ++i) {
+    if (active[i]) continue;
+    Vec2<double> px;
+    Mat26 j;
+    fin->seen[i] = projectWith(problem, tf, matches[i].world, &px, &j) == Visibility::kSeen &&
+                   px.allFinite() && j.allFinite();
+    if (!fin->seen[i]) continue;
+    fin->residual[i] = px - matches[i].pixel;
+    fin->jacobian[i] = j;
+    fin->weight[i] = evalLoss(opt.loss, fin->residual[i].squaredNorm(), opt.lossScalePx).weight;
+  }
+  const double thresholdSquared = opt.inlierThresholdPx * opt.inlierThresholdPx;
+  Mat6 normal = Mat6::Zero();
+  double sum2 = 0;
+  double wsum2 = 0;
+  for (size_t i = 0; i < n; ++i) {
+    out->residualPx[i] = fin->seen[i] ? fin->residual[i] : Vec2<double>::Constant(kInf);
+    if (!fin->seen[i]) {
+      out->status[i] = PointStatus::kNotSeen;
+      ++out->unseen;
+      continue;
+    }
+    if (!isInlier(*fin, i, thresholdSquared)) {
+      out->status[i] = PointStatus::kOutlier;
+      continue;
+    }
+    out->status[i] = PointStatus::kInlier;
+    ++out->inliers;
+    const double s = fin->residual[i].squaredNorm();
+    sum2 += s;
+    wsum2 += fin->weight[i] * s;
+    normal.noalias() += (fin->weight[i] * fin->jacobian[i].transpose()) * fin->jacobian[i];
+  }
+  out->rmsPx = out->inliers > 0 ? std::sqrt(sum2 / out->inliers) : kInf;
+  *weightedSum2 = wsum2;
+  return normal;
+}
+
+// Conditioning and covariance of the inliers' geometry into out; returns the largest position
+// sigma per pixel of image noise (mm/px), infinite when the normal matrix is singular. The
+// conditioning is free of units by the Jacobi scaling S = D^-1/2 A D^-1/2, D = diag(A):
+// LAPACK's reciprocal condition 1 / (|S|_1 |S^-1|_1), within a factor 6 of
+// lambda_min / lambda_max, from the inverse the covariance needs anyway.
+double estimateCovariance(const Mat6& normal, double weightedSum2, const PoseSolverOptions& opt,
+                          PoseSolution* out) {
+  const Vec6 d = normal.diagonal();
+  const Eigen::LLT<Mat6> llt(normal);
+  if (!(d.array() > 0).all() || llt.info() != Eigen::Success) return kInf;
+  const Mat6 inverse = llt.solve(Mat6::Identity());
+  const Vec6 sd = d.cwiseSqrt();
+  const Mat6 s = sd.cwiseInverse().asDiagonal() * normal * sd.cwiseInverse().asDiagonal();
+  const Mat6 sInv = sd.asDiagonal() * inverse * sd.asDiagonal();
+  const double norm1 = s.cwiseAbs().colwise().sum().maxCoeff();
+  const double normInv1 = sInv.cwiseAbs().colwise().sum().maxCoeff();
+  if (inverse.allFinite() && norm1 * normInv1 > 0)
+    out->reciprocalCondition = 1 / (norm1 * normInv1);
+  const int dof = 2 * out->inliers - kPoseParams;
+  if (dof > 0) {
+    const double sigma2 = opt.covarianceSigmaPx > 0 ? opt.covarianceSigmaPx * opt.covarianceSigmaPx
+                                                    : weightedSum2 / dof;
+    out->sigmaPx = std::sqrt(sigma2);
+    out->covariance = sigma2 * inverse;
+  }
+  return std::sqrt(inverse.diagonal().head<3>().maxCoeff());
+}
+
+// Validity, first failing check wins (PoseRejection).
+PoseRejection judge(const PoseSolution& out, const Pose<double>& initial, double positionSigmaPerPx,
+                    const PoseSolverOptions& opt) {
+  const Vec6 change = out.pose.toVector() - initial.toVector();
+  if (!converged(out.termination)) return PoseRejection::kNotConverged;
+  if (!change.allFinite() || change.head<3>().norm() > opt.maxTranslationChangeMm ||
+      change.tail<3>().cwiseAbs().maxCoeff() > opt.maxRotationChangeRad)
+    return PoseRejection::kDiverged;
+  if (out.inliers < opt.minInliers) return PoseRejection::kTooFewInliers;
+  if (out.unseen > opt.maxUnseenPoints) return PoseRejection::kPointNotSeen;
+  if (!(out.reciprocalCondition >= opt.minReciprocalCondition) ||
+      !(positionSigmaPerPx <= opt.maxPositionSigmaPerPxMm) || !out.covariance.allFinite())
+    return PoseRejection::kIllConditioned;
+  if (!(out.rmsPx <= opt.maxRmsPx)) return PoseRejection::kRmsTooHigh;
+  return PoseRejection::kNone;
 }
 
 }  // namespace
@@ -148,11 +278,7 @@ PoseSolution PoseSolver::solve(std::span<const Correspondence> matches,
   out.pose = initial;
   out.covariance.setZero();
   out.covariance.diagonal().setConstant(kInf);
-  const size_t n = matches.size();
-  bool finiteInput = initial.toVector().allFinite();
-  for (const Correspondence& c : matches)
-    finiteInput = finiteInput && c.pixel.allFinite() && c.world.allFinite();
-  if (n > size_t(kMaxCorrespondences) || !finiteInput ||
+  if (matches.size() > size_t(kMaxCorrespondences) || !finiteInput(matches, initial) ||
       (opt.loss != RobustLoss::kSquared && !(opt.lossScalePx > 0))) {
     out.termination = Termination::kInvalidInput;
     return out;
@@ -162,119 +288,23 @@ PoseSolution PoseSolver::solve(std::span<const Correspondence> matches,
   // a step cannot lower the cost by hiding points, and a point coming into view lowers it.
   const double frame2 = double(model_.params().width) * model_.params().width +
                         double(model_.params().height) * model_.params().height;
-  const Problem pb{model_, opt, matches, 0.5 * evalLoss(opt.loss, frame2, opt.lossScalePx).rho};
+  const Problem problem{model_, opt, matches,
+                        0.5 * evalLoss(opt.loss, frame2, opt.lossScalePx).rho};
 
-  Linearization bufA, bufB;
-  Linearization* cur = &bufA;
-  Linearization* spare = &bufB;
+  Linearization bufferA;
+  Linearization bufferB;
+  Linearization* cur = &bufferA;
+  Linearization* spare = &bufferB;
   Mask active{};
-  std::fill_n(active.begin(), n, true);
   Pose<double> x = initial;
-  evaluate(pb, active, x, cur);
-  LmRun run = runLm(pb, active, &x, &cur, &spare);
-  out.iterations = run.iterations;
-
-  const double thr2 = opt.inlierThresholdPx * opt.inlierThresholdPx;
-  auto isInlier = [&](const Linearization& l, size_t i) {
-    return l.seen[i] && l.residual[i].squaredNorm() <= thr2;
-  };
-  // Refit on the inliers until the set settles: a first robust pass may still be pulled far
-  // enough by gross outliers to misjudge a borderline match, which the next pass corrects.
-  const Mask all = active;
-  for (int pass = 0; pass < kMaxRefits && opt.refitInliers && converged(run.termination); ++pass) {
-    if (active != all) evaluate(pb, all, x, cur);  // judge every match at x
-    Mask inl{};
-    int count = 0;
-    for (size_t i = 0; i < n; ++i) count += (inl[i] = isInlier(*cur, i));
-    if (inl == active || count < 3) break;
-    active = inl;
-    evaluate(pb, active, x, cur);
-    run = runLm(pb, active, &x, &cur, &spare);
-    out.iterations += run.iterations;
-  }
+  const LmRun run =
+      fitWithInliers(problem, matches.size(), &x, &active, &cur, &spare, &out.iterations);
   out.termination = run.termination;
   out.pose = x;
-
-  // Final classification of every match at x. Those left out of the last pass are projected
-  // here, with their Jacobian in case they now fall within the threshold and join the inliers.
-  const PoseTransform<double> tf(x);
-  Linearization& fin = *cur;
-  for (size_t i = 0; i < n; ++i) {
-    if (active[i]) continue;
-    Vec2<double> px;
-    Mat26 j;
-    fin.seen[i] = projectWith(pb, tf, matches[i].world, &px, &j) == Visibility::kSeen &&
-                  px.allFinite() && j.allFinite();
-    if (!fin.seen[i]) continue;
-    fin.residual[i] = px - matches[i].pixel;
-    fin.jacobian[i] = j;
-    fin.weight[i] = evalLoss(opt.loss, fin.residual[i].squaredNorm(), opt.lossScalePx).weight;
-  }
-  Mat6 normal = Mat6::Zero();
-  double sum2 = 0, wsum2 = 0;
-  for (size_t i = 0; i < n; ++i) {
-    out.residualPx[i] = fin.seen[i] ? fin.residual[i] : Vec2<double>::Constant(kInf);
-    if (!fin.seen[i]) {
-      out.status[i] = PointStatus::kNotSeen;
-      ++out.unseen;
-      continue;
-    }
-    if (!isInlier(fin, i)) {
-      out.status[i] = PointStatus::kOutlier;
-      continue;
-    }
-    out.status[i] = PointStatus::kInlier;
-    ++out.inliers;
-    const double s = fin.residual[i].squaredNorm();
-    sum2 += s;
-    wsum2 += fin.weight[i] * s;
-    normal.noalias() += (fin.weight[i] * fin.jacobian[i].transpose()) * fin.jacobian[i];
-  }
-  out.rmsPx = out.inliers > 0 ? std::sqrt(sum2 / out.inliers) : kInf;
-
-  // Conditioning of the inliers' geometry, free of units by the Jacobi scaling
-  // S = D^-1/2 A D^-1/2, D = diag(A): LAPACK's reciprocal condition 1 / (|S|_1 |S^-1|_1), within
-  // a factor 6 of lambda_min / lambda_max, from the inverse the covariance needs anyway.
-  const Vec6 d = normal.diagonal();
-  const Eigen::LLT<Mat6> llt(normal);
-  double positionSigmaPerPx = kInf;
-  if ((d.array() > 0).all() && llt.info() == Eigen::Success) {
-    const Mat6 inverse = llt.solve(Mat6::Identity());
-    const Vec6 sd = d.cwiseSqrt();
-    const Mat6 s = sd.cwiseInverse().asDiagonal() * normal * sd.cwiseInverse().asDiagonal();
-    const Mat6 sInv = sd.asDiagonal() * inverse * sd.asDiagonal();
-    const double norm1 = s.cwiseAbs().colwise().sum().maxCoeff();
-    const double normInv1 = sInv.cwiseAbs().colwise().sum().maxCoeff();
-    if (inverse.allFinite() && norm1 * normInv1 > 0)
-      out.reciprocalCondition = 1 / (norm1 * normInv1);
-    positionSigmaPerPx = std::sqrt(inverse.diagonal().head<3>().maxCoeff());
-    const int dof = 2 * out.inliers - kPoseParams;
-    if (dof > 0) {
-      const double sigma2 =
-          opt.covarianceSigmaPx > 0 ? opt.covarianceSigmaPx * opt.covarianceSigmaPx : wsum2 / dof;
-      out.sigmaPx = std::sqrt(sigma2);
-      out.covariance = sigma2 * inverse;
-    }
-  }
-
-  // Validity, first failing check wins (PoseRejection).
-  const Vec6 change = x.toVector() - initial.toVector();
-  if (!converged(out.termination))
-    out.rejection = PoseRejection::kNotConverged;
-  else if (!change.allFinite() || change.head<3>().norm() > opt.maxTranslationChangeMm ||
-           change.tail<3>().cwiseAbs().maxCoeff() > opt.maxRotationChangeRad)
-    out.rejection = PoseRejection::kDiverged;
-  else if (out.inliers < opt.minInliers)
-    out.rejection = PoseRejection::kTooFewInliers;
-  else if (out.unseen > opt.maxUnseenPoints)
-    out.rejection = PoseRejection::kPointNotSeen;
-  else if (!(out.reciprocalCondition >= opt.minReciprocalCondition) ||
-           !(positionSigmaPerPx <= opt.maxPositionSigmaPerPxMm) || !out.covariance.allFinite())
-    out.rejection = PoseRejection::kIllConditioned;
-  else if (!(out.rmsPx <= opt.maxRmsPx))
-    out.rejection = PoseRejection::kRmsTooHigh;
-  else
-    out.rejection = PoseRejection::kNone;
+  double weightedSum2 = 0;
+  const Mat6 normal = classifyMatches(problem, active, x, cur, &out, &weightedSum2);
+  const double positionSigmaPerPx = estimateCovariance(normal, weightedSum2, opt, &out);
+  out.rejection = judge(out, initial, positionSigmaPerPx, opt);
   out.valid = out.rejection == PoseRejection::kNone;
   return out;
 }

@@ -153,7 +153,8 @@ Result<CanFrame> parseFrame(std::string_view s) {
   if (data.size() > 2 * kCanMaxLength)
     return Error{std::to_string(data.size() / 2) + " data bytes, classic CAN carries at most 8"};
   for (std::size_t i = 0; i < data.size(); i += 2) {
-    const int hi = hexValue(data[i]), lo = hexValue(data[i + 1]);
+    const int hi = hexValue(data[i]);
+    const int lo = hexValue(data[i + 1]);
     if (hi < 0) return Error{show(data[i]) + " is not a hex digit in the data"};
     if (lo < 0) return Error{show(data[i + 1]) + " is not a hex digit in the data"};
     f.data[i / 2] = static_cast<std::uint8_t>(hi * 16 + lo);
@@ -242,7 +243,8 @@ Result<CandumpRecord> parseCandumpLine(std::string_view line) {
 
 Result<std::vector<CandumpRecord>> parseCandumpLog(std::string_view text, std::string_view name) {
   std::vector<CandumpRecord> out;
-  std::size_t lineNo = 0, start = 0;
+  std::size_t lineNo = 0;
+  std::size_t start = 0;
   while (start < text.size()) {
     std::size_t end = text.find('\n', start);
     if (end == std::string_view::npos) end = text.size();

@@ -38,7 +38,8 @@ std::uint32_t crc32Of(const unsigned char* data, std::size_t n) {
   while (n > 0) {  // zlib takes uInt lengths
     const uInt chunk = uInt(std::min<std::size_t>(n, 1u << 30));
     crc = crc32(crc, data, chunk);
-    data += chunk, n -= chunk;
+    data += chunk;
+    n -= chunk;
   }
   return std::uint32_t(crc);
 }
@@ -103,10 +104,14 @@ Result<BaseFileInfo> parseBaseHeader(const unsigned char* d, std::size_t size,
   info.sensorDigest = get<std::uint64_t>(d, 16);
   info.landmarkDigest = get<std::uint64_t>(d, 24);
   BaseGrid& g = info.grid;
-  g.x0 = get<double>(d, 32), g.y0 = get<double>(d, 40), g.step = get<double>(d, 48);
+  g.x0 = get<double>(d, 32);
+  g.y0 = get<double>(d, 40);
+  g.step = get<double>(d, 48);
   g.z = get<double>(d, 56);
-  const auto nx = get<std::uint32_t>(d, 64), ny = get<std::uint32_t>(d, 68),
-             no = get<std::uint32_t>(d, 72), nl = get<std::uint32_t>(d, 76);
+  const auto nx = get<std::uint32_t>(d, 64);
+  const auto ny = get<std::uint32_t>(d, 68);
+  const auto no = get<std::uint32_t>(d, 72);
+  const auto nl = get<std::uint32_t>(d, 76);
   const auto count = get<std::uint64_t>(d, 80);
   if (!std::isfinite(g.x0) || !std::isfinite(g.y0) || !std::isfinite(g.z) ||
       !(g.step > 0 && g.step < 1e6))
@@ -119,7 +124,9 @@ Result<BaseFileInfo> parseBaseHeader(const unsigned char* d, std::size_t size,
       size != kBaseHeaderSize + count * sizeof(BaseEntry16) + 4)
     return bad("size " + std::to_string(size) + " bytes does not match " + std::to_string(count) +
                " entries (truncated or padded file)");
-  g.nx = int(nx), g.ny = int(ny), g.orientations = int(no);
+  g.nx = int(nx);
+  g.ny = int(ny);
+  g.orientations = int(no);
   info.landmarkCount = int(nl);
   const std::uint32_t stored = get<std::uint32_t>(d, size - 4);
   if (crc32Of(d, size - 4) != stored) return bad("CRC mismatch (corrupt file)");
@@ -162,14 +169,18 @@ Result<MappedBase> MappedBase::open(const std::string& path, std::uint64_t senso
 }
 
 MappedBase::MappedBase(MappedBase&& o) noexcept : map_(o.map_), size_(o.size_), info_(o.info_) {
-  o.map_ = nullptr, o.size_ = 0;
+  o.map_ = nullptr;
+  o.size_ = 0;
 }
 
 MappedBase& MappedBase::operator=(MappedBase&& o) noexcept {
   if (this != &o) {
     if (map_ != nullptr) munmap(map_, size_);
-    map_ = o.map_, size_ = o.size_, info_ = o.info_;
-    o.map_ = nullptr, o.size_ = 0;
+    map_ = o.map_;
+    size_ = o.size_;
+    info_ = o.info_;
+    o.map_ = nullptr;
+    o.size_ = 0;
   }
   return *this;
 }

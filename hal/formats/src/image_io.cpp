@@ -110,7 +110,9 @@ Result<Image> decodePgm(const std::string& bytes, const std::string& name, Image
       return Error{name + ": bad PGM header (expected width, height and maxval)"};
   }
   ++pos;  // the single blank after maxval
-  const long w = fields[0], h = fields[1], maxval = fields[2];
+  const long w = fields[0];
+  const long h = fields[1];
+  const long maxval = fields[2];
   if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide)
     return Error{name + ": PGM size " + std::to_string(w) + "x" + std::to_string(h) +
                  " out of range (1.." + std::to_string(kMaxSide) + ")"};

@@ -50,7 +50,8 @@ Result<MtlInfo> scanMtl(const std::string& text, const std::string& path) {
             return Error{where(line) + "material '" + current + "' defined twice (first on line " +
                          std::to_string(defined[current]) + ")"};
           defined[current] = line;
-          currentLine = line, currentHasKd = false;
+          currentLine = line;
+          currentHasKd = false;
         } else if (t[0] == "Kd") {
           if (current.empty()) return Error{where(line) + "Kd before any newmtl"};
           double kd[3];
@@ -84,7 +85,9 @@ struct ObjInfo {
 // Everything tinyobjloader would accept silently or report without a line number.
 Result<ObjInfo> scanObj(const std::string& text, const std::string& path) {
   ObjInfo info;
-  long nv = 0, nvt = 0, nvn = 0;
+  long nv = 0;
+  long nvt = 0;
+  long nvn = 0;
   bool haveMaterial = false;
   const auto where = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
   std::optional<Error> e =

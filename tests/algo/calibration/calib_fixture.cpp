@@ -23,10 +23,13 @@ const SensorParams<double>& nominalSensor() {
 const SensorParams<double>& trueSensor() {
   static const SensorParams<double> s = [] {
     SensorParams<double> t = nominalSensor();
-    t.au *= 1.018, t.av *= 0.983;
-    t.u0 += 4.5, t.v0 -= 4.0;
+    t.au *= 1.018;
+    t.av *= 0.983;
+    t.u0 += 4.5;
+    t.v0 -= 4.0;
     t.k1 *= 1.45;
-    t.crx += degToRad(0.45), t.cry -= degToRad(0.45);
+    t.crx += degToRad(0.45);
+    t.cry -= degToRad(0.45);
     t.ct += Vec3<double>(1.9, -1.8, 4.6);
     return t;
   }();

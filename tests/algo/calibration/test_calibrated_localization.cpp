@@ -20,7 +20,9 @@ namespace syclop {
 namespace {
 
 struct Trajectory {
-  double maxPlanar = 0, sum2 = 0, maxRz = 0;
+  double maxPlanar = 0;
+  double sum2 = 0;
+  double maxRz = 0;
   int valid = 0;
   double rms() const { return valid ? std::sqrt(sum2 / valid) : INFINITY; }
 };
@@ -40,7 +42,8 @@ Trajectory localize(const SensorParams<double>& sensor, const std::vector<Landma
     if (!r.valid) continue;
     ++t.valid;
     const double e = std::hypot(r.pose.t.x() - truth.t.x(), r.pose.t.y() - truth.t.y());
-    t.maxPlanar = std::max(t.maxPlanar, e), t.sum2 += e * e;
+    t.maxPlanar = std::max(t.maxPlanar, e);
+    t.sum2 += e * e;
     t.maxRz =
         std::max(t.maxRz, std::abs(std::remainder(radToDeg(r.pose.r.z() - truth.r.z()), 360.0)));
   }
@@ -70,7 +73,10 @@ TEST(CalibratedLocalization, Table4WithTheRecoveredSensor) {
   std::vector<Image> frames;
   for (int k = 0; k < test::kTrajectoryPositions; ++k) {
     RenderOptions o;
-    o.supersample = 4, o.blurSigma = 0.7, o.noiseSigma = 2, o.seed = std::uint64_t(k + 1);
+    o.supersample = 4;
+    o.blurSigma = 0.7;
+    o.noiseSigma = 2;
+    o.seed = std::uint64_t(k + 1);
     o.threads = 2;
     frames.push_back(ren.render(test::trajectoryPose(k), o));
   }

@@ -50,7 +50,8 @@ TEST(CalibrationAccuracy, FiveRenderedImages) {
   ASSERT_TRUE(j.converged) << terminationName(j.termination);
   EXPECT_EQ(st.averaged, test::kCalibImages);
 
-  const auto ej = errors(j.sensor.calibVector()), em = errors(st.mean);
+  const auto ej = errors(j.sensor.calibVector());
+  const auto em = errors(st.mean);
   const auto en = errors(nominalSensor().calibVector());
   std::printf("%-4s %12s %10s %10s %12s %10s %10s\n", "", "joint", "error", "sigma", "image mean",
               "error", "nominal");

@@ -38,7 +38,9 @@ std::vector<CalibrationImage> syntheticImages(const SensorParams<double>& sensor
         for (int r = 4; r <= 10; ++r) {
           CalibrationPoint p;
           p.box = pat.corner(f, c, r);
-          p.face = f, p.column = c, p.row = r;
+          p.face = f;
+          p.column = c;
+          p.row = r;
           Vec2<double> px;
           if (projectExactCone(m, tf.toCone(p.box), &px) != Visibility::kSeen) continue;
           p.pixel = p.initial = px + noisePx * Vec2<double>(g(rng), g(rng));
@@ -57,7 +59,8 @@ TEST(Calibrator, RecoversTheTrueSensorFromExactPoints) {
   const CalibrationResult r = Calibrator(nominalSensor()).solve(images);
   ASSERT_TRUE(r.converged) << terminationName(r.termination);
   EXPECT_LT(r.rmsPx, 1e-6);
-  const auto t = trueSensor().calibVector(), e = r.sensor.calibVector();
+  const auto t = trueSensor().calibVector();
+  const auto e = r.sensor.calibVector();
   for (int k = 0; k < kSensorParams; ++k)
     EXPECT_NEAR(e[k], t[k], 1e-6 * std::max(1e-3, std::abs(t[k])) + 1e-12) << "parameter " << k;
   for (int i = 0; i < test::kCalibImages; ++i)
@@ -75,7 +78,8 @@ TEST(Calibrator, CovarianceMatchesTheErrors) {
   const CalibrationResult r = cal.solve(images);
   ASSERT_TRUE(r.converged);
   EXPECT_NEAR(r.sigmaPx, 0.05, 0.005);
-  const auto t = trueSensor().calibVector(), e = r.sensor.calibVector();
+  const auto t = trueSensor().calibVector();
+  const auto e = r.sensor.calibVector();
   for (int k = 0; k < kSensorParams; ++k) {
     EXPECT_GT(r.sigma[k], 0);
     EXPECT_LT(std::abs(e[k] - t[k]), 4 * r.sigma[k]) << "parameter " << k;
@@ -98,7 +102,8 @@ TEST(Calibrator, RejectsOutliers) {
   ASSERT_TRUE(r.converged);
   EXPECT_EQ(r.points - r.inliers, 10);
   EXPECT_LT(r.rmsPx, 0.05);  // 0.03 px per coordinate: 0.042 px in norm
-  const auto t = trueSensor().calibVector(), e = r.sensor.calibVector();
+  const auto t = trueSensor().calibVector();
+  const auto e = r.sensor.calibVector();
   for (int k = 0; k < kSensorParams; ++k)
     EXPECT_LT(std::abs(e[k] - t[k]), 4 * r.sigma[k]) << "parameter " << k;
 }
@@ -177,7 +182,8 @@ TEST(Calibrator, ExactSensorJacobianMatchesDifferences) {
     EXPECT_LT((jCone - jConeRef).norm(), 1e-9 * jConeRef.norm());
     for (int k = 0; k < kSensorParams; ++k) {
       Mat<double, kSensorParams, 1> v = s.calibVector();
-      SensorParams<double> sp = s, sm = s;
+      SensorParams<double> sp = s;
+      SensorParams<double> sm = s;
       v[k] += step[size_t(k)];
       sp.setCalibVector(v);
       v[k] -= 2 * step[size_t(k)];

@@ -47,12 +47,14 @@ TEST(DericheEdges, SubPixelOnStraightEdges) {
           80, 60, [&](double u, double v) { return n.dot(Vec2<double>(u, v) - c) > 0 ? 1.0 : 0.0; },
           0.7);
       const std::vector<EdgePoint> e = detectEdges(img.view());
-      double s2 = 0, worst = 0;
+      double s2 = 0;
+      double worst = 0;
       int count = 0;
       for (const EdgePoint& p : e) {
         if ((p.position - c).norm() > 20) continue;  // clear of the image borders
         const double d = n.dot(p.position - c);
-        s2 += d * d, worst = std::max(worst, std::abs(d));
+        s2 += d * d;
+        worst = std::max(worst, std::abs(d));
         ++count;
         EXPECT_GT(p.normal.dot(n), 0.99);
       }
@@ -75,7 +77,8 @@ TEST(DericheEdges, Hysteresis) {
       },
       0.7, 0, 1, 20, 220);
   EdgeOptions o;
-  o.lowThreshold = 2, o.highThreshold = 20;
+  o.lowThreshold = 2;
+  o.highThreshold = 20;
   int faintKept = 0;
   for (const EdgePoint& p : detectEdges(img.view(), o))
     if (p.position.x() > 3 && p.position.x() < 38 && std::abs(p.position.y() - 20) < 1) ++faintKept;

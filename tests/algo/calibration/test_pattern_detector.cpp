@@ -16,8 +16,10 @@ using test::nominalSensor;
 using test::trueSensor;
 
 struct Accuracy {
-  int points = 0, wrong = 0;
-  double refinedRms = 0, initialRms = 0;
+  int points = 0;
+  int wrong = 0;
+  double refinedRms = 0;
+  double initialRms = 0;
 };
 
 // Compares the detected points with the true projections of their corners.
@@ -26,7 +28,8 @@ Accuracy measure(const PatternDetection& d, const SensorParams<double>& sensor,
   const SensorModel<double> m(sensor);
   const PoseTransform<double> tf(pose);
   Accuracy a;
-  double s1 = 0, s0 = 0;
+  double s1 = 0;
+  double s0 = 0;
   for (const CalibrationPoint& p : d.points) {
     Vec2<double> px;
     const bool seen = projectExactCone(m, tf.toCone(p.box), &px) == Visibility::kSeen;
@@ -82,7 +85,8 @@ TEST(PatternDetector, EllipseOrGeneralConic) {
     const PatternDetection d = PatternDetector(boxPattern(), nominalSensor(), o).detect(img.view());
     ASSERT_TRUE(d.found);
     const Accuracy a = measure(d, trueSensor(), test::boxPoses()[0]);
-    double el = 0, ge = 0;
+    double el = 0;
+    double ge = 0;
     int general = 0;
     for (const DetectedArc& arc : d.arcs)
       el += arc.ellipseRms * arc.ellipseRms, ge += arc.generalRms * arc.generalRms,

@@ -32,7 +32,8 @@ TEST(RadialLines, StarPattern) {
       0.7, 2.0, 3);
   const std::vector<EdgePoint> edges = detectEdges(img.view());
   RadialLineOptions o;
-  o.minRadius = 60, o.maxRadius = 250;
+  o.minRadius = 60;
+  o.maxRadius = 250;
   const RadialLines rl = findRadialLines(edges, c + Vec2<double>(9, -8), o);
   EXPECT_LT((rl.centre - c).norm(), 0.05);
   ASSERT_EQ(int(rl.lines.size()), sectors);
@@ -55,7 +56,8 @@ TEST(RadialLines, StarPattern) {
 // ray at angle a0, shaded by their XOR, the image of one pattern corner.
 // The image is 120 x 120 px around the corner, (60, 60); the centre may lie outside it.
 struct Junction {
-  double r0 = 150, a0 = degToRad(30.0);
+  double r0 = 150;
+  double a0 = degToRad(30.0);
   Vec2<double> centre = Vec2<double>(60, 60) - r0 * Vec2<double>(std::cos(a0), std::sin(a0));
   explicit Junction(double r = 150) : r0(r) {}
   Vec2<double> corner() const { return centre + r0 * Vec2<double>(std::cos(a0), std::sin(a0)); }
@@ -91,8 +93,12 @@ TEST(EdgeCorner, CurvedJunction) {
     splitEdges(e, j, w, &radial, &curve);
     const Vec2<double> er(std::cos(j.a0), std::sin(j.a0));
     EdgeNearCorner a, b;
-    a.points = radial, a.tangent = er, a.halfWindow = w;
-    b.points = curve, b.tangent = Vec2<double>(-er.y(), er.x()), b.halfWindow = w;
+    a.points = radial;
+    a.tangent = er;
+    a.halfWindow = w;
+    b.points = curve;
+    b.tangent = Vec2<double>(-er.y(), er.x());
+    b.halfWindow = w;
     // The circle bends towards the centre, which is the side of perp(tangent) = -er.
     b.curvature = 1 / r0;
     const Vec2<double> guess = j.corner() + Vec2<double>(0.5, -0.5);
@@ -123,8 +129,12 @@ TEST(EdgeCorner, OneSidedEdgeRefused) {
   for (const EdgePoint& p : radial)
     if ((p.position - j.corner()).dot(er) > 0) outer.push_back(p);
   EdgeNearCorner a, b;
-  a.points = outer, a.tangent = er, a.halfWindow = 10;
-  b.points = curve, b.tangent = Vec2<double>(-er.y(), er.x()), b.halfWindow = 10;
+  a.points = outer;
+  a.tangent = er;
+  a.halfWindow = 10;
+  b.points = curve;
+  b.tangent = Vec2<double>(-er.y(), er.x());
+  b.halfWindow = 10;
   EXPECT_FALSE(intersectEdges(a, b, j.corner()));
 }
 

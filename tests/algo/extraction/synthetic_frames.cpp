@@ -11,7 +11,9 @@
 namespace syclop::test {
 
 std::vector<float> renderShade(const std::function<float(double, double)>& shade, double blur) {
-  const int w = kFrameWidth, h = kFrameHeight, ss = 64;
+  const int w = kFrameWidth;
+  const int h = kFrameHeight;
+  const int ss = 64;
   // A regular sample grid would snap axis-aligned edges to 1/4 px; the R2 low-discrepancy
   // sequence (each sample paired with its mirror about the pixel centre) does not. Pixels whose
   // corners agree are taken as uniform.
@@ -59,7 +61,8 @@ std::vector<float> renderShade(const std::function<float(double, double)>& shade
 
 Image toFrame(const std::vector<float>& shade, const Photometry& grey, double noise,
               unsigned seed) {
-  const int w = kFrameWidth, h = kFrameHeight;
+  const int w = kFrameWidth;
+  const int h = kFrameHeight;
   std::mt19937 rng(seed);
   std::normal_distribution<float> n(0, float(noise));
   Image out(w, h);
@@ -73,20 +76,24 @@ Image toFrame(const std::vector<float>& shade, const Photometry& grey, double no
 
 Image render(const std::function<float(double, double)>& shade, double blur, double noise,
              unsigned seed) {
-  constexpr double kBright = 230, kDark = 25;
+  constexpr double kBright = 230;
+  constexpr double kDark = 25;
   return toFrame(
       renderShade(shade, blur), [](double s, int, int) { return kDark + (kBright - kDark) * s; },
       noise, seed);
 }
 
 float XCorner::shade(double u, double v) const {
-  const double x = u - cu, y = v - cv;
+  const double x = u - cu;
+  const double y = v - cv;
   if (std::abs(x) > 2 * (size + size2) || std::abs(y) > 2 * (size + size2)) return -1;
   const double s1 = -std::sin(a1) * x + std::cos(a1) * y;  // side of line 1
   const double s2 = -std::sin(a2) * x + std::cos(a2) * y;  // side of line 2
   // Inside the parallelogram spanned by the two lines.
   const double det = std::sin(a2 - a1);
-  const double t1 = s2 / -det, t2 = s1 / det;  // coordinates along the line directions
+  // coordinates along the line directions
+  const double t1 = s2 / -det;
+  const double t2 = s1 / det;
   if (std::abs(t1) > size || std::abs(t2) > size2) return -1;
   return (s1 > 0) == (s2 > 0) ? 0.0f : 1.0f;
 }
@@ -95,7 +102,8 @@ std::vector<XCorner> randomCorners(std::mt19937& rng, int n) {
   std::uniform_real_distribution<double> unit(0, 1);
   std::vector<XCorner> cs;
   for (int k = 0; k < n; ++k) {
-    const double az = 2 * kPi<double> * (k + 0.3 * unit(rng)) / n, r = 90 + 140 * unit(rng);
+    const double az = 2 * kPi<double> * (k + 0.3 * unit(rng)) / n;
+    const double r = 90 + 140 * unit(rng);
     const double a1 = az + 0.3 * (unit(rng) - 0.5);
     const double a2 = a1 + degToRad(40 + 50 * unit(rng));
     cs.push_back({384 + r * std::cos(az), 288 + r * std::sin(az), a1, a2, 20 + 30 * unit(rng),
@@ -121,11 +129,17 @@ std::vector<double> errors(const std::vector<XCorner>& cs, const std::vector<Ima
 }
 
 float otherMotifs(double u, double v) {
-  const double x = u - 384, y = v - 288, r = std::hypot(x, y), az = std::atan2(y, x);
+  const double x = u - 384;
+  const double y = v - 288;
+  const double r = std::hypot(x, y);
+  const double az = std::atan2(y, x);
   if (r < 80 || r > 240) return 1;
   const int sector = int(std::floor((az + kPi<double>) / (2 * kPi<double>)*12));
-  const double lr = std::fmod(r - 80, 55), la = std::fmod(az + 4 * kPi<double>, kPi<double> / 6);
-  const double tx = la * r, ty = lr;  // local, px: tangential and radial
+  const double lr = std::fmod(r - 80, 55);
+  const double la = std::fmod(az + 4 * kPi<double>, kPi<double> / 6);
+  // local, px: tangential and radial
+  const double tx = la * r;
+  const double ty = lr;
   switch (sector % 6) {
     case 0:
       return std::hypot(tx - 20, ty - 25) < 9 ? 0 : 1;  // disc

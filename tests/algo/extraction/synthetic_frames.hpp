@@ -12,7 +12,8 @@
 
 namespace syclop::test {
 
-inline constexpr int kFrameWidth = 768, kFrameHeight = 576;
+inline constexpr int kFrameWidth = 768;
+inline constexpr int kFrameHeight = 576;
 
 // `shade` (0 = dark .. 1 = bright, as a function of the pixel position) rendered with 64 samples
 // per pixel, then a Gaussian blur of `blur` px: one value per pixel, row by row.

@@ -21,7 +21,12 @@ namespace {
 // clipped to 0 .. 255. vignette(r) falls quadratically from 1 at the apex image to `rim` at
 // 265 px (the mirror's rim).
 struct Camera {
-  double gain = 1, black = 0, rim = 1, gamma = 1, noise = 0, inGamma = 1;
+  double gain = 1;
+  double black = 0;
+  double rim = 1;
+  double gamma = 1;
+  double noise = 0;
+  double inGamma = 1;
 };
 
 Image degrade(const Image& in, const Camera& cam, double apexU, double apexV, unsigned seed) {
@@ -41,9 +46,13 @@ Image degrade(const Image& in, const Camera& cam, double apexU, double apexV, un
 }
 
 struct Outcome {
-  double worstPx = 0, worstPlanarMm = 0;
+  double worstPx = 0;
+  double worstPlanarMm = 0;
   double leastContrast = 1e9;  // of the landmarks' rings, grey levels
-  int seen = 0, found = 0, valid = 0, frames = 0;
+  int seen = 0;
+  int found = 0;
+  int valid = 0;
+  int frames = 0;
 };
 
 // Every Table 4 frame degraded by cam: the landmarks the extractor finds within 0.15 px of their

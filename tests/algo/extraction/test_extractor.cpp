@@ -43,7 +43,8 @@ TEST(Extraction, CleanCornersAreFoundToFiveHundredthsOfAPixel) {
 // are still found, with an RMS error below 0.05 px and none off by 0.1 px.
 TEST(Extraction, BlurredNoisyCornersStaySubPixel) {
   std::mt19937 rng(8);
-  double sum2 = 0, worst = 0;
+  double sum2 = 0;
+  double worst = 0;
   int n = 0;
   for (int trial = 0; trial < 3; ++trial) {
     const auto cs = randomCorners(rng, 16);

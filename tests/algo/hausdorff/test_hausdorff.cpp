@@ -91,7 +91,8 @@ std::int64_t refPartialSq(const Set& a, const Set& b, int k) {
 }
 
 std::int64_t refSymmetricSq(const Set& a, const Set& b, int kA, int kB) {
-  const std::int64_t ab = refPartialSq(a, b, kA), ba = refPartialSq(b, a, kB);
+  const std::int64_t ab = refPartialSq(a, b, kA);
+  const std::int64_t ba = refPartialSq(b, a, kB);
   return (ab == kNoMatch || ba == kNoMatch) ? kNoMatch : std::max(ab, ba);
 }
 
@@ -136,7 +137,8 @@ TEST_P(HausdorffIsaTest, MatchesDoubleBruteForceOnRandomSets) {
   for (int na : kSizes) {
     for (int nb : kSizes) {
       for (double seenShare : {1.0, 0.7}) {
-        const Set a = randomSet(rng, na, seenShare), b = randomSet(rng, nb, seenShare);
+        const Set a = randomSet(rng, na, seenShare);
+        const Set b = randomSet(rng, nb, seenShare);
         for (int k : {kRankAll, -1, 1, 2, na / 2 + 1, na, na + 1}) {
           ASSERT_EQ(kernel_->partialDirectedSq(a.view(), b.view(), k), refPartialSq(a, b, k))
               << "na " << na << " nb " << nb << " k " << k;
@@ -144,7 +146,8 @@ TEST_P(HausdorffIsaTest, MatchesDoubleBruteForceOnRandomSets) {
         ASSERT_EQ(kernel_->directedSq(a.view(), b.view()), refPartialSq(a, b, kRankAll));
         ASSERT_EQ(kernel_->symmetricSq(a.view(), b.view()),
                   refSymmetricSq(a, b, kRankAll, kRankAll));
-        const int kA = std::max(1, na * 3 / 4), kB = std::max(1, nb / 2);
+        const int kA = std::max(1, na * 3 / 4);
+        const int kB = std::max(1, nb / 2);
         ASSERT_EQ(kernel_->partialSymmetricSq(a.view(), b.view(), kA, kB),
                   refSymmetricSq(a, b, kA, kB));
       }
@@ -158,8 +161,10 @@ TEST_P(HausdorffIsaTest, BoundGivesExactValueOrNoMatchAndEqualsScalar) {
   std::mt19937 rng(99);
   std::uniform_int_distribution<int> size(0, kMaxSetPoints);
   for (int trial = 0; trial < 600; ++trial) {
-    const int na = size(rng), nb = size(rng);
-    const Set a = randomSet(rng, na, 0.85), b = randomSet(rng, nb, 0.85);
+    const int na = size(rng);
+    const int nb = size(rng);
+    const Set a = randomSet(rng, na, 0.85);
+    const Set b = randomSet(rng, nb, 0.85);
     const int k = std::uniform_int_distribution<int>(0, na)(rng);
     const std::int64_t exactDirected = refPartialSq(a, b, kRankAll);
     const std::int64_t exactPartial = refPartialSq(a, b, k);
@@ -184,7 +189,8 @@ TEST_P(HausdorffIsaTest, BoundGivesExactValueOrNoMatchAndEqualsScalar) {
 // Property: the largest differences the range allows (opposite corners, next to not-seen slots)
 // neither wrap in int16 nor overflow int32, and a not-seen slot is never anyone's nearest.
 TEST_P(HausdorffIsaTest, ExtremeCoordinatesStayExact) {
-  const Point16 lo{0, 0}, hi{kCoordMax, kCoordMax};
+  const Point16 lo{0, 0};
+  const Point16 hi{kCoordMax, kCoordMax};
   const Set a = makeSet({lo, kNotSeen, lo, kNotSeen, kNotSeen});
   const Set b = makeSet({kNotSeen, hi, kNotSeen});
   EXPECT_EQ(kernel_->directedSq(a.view(), b.view()), kMaxDistSq);
@@ -203,7 +209,8 @@ TEST_P(HausdorffIsaTest, ExtremeCoordinatesStayExact) {
 TEST_P(HausdorffIsaTest, PartialDistanceIsKthSmallest) {
   std::vector<Point16> model, image;
   for (int i = 0; i < 12; ++i) {
-    const std::int16_t x = std::int16_t(1000 * (i + 1)), y = std::int16_t(500 + 700 * i);
+    const std::int16_t x = std::int16_t(1000 * (i + 1));
+    const std::int16_t y = std::int16_t(500 + 700 * i);
     model.push_back({x, y});
     image.push_back({std::int16_t(x + kFixedOne * (i + 1)), y});
   }
@@ -211,7 +218,8 @@ TEST_P(HausdorffIsaTest, PartialDistanceIsKthSmallest) {
   std::shuffle(image.begin(), image.end(), rng);
   std::shuffle(model.begin(), model.end(), rng);
   model.insert(model.begin() + 3, kNotSeen);  // a landmark not seen in the middle
-  const Set m = makeSet(model), im = makeSet(image);
+  const Set m = makeSet(model);
+  const Set im = makeSet(image);
   for (int k = 1; k <= 12; ++k) {
     const std::int32_t want = (kFixedOne * k) * (kFixedOne * k);
     EXPECT_EQ(kernel_->partialDirectedSq(m.view(), im.view(), k), want) << "k " << k;
@@ -227,13 +235,15 @@ TEST_P(HausdorffIsaTest, PartialDistanceIsKthSmallest) {
 TEST_P(HausdorffIsaTest, EqualDistancesKeepTheirRanks) {
   std::vector<Point16> model, image;
   for (int i = 0; i < 12; ++i) {
-    const std::int16_t x = std::int16_t(1000 * (i + 1)), y = std::int16_t(500 + 700 * i);
+    const std::int16_t x = std::int16_t(1000 * (i + 1));
+    const std::int16_t y = std::int16_t(500 + 700 * i);
     model.push_back({x, y});
     image.push_back({std::int16_t(x + kFixedOne * (i / 3 + 1)), y});
   }
   std::mt19937 rng(9);
   std::shuffle(image.begin(), image.end(), rng);
-  const Set m = makeSet(model), im = makeSet(image);
+  const Set m = makeSet(model);
+  const Set im = makeSet(image);
   for (int k = 1; k <= 12; ++k) {
     const std::int32_t d = kFixedOne * ((k - 1) / 3 + 1);
     EXPECT_EQ(kernel_->partialDirectedSq(m.view(), im.view(), k), d * d) << "k " << k;
@@ -264,7 +274,8 @@ ScanCase makeScanCase(std::mt19937& rng, int entries, int imageSize) {
       continue;
     }
     const auto& v = views[size_t(e % 4)];
-    const int sx = shift(rng), sy = shift(rng);
+    const int sx = shift(rng);
+    const int sy = shift(rng);
     BaseEntry16 entry;
     for (int i = 0; i < 12; ++i) {
       if (hidden(rng)) continue;
@@ -513,7 +524,8 @@ std::vector<ModelMatch> refMatches(const Set& model, const Set& image) {
   std::vector<ModelMatch> out(size_t(model.n));
   for (int i = 0; i < model.n; ++i) {
     if (!isSeen(model.p[size_t(i)])) continue;
-    bool tie = false, backTie = false;
+    bool tie = false;
+    bool backTie = false;
     const auto [j, d] = nearest(model, i, image, &tie);
     if (j < 0) continue;
     out[size_t(i)].image = j;

@@ -18,14 +18,18 @@ using test::planarErrorMm;
 using test::rzErrorDeg;
 
 struct Stats {
-  double maxPlanar = 0, sum2 = 0, maxRz = 0;
-  int n = 0, valid = 0;
+  double maxPlanar = 0;
+  double sum2 = 0;
+  double maxRz = 0;
+  int n = 0;
+  int valid = 0;
   void add(const LocalizeResult& r, const Pose<double>& truth) {
     ++n;
     if (!r.valid) return;
     ++valid;
     const double e = planarErrorMm(r.pose, truth);
-    maxPlanar = std::max(maxPlanar, e), sum2 += e * e;
+    maxPlanar = std::max(maxPlanar, e);
+    sum2 += e * e;
     maxRz = std::max(maxRz, rzErrorDeg(r.pose, truth));
   }
   double rms() const { return valid ? std::sqrt(sum2 / valid) : 0; }
@@ -57,7 +61,8 @@ TEST(Localizer, ExtractionFindsEveryLandmarkOfTheRecordedFrames) {
   LandmarkExtractor ex(m, ExtractorConfig{});
   std::vector<ImagePoint> pts(kMaxSetPoints);
   double worst = 0;
-  int seen = 0, others = 0;
+  int seen = 0;
+  int others = 0;
   for (const char* set : {"table4", "random"})
     for (const auto& f : test::recordedFrames(set)) {
       const int n = ex.extract(f.image.view(), pts);
@@ -115,7 +120,8 @@ TEST(Localizer, TrackingTheTable4Sequence) {
     const LocalizeResult r = loc.locate(f.image.view(), have ? &prior : nullptr);
     s.add(r, f.truth.pose);
     tracked += r.tracked;
-    have = r.valid, prior = r.pose;
+    have = r.valid;
+    prior = r.pose;
   }
   EXPECT_EQ(s.valid, 21);
   EXPECT_EQ(tracked, 20);
@@ -150,7 +156,8 @@ void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
   std::uniform_real_distribution<double> r(40, 250), a(0, 2 * kPi<double>);
   const size_t real = pts->size();
   while (int(pts->size() - real) < n) {
-    const double rr = r(rng), aa = a(rng);
+    const double rr = r(rng);
+    const double aa = a(rng);
     const ImagePoint q{float(392.8 + rr * std::cos(aa)), float(283.6 + rr * std::sin(aa)), 500};
     bool near = false;
     for (const ImagePoint& p : *pts) near |= std::hypot(p.u - q.u, p.v - q.v) < 8;
@@ -167,7 +174,11 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
                 LocalizerConfig{});
   std::mt19937 rng(42);
   constexpr int kDraws = 5;
-  int validWith2 = 0, trials2 = 0, confidentWrong6 = 0, valid6 = 0, trials6 = 0;
+  int validWith2 = 0;
+  int trials2 = 0;
+  int confidentWrong6 = 0;
+  int valid6 = 0;
+  int trials6 = 0;
   double worst2 = 0;
   for (const auto& f : frames) {
     loc.locate(f.image.view());

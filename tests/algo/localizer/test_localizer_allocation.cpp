@@ -26,7 +26,8 @@ TEST(LocalizerAllocation, ThousandFramesAllocateNothing) {
                                          : frames[size_t(i) % frames.size()].image.view();
     const LocalizeResult r = loc.locate(view, (have && i % 3 != 0) ? &prior : nullptr);
     valid += r.valid;
-    have = r.valid, prior = r.pose;
+    have = r.valid;
+    prior = r.pose;
   }
   const test::AllocCounts after = test::allocationCounts();
   std::printf("1000 frames (%d valid): %ld operator new, %ld malloc%s\n", valid,

@@ -41,7 +41,8 @@ int bruteForce(const Scene& s, const Vec3<double>& o, const Vec3<double>& d, dou
     const Vec3<double> tv = o - a;
     const double u = tv.dot(p) / det;
     const Vec3<double> q = tv.cross(e1);
-    const double v = d.dot(q) / det, t = e2.dot(q) / det;
+    const double v = d.dot(q) / det;
+    const double t = e2.dot(q) / det;
     if (u < 0 || u > 1 || v < 0 || u + v > 1 || t <= 1e-3 || t >= *tBest) continue;
     *tBest = t, best = int(i);
   }
@@ -81,7 +82,8 @@ TEST(Bvh, PacketMatchesSingleRays) {
   const Scene s = randomSoup(3000, rng);
   const Bvh bvh(s);
   std::uniform_real_distribution<double> pos(0, 4000), dir(-1, 1), jitter(-0.01, 0.01);
-  int compared = 0, hits = 0;
+  int compared = 0;
+  int hits = 0;
   for (int p = 0; p < 400; ++p) {
     const bool coherent = p % 2 == 0;
     const Vec3<double> o0(pos(rng), pos(rng), pos(rng));
@@ -93,8 +95,12 @@ TEST(Bvh, PacketMatchesSingleRays) {
       const Vec3<double> d =
           coherent ? (d0 + Vec3<double>(jitter(rng), jitter(rng), jitter(rng))).normalized()
                    : Vec3<double>(dir(rng), dir(rng), dir(rng)).normalized();
-      pk.ox[k] = float(o.x()), pk.oy[k] = float(o.y()), pk.oz[k] = float(o.z());
-      pk.dx[k] = float(d.x()), pk.dy[k] = float(d.y()), pk.dz[k] = float(d.z());
+      pk.ox[k] = float(o.x());
+      pk.oy[k] = float(o.y());
+      pk.oz[k] = float(o.z());
+      pk.dx[k] = float(d.x());
+      pk.dy[k] = float(d.y());
+      pk.dz[k] = float(d.z());
       pk.tMax[k] = std::numeric_limits<float>::infinity();
     }
     PacketHits ph;
@@ -123,7 +129,10 @@ TEST(Bvh, EmptySceneIsNeverHit) {
   EXPECT_FALSE(bvh.intersect(Vec3<float>(0, 0, 0), Vec3<float>(1, 0, 0), 0, 1e30f, &hit));
   RayPacket pk;
   pk.count = 1;
-  pk.ox[0] = pk.oy[0] = pk.oz[0] = 0, pk.dx[0] = 1, pk.dy[0] = pk.dz[0] = 0, pk.tMax[0] = 1e30f;
+  pk.ox[0] = pk.oy[0] = pk.oz[0] = 0;
+  pk.dx[0] = 1;
+  pk.dy[0] = pk.dz[0] = 0;
+  pk.tMax[0] = 1e30f;
   PacketHits ph;
   bvh.intersect(pk, 0, &ph);
   EXPECT_FALSE(ph.hit[0]);

@@ -39,7 +39,9 @@ Scene whiteRoom() {
 
 SensorParams<double> offAxisSensor() {
   SensorParams<double> p;
-  p.ct.x() += 3.0, p.ct.y() -= 1.8;  // camera centre about 3.5 mm off the cone axis
+  // camera centre about 3.5 mm off the cone axis
+  p.ct.x() += 3.0;
+  p.ct.y() -= 1.8;
   return p;
 }
 
@@ -68,19 +70,24 @@ TEST(Renderer, RimImagesAsThePredictedCircle) {
     centre += px / kDirections;
   }
   const auto bilinear = [&](const Vec2<double>& p) {
-    const int i = int(std::floor(p.x())), j = int(std::floor(p.y()));
-    const double fx = p.x() - i, fy = p.y() - j;
+    const int i = int(std::floor(p.x()));
+    const int j = int(std::floor(p.y()));
+    const double fx = p.x() - i;
+    const double fy = p.y() - j;
     return (1 - fy) * ((1 - fx) * img.at(i, j) + fx * img.at(i + 1, j)) +
            fy * ((1 - fx) * img.at(i, j + 1) + fx * img.at(i + 1, j + 1));
   };
-  double worst = 0, predicted = 0, measured = 0;
+  double worst = 0;
+  double predicted = 0;
+  double measured = 0;
   for (const Vec2<double>& p : rim) {
     const Vec2<double> dir = (p - centre).normalized();
     const double r0 = (p - centre).norm();
     // Walk outwards to where the profile crosses half of white.
     double edge = -1;
     for (double r = r0 - 6; r < r0 + 6; r += 0.01) {
-      const double a = bilinear(centre + r * dir), b = bilinear(centre + (r + 0.01) * dir);
+      const double a = bilinear(centre + r * dir);
+      const double b = bilinear(centre + (r + 0.01) * dir);
       if (a >= 127.5 && b < 127.5) {
         edge = r + 0.01 * (a - 127.5) / (a - b);
         break;
@@ -88,7 +95,8 @@ TEST(Renderer, RimImagesAsThePredictedCircle) {
     }
     ASSERT_GT(edge, 0) << "no edge towards " << p.transpose();
     worst = std::max(worst, std::abs(edge - r0));
-    predicted += r0 / kDirections, measured += edge / kDirections;
+    predicted += r0 / kDirections;
+    measured += edge / kDirections;
   }
   std::printf("rim: predicted radius %.3f px, measured %.3f px, worst gap %.3f px\n", predicted,
               measured, worst);
@@ -122,7 +130,9 @@ Targets pointTargets(const SensorModel<double>& m) {
     const Vec3<double> p = ray.origin + dist * ray.dir;
     const Vec3<double> across = Vec3<double>::UnitZ().cross(ray.dir).normalized();
     const Vec3<double> up = ray.dir.cross(across);
-    const double ra = 2 * dist / radii[k], ru = 2 * dist / 1030.0;  // about 2 px each
+    // about 2 px each
+    const double ra = 2 * dist / radii[k];
+    const double ru = 2 * dist / 1030.0;
     std::vector<Vec3<double>> outline;
     for (int q = 0; q < kOutline; ++q) {
       const double th = 2 * kPi<double> * q / kOutline + 0.1;
@@ -166,8 +176,11 @@ Vec2<double> predictedCentroid(const SensorModel<double>& m, ReflectionModel mod
 }
 
 Vec2<double> centroid(const GreyImage& img, const Vec2<double>& near) {
-  double s = 0, su = 0, sv = 0;
-  const int i0 = int(std::lround(near.x())), j0 = int(std::lround(near.y()));
+  double s = 0;
+  double su = 0;
+  double sv = 0;
+  const int i0 = int(std::lround(near.x()));
+  const int j0 = int(std::lround(near.y()));
   for (int j = j0 - 8; j <= j0 + 8; ++j)
     for (int i = i0 - 8; i <= i0 + 8; ++i)
       s += img.at(i, j), su += i * img.at(i, j), sv += j * img.at(i, j);
@@ -197,7 +210,8 @@ TargetErrors measureTargets(const SensorParams<double>& sp, ReflectionModel mode
     o.supersample = 8;
     o.model = model;
     o.exactSamples = exactSamples;
-    const int i = int(std::lround(own.x())), j = int(std::lround(own.y()));
+    const int i = int(std::lround(own.x()));
+    const int j = int(std::lround(own.y()));
     o.window = {i - 10, j - 10, i + 10, j + 10};
     const GreyImage img = renderer.trace(kIdentity, o);
     const Vec2<double> c = centroid(img, own);
@@ -244,7 +258,8 @@ TEST(Renderer, InterpolatedSampleRaysAgreeWithExactOnes) {
   for (const SensorParams<double>& sp : {SensorParams<double>{}, offAxisSensor()}) {
     const Renderer renderer(sp, bvh);
     const SensorModel<double>& m = renderer.model();
-    double worst = 0, worstRadius = 0;
+    double worst = 0;
+    double worstRadius = 0;
     int n = 0;
     for (double v = 0.3; v < sp.height; v += 1.37)
       for (double u = 0.3; u < sp.width; u += 1.37) {
@@ -274,7 +289,8 @@ Scene clutter() {
   for (int k = 0; k < 10; ++k) s.materials.push_back({std::to_string(k), 0.1f * k});
   for (int k = 0; k < 500; ++k) {
     const Vec3<double> c(pos(rng), pos(rng), z(rng));
-    const double a = size(rng), b = size(rng);
+    const double a = size(rng);
+    const double b = size(rng);
     addQuad(s, c, c + Vec3<double>(a, 0, 0), c + Vec3<double>(a, b, b), c + Vec3<double>(0, b, b),
             std::uint32_t(1 + k % 10));
   }
@@ -302,7 +318,10 @@ TEST(Renderer, FramesDoNotDependOnTheThreadCount) {
   for (ReflectionModel model : {ReflectionModel::kExact, ReflectionModel::kVirtualPoint}) {
     RenderOptions o;
     o.supersample = 2;
-    o.blurSigma = 0.7, o.noiseSigma = 2, o.seed = 9, o.vignetting = 0.5;
+    o.blurSigma = 0.7;
+    o.noiseSigma = 2;
+    o.seed = 9;
+    o.vignetting = 0.5;
     o.model = model;
     o.window = {0, 180, 767, 319};
     o.threads = 1;
@@ -325,13 +344,16 @@ TEST(Renderer, CameraEffectsDoWhatTheySay) {
   const Renderer renderer(sp, bvh);
   GreyImage flat{sp.width, sp.height, std::vector<float>(size_t(sp.width) * sp.height, 100.0f)};
   RenderOptions o;
-  o.noiseSigma = 2, o.seed = 3;
+  o.noiseSigma = 2;
+  o.seed = 3;
   const Image noisy = renderer.finish(flat, o);
-  double s = 0, s2 = 0;
+  double s = 0;
+  double s2 = 0;
   const size_t n = size_t(sp.width) * sp.height;
   for (size_t k = 0; k < n; ++k)
     s += noisy.data()[k], s2 += double(noisy.data()[k]) * noisy.data()[k];
-  const double mean = s / n, sd = std::sqrt(s2 / n - mean * mean);
+  const double mean = s / n;
+  const double sd = std::sqrt(s2 / n - mean * mean);
   std::printf("noise: mean %.4f, sd %.4f (expected %.4f)\n", mean, sd, std::sqrt(4 + 1.0 / 12));
   EXPECT_NEAR(mean, 100, 0.02);
   EXPECT_NEAR(sd, std::sqrt(4 + 1.0 / 12), 0.02);
@@ -342,7 +364,8 @@ TEST(Renderer, CameraEffectsDoWhatTheySay) {
   o = RenderOptions{};
   o.blurSigma = 1.5;
   const Image blurred = renderer.finish(edge, o);
-  double before = 0, after = 0;
+  double before = 0;
+  double after = 0;
   for (size_t k = 0; k < n; ++k) before += edge.pixels[k], after += blurred.data()[k];
   EXPECT_NEAR(after / n, before / n, 0.01);
   EXPECT_GT(blurred.at(sp.width / 2 - 1, 100), 110);
@@ -409,9 +432,16 @@ TEST(Renderer, OptionsAreValidated) {
   EXPECT_EQ(error([](RenderOptions& o) { o.motion.fieldPeriodMs = 0.5; }),
             "--field-period: must be 1..100 ms");
   EXPECT_EQ(error([](RenderOptions& o) {
-              o.gain = 10, o.shotNoise = 0.1, o.blackLevel = 100, o.whiteLevel = 1, o.gamma = 5;
-              o.motion.velocity = Vec3<double>(-5000, 5000, 0), o.motion.subposes = 32;
-              o.motion.exposureMs = 100, o.motion.fieldPeriodMs = 100, o.vignettingRim = 0.05;
+              o.gain = 10;
+              o.shotNoise = 0.1;
+              o.blackLevel = 100;
+              o.whiteLevel = 1;
+              o.gamma = 5;
+              o.motion.velocity = Vec3<double>(-5000, 5000, 0);
+              o.motion.subposes = 32;
+              o.motion.exposureMs = 100;
+              o.motion.fieldPeriodMs = 100;
+              o.vignettingRim = 0.05;
             }),
             "(accepted)");
 }

@@ -17,7 +17,8 @@ GreyImage flat(int width, int height, float level) {
 // Mean and variance of an image's grey levels.
 std::pair<double, double> moments(const Image& img) {
   const size_t n = size_t(img.width()) * size_t(img.height());
-  double s = 0, s2 = 0;
+  double s = 0;
+  double s2 = 0;
   for (size_t k = 0; k < n; ++k) s += img.data()[k], s2 += double(img.data()[k]) * img.data()[k];
   const double mean = s / double(n);
   return {mean, s2 / double(n) - mean * mean};
@@ -29,7 +30,10 @@ TEST(SensorResponse, GainBlackSaturationGammaGiveTheDefinedGreyLevels) {
   const std::vector<float> in = {0, 1, 20, 63.5, 100, 255, 379, 380, 381, 600};
   GreyImage g{int(in.size()), 1, in};
   RenderOptions o;
-  o.gain = 0.5, o.blackLevel = 10, o.whiteLevel = 200, o.gamma = 0.5;
+  o.gain = 0.5;
+  o.blackLevel = 10;
+  o.whiteLevel = 200;
+  o.gamma = 0.5;
   const Image out = applySensorResponse(g, o);
   for (size_t k = 0; k < in.size(); ++k) {
     const double linear = std::clamp(0.5 * in[k] + 10, 0.0, 200.0);
@@ -58,7 +62,8 @@ TEST(SensorResponse, DefaultsOnlyQuantise) {
 // removing quantisation's 1/12), with a zero mean.
 TEST(SensorResponse, ShotNoiseVarianceGrowsLinearlyWithTheSignal) {
   RenderOptions o;
-  o.shotNoise = 2, o.seed = 7;
+  o.shotNoise = 2;
+  o.seed = 7;
   for (float level : {12.0f, 25.0f, 50.0f, 100.0f, 200.0f}) {
     const auto [mean, var] = moments(applySensorResponse(flat(256, 256, level), o));
     const double expected = level / o.shotNoise;
@@ -79,7 +84,8 @@ TEST(SensorResponse, ShotNoiseVarianceGrowsLinearlyWithTheSignal) {
 // streams: their variances add.
 TEST(SensorResponse, ReadNoiseHasItsSigmaAndAddsToShotNoise) {
   RenderOptions o;
-  o.noiseSigma = 2.5, o.seed = 3;
+  o.noiseSigma = 2.5;
+  o.seed = 3;
   const auto [mean, var] = moments(applySensorResponse(flat(256, 256, 100), o));
   std::printf("read noise: sd %.4f (expected 2.5)\n", std::sqrt(var - 1.0 / 12));
   EXPECT_NEAR(std::sqrt(var - 1.0 / 12), 2.5, 0.25);
@@ -94,7 +100,9 @@ TEST(SensorResponse, ReadNoiseHasItsSigmaAndAddsToShotNoise) {
 // other seed another one.
 TEST(SensorResponse, NoiseFollowsTheSeed) {
   RenderOptions o;
-  o.noiseSigma = 2, o.shotNoise = 5, o.seed = 11;
+  o.noiseSigma = 2;
+  o.shotNoise = 5;
+  o.seed = 11;
   const GreyImage g = flat(64, 64, 80);
   const Image a = applySensorResponse(g, o);
   const Image b = applySensorResponse(g, o);

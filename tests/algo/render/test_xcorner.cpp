@@ -17,7 +17,8 @@ struct Corner {
   Vec2<double> c;
   double a1, a2;
   double half = 0;
-  double dark = 30, light = 200;
+  double dark = 30;
+  double light = 200;
 };
 
 Image render(const Corner& k, int size, double blur, double noise, std::mt19937& rng) {
@@ -29,7 +30,8 @@ Image render(const Corner& k, int size, double blur, double noise, std::mt19937&
       for (int b = 0; b < 16; ++b)
         for (int a = 0; a < 16; ++a) {
           const Vec2<double> p(i - 0.5 + (a + 0.5) / 16, j - 0.5 + (b + 0.5) / 16);
-          const double s1 = n1.dot(p - k.c), s2 = n2.dot(p - k.c);
+          const double s1 = n1.dot(p - k.c);
+          const double s2 = n2.dot(p - k.c);
           // Distance along each edge's direction, measured with the other edge's normal.
           const bool inside = k.half <= 0 || (std::abs(s1) < k.half && std::abs(s2) < k.half);
           acc += inside && (s1 > 0) == (s2 > 0) ? k.dark : k.light;
@@ -67,7 +69,8 @@ Image render(const Corner& k, int size, double blur, double noise, std::mt19937&
 }
 
 struct Trial {
-  double worst = 0, sumSq = 0;
+  double worst = 0;
+  double sumSq = 0;
   int n = 0;
 };
 
@@ -81,7 +84,8 @@ Trial runTrials(int count, double half, double blur, double noise, std::uint32_t
   for (int k = 0; k < count; ++k) {
     Corner c;
     c.c = Vec2<double>(20 + off(rng), 20 + off(rng));
-    c.a1 = angle(rng), c.a2 = c.a1 + between(rng);
+    c.a1 = angle(rng);
+    c.a2 = c.a1 + between(rng);
     c.half = half;
     const Image img = render(c, 40, blur, noise, rng);
     const Vec2<double> guess = c.c + Vec2<double>(guessOff(rng), guessOff(rng));

@@ -20,19 +20,30 @@ constexpr double kMaxRelError = 1e-6;
 // i.e. its component along t = dn/dphi / cos a is 0. Newton on that component, with its
 // derivative, from the point's own azimuth.
 struct Crossing {
-  double f = 0, df = 0;  // X . t and its derivative in phi
-  Vec3<double> x;        // the crossing, cone frame
-  bool valid = false;    // P and the camera both strictly in front of the plane
+  // X . t and its derivative in phi
+  double f = 0;
+  double df = 0;
+  Vec3<double> x;      // the crossing, cone frame
+  bool valid = false;  // P and the camera both strictly in front of the plane
 };
 
 Crossing crossTangentPlane(const SensorModel<double>& m, const Vec3<double>& p,
                            const Vec3<double>& c, double phi) {
-  const double sa = m.sinAlpha(), ca = m.cosAlpha(), cp = std::cos(phi), sp = std::sin(phi);
+  const double sa = m.sinAlpha();
+  const double ca = m.cosAlpha();
+  const double cp = std::cos(phi);
+  const double sp = std::sin(phi);
   const Vec3<double> n(ca * cp, ca * sp, -sa), t(-sp, cp, 0), dt(-cp, -sp, 0);
-  const double pn = p.dot(n), cn = c.dot(n);
-  const double dpn = ca * p.dot(t), dcn = ca * c.dot(t);  // dn/dphi = cos a * t
-  const Vec3<double> pm = p - 2 * pn * n, dpm = -2 * (dpn * n + pn * ca * t);
-  const double s = cn + pn, lambda = cn / s, dlambda = (dcn * pn - cn * dpn) / (s * s);
+  const double pn = p.dot(n);
+  const double cn = c.dot(n);
+  // dn/dphi = cos a * t
+  const double dpn = ca * p.dot(t);
+  const double dcn = ca * c.dot(t);
+  const Vec3<double> pm = p - 2 * pn * n;
+  const Vec3<double> dpm = -2 * (dpn * n + pn * ca * t);
+  const double s = cn + pn;
+  const double lambda = cn / s;
+  const double dlambda = (dcn * pn - cn * dpn) / (s * s);
   Crossing r;
   r.valid = pn > 0 && cn > 0;
   r.x = c + lambda * (pm - c);
@@ -79,7 +90,9 @@ Vec2<double> pixelOf(const SensorModel<double>& m, const Pose<double>& pose,
 
 SensorParams<double> offAxisSensor() {
   SensorParams<double> p = test::paperSensor();
-  p.ct.x() += 3.0, p.ct.y() -= 1.8;  // camera centre ~3.5 mm off the cone axis
+  // camera centre ~3.5 mm off the cone axis
+  p.ct.x() += 3.0;
+  p.ct.y() -= 1.8;
   return p;
 }
 
@@ -90,7 +103,8 @@ TEST(ExactJacobians, MatchCentralDifferences) {
   for (const SensorParams<double>& sp : {test::paperSensor(), offAxisSensor()}) {
     std::mt19937 rng(20261213);
     const SensorModel<double> model(sp);
-    double worstPoint = 0, worstPose = 0;
+    double worstPoint = 0;
+    double worstPose = 0;
     int done = 0;
     while (done < kSamples) {
       const Pose<double> pose = test::randomPose(rng);
@@ -134,7 +148,8 @@ TEST(ExactJacobians, SolveAgreesWithTangentPlaneSolve) {
     const SensorModel<double> model(sp);
     std::mt19937 rng(17);
     std::uniform_real_distribution<double> offset(-3000, 3000), height(-1000, 1000);
-    double worstPx = 0, worstMirror = 0;
+    double worstPx = 0;
+    double worstMirror = 0;
     int seen = 0;
     for (int i = 0; i < 20000; ++i) {
       const PoseTransform<double> tf(test::randomPose(rng));

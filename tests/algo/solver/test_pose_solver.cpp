@@ -61,7 +61,8 @@ const SensorModel<double> kPaperModel{test::paperSensor()};
 TEST(PoseSolver, ExactModelRecoversPoseFromNoiseFreeProjections) {
   const PoseSolver solver(kPaperModel, withModel(ProjectionModel::kExact));
   std::mt19937 rng(1);
-  double worstMm = 0, worstRad = 0;
+  double worstMm = 0;
+  double worstRad = 0;
   int maxIterations = 0;
   for (int k = 0; k < test::kTrajectoryPositions; ++k) {
     const Pose<double> truth = test::trajectoryPose(k);
@@ -90,7 +91,11 @@ TEST(PoseSolver, ExactModelRecoversPoseFromNoiseFreeProjections) {
 TEST(PoseSolver, ExactModelWithTenthPixelNoise) {
   const PoseSolver solver(kPaperModel, withModel(ProjectionModel::kExact));
   std::mt19937 rng(2);
-  double sum3 = 0, sum2 = 0, worstPlanar = 0, sumRz = 0, sumRms = 0;
+  double sum3 = 0;
+  double sum2 = 0;
+  double worstPlanar = 0;
+  double sumRz = 0;
+  double sumRms = 0;
   int n = 0;
   for (int k = 0; k < test::kTrajectoryPositions; ++k) {
     const Pose<double> truth = test::trajectoryPose(k);
@@ -99,7 +104,8 @@ TEST(PoseSolver, ExactModelWithTenthPixelNoise) {
           solver.solve(observe(kPaperModel, truth, 0.1, rng), perturb(truth, 10, 0.5, rng));
       ASSERT_TRUE(s.valid) << poseRejectionName(s.rejection);
       const Vec3<double> e = s.pose.t - truth.t;
-      sum3 += e.squaredNorm(), sum2 += e.head<2>().squaredNorm();
+      sum3 += e.squaredNorm();
+      sum2 += e.head<2>().squaredNorm();
       worstPlanar = std::max(worstPlanar, e.head<2>().norm());
       sumRz += std::pow(radToDeg(s.pose.r.z() - truth.r.z()), 2);
       sumRms += s.rmsPx;
@@ -119,14 +125,19 @@ TEST(PoseSolver, ExactModelWithTenthPixelNoise) {
 TEST(PoseSolver, VirtualModelOnExactProjectionsIsMillimetresOff) {
   const PoseSolver solver(kPaperModel, withModel(ProjectionModel::kVirtual));
   std::mt19937 rng(3);
-  double sum3 = 0, sum2 = 0, worst = 0, worstRz = 0, worstRms = 0;
+  double sum3 = 0;
+  double sum2 = 0;
+  double worst = 0;
+  double worstRz = 0;
+  double worstRms = 0;
   for (int k = 0; k < test::kTrajectoryPositions; ++k) {
     const Pose<double> truth = test::trajectoryPose(k);
     const PoseSolution s =
         solver.solve(observe(kPaperModel, truth, 0, rng), perturb(truth, 10, 0.5, rng));
     ASSERT_TRUE(s.valid) << poseRejectionName(s.rejection);
     const Vec3<double> e = s.pose.t - truth.t;
-    sum3 += e.squaredNorm(), sum2 += e.head<2>().squaredNorm();
+    sum3 += e.squaredNorm();
+    sum2 += e.head<2>().squaredNorm();
     worst = std::max(worst, e.norm());
     worstRz = std::max(worstRz, std::abs(radToDeg(s.pose.r.z() - truth.r.z())));
     worstRms = std::max(worstRms, s.rmsPx);
@@ -165,13 +176,15 @@ TEST(PoseSolver, RobustLossFlagsGrossOutliers) {
   for (const RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy}) {
     for (const bool refit : {true, false}) {
       PoseSolverOptions opt = withModel(ProjectionModel::kExact);
-      opt.loss = loss, opt.refitInliers = refit;
+      opt.loss = loss;
+      opt.refitInliers = refit;
       const PoseSolver solver(kPaperModel, opt);
       double worst = 0;
       for (int k = 0; k < test::kTrajectoryPositions; ++k) {
         const Pose<double> truth = test::trajectoryPose(k);
         Matches matches = observe(kPaperModel, truth, 0, rng);
-        const int a = k % test::kSceneLandmarks, b = (k + 5) % test::kSceneLandmarks;
+        const int a = k % test::kSceneLandmarks;
+        const int b = (k + 5) % test::kSceneLandmarks;
         if (k % 2 == 0) {
           const double ang = 2 * kPi<double> * k / test::kTrajectoryPositions;
           matches[a].pixel += 40 * Vec2<double>(std::cos(ang), std::sin(ang));
@@ -319,7 +332,8 @@ TEST(PoseSolver, DegenerateGeometryIsIllConditioned) {
 TEST(PoseSolver, ValidImpliesCorrectFromBadStarts) {
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> dist(50, 1000), yaw(-kPi<double> / 2, kPi<double> / 2);
-  int valid = 0, n = 0;
+  int valid = 0;
+  int n = 0;
   for (const ProjectionModel model : {ProjectionModel::kVirtual, ProjectionModel::kExact}) {
     const PoseSolver solver(kPaperModel, withModel(model));
     for (int k = 0; k < test::kTrajectoryPositions; ++k) {
@@ -391,7 +405,8 @@ TEST(PoseSolver, CovarianceMatchesMonteCarloScatter) {
   known.covarianceSigmaPx = kNoise;
   const PoseSolver estimated(kPaperModel), given(kPaperModel, known);
   Mat<double, 6, 6> scatter = Mat<double, 6, 6>::Zero(), predicted = Mat<double, 6, 6>::Zero();
-  double nees = 0, sigma = 0;
+  double nees = 0;
+  double sigma = 0;
   for (int i = 0; i < kTrials; ++i) {
     const Matches matches = observe(kPaperModel, truth, kNoise, rng);
     const Pose<double> start = perturb(truth, 10, 0.5, rng);
@@ -404,14 +419,17 @@ TEST(PoseSolver, CovarianceMatchesMonteCarloScatter) {
     sigma += s.sigmaPx;
     nees += e.dot(g.covariance.ldlt().solve(e));
   }
-  scatter /= kTrials, predicted /= kTrials, nees /= kTrials;
+  scatter /= kTrials;
+  predicted /= kTrials;
+  nees /= kTrials;
   const char* names[6] = {"x", "y", "z", "rx", "ry", "rz"};
   std::printf(
       "Monte-Carlo scatter vs covariance (%d trials, %.1f px): mean sigma %.3f px, "
       "NEES %.2f\n",
       kTrials, kNoise, sigma / kTrials, nees);
   for (int k = 0; k < 6; ++k) {
-    const double emp = std::sqrt(scatter(k, k)), pred = std::sqrt(predicted(k, k));
+    const double emp = std::sqrt(scatter(k, k));
+    const double pred = std::sqrt(predicted(k, k));
     const double scale = k < 3 ? 1.0 : radToDeg(1.0);
     std::printf("  %-2s empirical %.4f, predicted %.4f %s, ratio %.3f\n", names[k], emp * scale,
                 pred * scale, k < 3 ? "mm " : "deg", emp / pred);

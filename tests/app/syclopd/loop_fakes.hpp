@@ -37,7 +37,8 @@ class FakeFrameLocalizer final : public FrameLocalizer {
 
   std::map<std::uint32_t, PoseStatus> failures;
   std::map<std::uint32_t, PoseStatus> trackingFailures;
-  int calls = 0, callsWithPrior = 0;
+  int calls = 0;
+  int callsWithPrior = 0;
 
  private:
   int width_, height_;
@@ -65,7 +66,8 @@ class ScriptedSource final : public FrameSource {
   MonoNs periodNs_;
   std::vector<Step> script_;
   std::size_t next_ = 0;
-  std::uint32_t seq_ = 0, id_ = 0;
+  std::uint32_t seq_ = 0;
+  std::uint32_t id_ = 0;
   FrameSourceCounters counters_;
 };
 
@@ -82,7 +84,8 @@ class ScriptedCanSink final : public CanSink {
   const char* lastError() const override { return state() == BusState::kBusOff ? "bus-off" : ""; }
   const char* fatalError() const override { return ""; }
 
-  int offFrom = -1, offUntil = -1;
+  int offFrom = -1;
+  int offUntil = -1;
   std::vector<CanFrame> wire;
 
  private:

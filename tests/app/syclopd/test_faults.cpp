@@ -32,7 +32,9 @@ namespace {
 namespace fs = std::filesystem;
 using Names = std::vector<std::string>;
 
-constexpr int kW = 96, kH = 72;  // small frames: the loop does not care about the size
+// small frames: the loop does not care about the size
+constexpr int kW = 96;
+constexpr int kH = 72;
 constexpr MonoNs kPeriod = 40 * kNsPerMs;
 
 // A per-process temporary folder (ctest runs test binaries in parallel).

@@ -28,7 +28,8 @@
 namespace syclop::test {
 namespace {
 
-constexpr int kW = 160, kH = 120;
+constexpr int kW = 160;
+constexpr int kH = 120;
 constexpr int kIterations = 1000;
 
 // Allocations since `before`: on glibc every operator new goes through the counted malloc, so the

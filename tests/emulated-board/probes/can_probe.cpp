@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
   if (command == "record") {
     syclop::board::stopOnSignals();
     std::string out = opt.text("--out", "");
-    long count = opt.number("--count", 0), timeoutS = opt.number("--timeout-s", 30);
+    long count = opt.number("--count", 0);
+    long timeoutS = opt.number("--timeout-s", 30);
     if (!opt.ok({"--iface", "--out", "--count", "--timeout-s"})) return 2;
     if (out.empty()) return syclop::board::fail("record needs --out FILE"), 2;
     return syclop::board::record(iface, out, count, timeoutS) ? 0 : 1;

@@ -69,7 +69,8 @@ bool run(const std::string& chipPath, unsigned line, long pulses, long timeoutS)
   std::uint32_t lastSeqno = 0;
   for (long n = 1; n <= pulses; ++n) {
     marker("TRIGGER-WAIT %ld", n);
-    gpio_v2_line_event rise{}, fall{};
+    gpio_v2_line_event rise{};
+    gpio_v2_line_event fall{};
     if (!readEvent(request.get(), timeoutS * 1000, rise))
       return fail("pulse %ld: no edge within %ld s of the trigger", n, timeoutS);
     if (rise.id != GPIO_V2_LINE_EVENT_RISING_EDGE)
@@ -99,7 +100,8 @@ bool run(const std::string& chipPath, unsigned line, long pulses, long timeoutS)
 int main(int argc, char** argv) {
   syclop::board::Options opt(argc, argv, 1);
   std::string chip = opt.text("--chip", "/dev/gpiochip0");
-  long line = opt.number("--line", 3), pulses = opt.number("--pulses", 3);
+  long line = opt.number("--line", 3);
+  long pulses = opt.number("--pulses", 3);
   long timeoutS = opt.number("--timeout-s", 10);
   if (!opt.ok({"--chip", "--line", "--pulses", "--timeout-s"})) return 2;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);

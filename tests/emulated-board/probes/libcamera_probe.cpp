@@ -29,7 +29,9 @@ bool readPgm(const std::string& path, unsigned width, unsigned height,
              std::vector<std::uint8_t>& grey) {
   std::ifstream in(path, std::ios::binary);
   std::string magic;
-  unsigned w = 0, h = 0, maxval = 0;
+  unsigned w = 0;
+  unsigned h = 0;
+  unsigned maxval = 0;
   in >> magic >> w >> h >> maxval;
   in.get();  // the one whitespace byte before the pixels
   if (!in || magic != "P5" || maxval != 255 || w != width || h != height)
@@ -111,7 +113,8 @@ int run(const std::string& format, unsigned width, unsigned height, long frames,
   for (std::unique_ptr<Request>& r : requests)
     if (camera->queueRequest(r.get()) < 0) return fail("queueRequest failed"), 1;
 
-  long got = 0, matched = 0;
+  long got = 0;
+  long matched = 0;
   const std::int64_t t0 = monotonicNs();
   while (got < frames) {
     Request* r = nullptr;
@@ -165,8 +168,10 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   syclop::board::Options opt(argc, argv, 1);
   const std::string format = opt.text("--format", "YUYV");
-  const long width = opt.number("--width", 768), height = opt.number("--height", 576);
-  const long frames = opt.number("--frames", 0), timeoutS = opt.number("--timeout-s", 20);
+  const long width = opt.number("--width", 768);
+  const long height = opt.number("--height", 576);
+  const long frames = opt.number("--frames", 0);
+  const long timeoutS = opt.number("--timeout-s", 20);
   const std::string expect = opt.text("--expect", "");
   if (!opt.ok({"--format", "--width", "--height", "--frames", "--expect", "--timeout-s"})) return 2;
   return syclop::board::run(format, unsigned(width), unsigned(height), frames, expect, timeoutS);

@@ -171,7 +171,9 @@ class UsbipCamera {
   }
 
   bool command(const std::uint8_t* h) {
-    const std::uint32_t cmd = be32(h), seqnum = be32(h + 4), dir = be32(h + 12);
+    const std::uint32_t cmd = be32(h);
+    const std::uint32_t seqnum = be32(h + 4);
+    const std::uint32_t dir = be32(h + 12);
     const std::uint32_t ep = be32(h + 16);
     if (cmd == kCmdUnlink) {
       const std::uint32_t victim = be32(h + 20);

@@ -233,7 +233,8 @@ class UvcDevice {
   // `out` holds the OUT stage's bytes.
   ControlReply control(const usb_ctrlrequest& req, const std::vector<std::uint8_t>& out) {
     const unsigned type = req.bRequestType & USB_TYPE_MASK;
-    const unsigned value = le16toh(req.wValue), index = le16toh(req.wIndex);
+    const unsigned value = le16toh(req.wValue);
+    const unsigned index = le16toh(req.wIndex);
     ControlReply r;
     if (type == USB_TYPE_STANDARD) {
       switch (req.bRequest) {

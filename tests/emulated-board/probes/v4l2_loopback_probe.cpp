@@ -46,7 +46,8 @@ int classify(const Node& node, const std::uint8_t* data,
                          frames[k].data() + std::size_t{y} * p.width, p.width) == 0;
     if (same) return k;
   }
-  std::size_t differing = 0, first = SIZE_MAX;
+  std::size_t differing = 0;
+  std::size_t first = SIZE_MAX;
   for (unsigned y = 0; y < p.height; ++y)
     for (unsigned x = 0; x < p.width; ++x)
       if (data[std::size_t{y} * p.bytesperline + x] != frames[0][std::size_t{y} * p.width + x]) {
@@ -54,7 +55,8 @@ int classify(const Node& node, const std::uint8_t* data,
         if (first == SIZE_MAX) first = std::size_t{y} * p.width + x;
       }
   if (first != SIZE_MAX) {
-    unsigned y = first / p.width, x = first % p.width;
+    unsigned y = first / p.width;
+    unsigned x = first % p.width;
     why = "first difference from test frame 0 at column " + std::to_string(x) + ", row " +
           std::to_string(y) + ": " + std::to_string(data[std::size_t{y} * p.bytesperline + x]) +
           " instead of " + std::to_string(frames[0][first]) + "; " + std::to_string(differing) +
@@ -89,7 +91,9 @@ bool run(unsigned width, unsigned height, long timeoutS) {
 
   // Frames captured before the first test frame comes back are vivid's own pattern; after it,
   // every frame must be one of the two test frames. Frame 1 replaces frame 0 once 0 is seen.
-  int captured = 0, beforeLoop = -1, stable = 0;
+  int captured = 0;
+  int beforeLoop = -1;
+  int stable = 0;
   const std::int64_t deadline = monotonicNs() + timeoutS * 1'000'000'000;
   std::string why;
   while (stable < kStableFramesWanted) {
@@ -148,7 +152,8 @@ bool run(unsigned width, unsigned height, long timeoutS) {
 
 int main(int argc, char** argv) {
   syclop::board::Options opt(argc, argv, 1);
-  long width = opt.number("--width", 768), height = opt.number("--height", 576);
+  long width = opt.number("--width", 768);
+  long height = opt.number("--height", 576);
   long timeoutS = opt.number("--timeout-s", 30);
   if (!opt.ok({"--width", "--height", "--timeout-s"})) return 2;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);

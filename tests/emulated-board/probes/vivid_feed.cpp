@@ -93,7 +93,8 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
                   image->height(), frames[0].width(), frames[0].height());
     frames.push_back(std::move(*image));
   }
-  const unsigned width = unsigned(frames[0].width()), height = unsigned(frames[0].height());
+  const unsigned width = unsigned(frames[0].width());
+  const unsigned height = unsigned(frames[0].height());
 
   // The loop is set up on the capture node, which is then left to syclopd.
   Feed feed;
@@ -168,9 +169,11 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   syclop::board::Options opt(argc, argv, 1);
-  const std::string dir = opt.text("--frames", ""), iface = opt.text("--iface", "vcan0");
+  const std::string dir = opt.text("--frames", "");
+  const std::string iface = opt.text("--iface", "vcan0");
   const std::string ready = opt.text("--ready", "");
-  const long base = opt.number("--base", 0x680), settle = opt.number("--settle", 2);
+  const long base = opt.number("--base", 0x680);
+  const long settle = opt.number("--settle", 2);
   const long timeoutS = opt.number("--timeout-s", 30);
   if (!opt.ok({"--frames", "--ready", "--iface", "--base", "--settle", "--timeout-s"})) return 2;
   if (dir.empty()) return syclop::board::fail("--frames DIR is required"), 2;

@@ -180,7 +180,9 @@ TEST_F(CanDbc, FieldMapCoversEveryDataSignal) {
 double drawValue(std::mt19937_64& rng, const DbcSignal& s, Expect e) {
   std::uniform_real_distribution<double> u(0, 1);
   const double pick = u(rng);
-  const double lo = s.minimum, hi = s.maximum, span = hi - lo;
+  const double lo = s.minimum;
+  const double hi = s.maximum;
+  const double span = hi - lo;
   switch (e) {
     case Expect::kFlag:
       return pick < 0.5 ? 0 : 1;

@@ -12,6 +12,7 @@
 #include "syclop/can/candump_log.hpp"
 #include "syclop/formats/image_io.hpp"
 #include "syclop/hal/candump_sink.hpp"
+#include "syclop/hal/frame_source.hpp"
 #include "syclop/hal/replay_frame_source.hpp"
 #include "syclop/hal/timer_trigger.hpp"
 
@@ -187,6 +188,33 @@ TEST(CandumpSink, CheckTargetTouchesNothing) {
   ASSERT_FALSE(missing.ok());
   EXPECT_EQ(missing.error().message, lost + ": cannot create CAN log: No such file or directory");
   EXPECT_EQ(missing.error().message, CandumpSink::create(lost, "can0").error().message);
+}
+
+// The drivers' frame numbering (V4L2 and libcamera both use it): gaps counted, a wrapping driver
+// counter continuous, a restarted one and a reopen continued by one.
+TEST(FrameSequence, CountsGapsWrapsAndRestarts) {
+  FrameSourceCounters counters;
+  FrameSequence sequence;
+  EXPECT_EQ(sequence.next(500, &counters), 0u);  // the first frame is 0, whatever the driver says
+  counters.frames = 1;
+  EXPECT_EQ(sequence.next(501, &counters), 1u);
+  EXPECT_EQ(sequence.next(504, &counters), 4u);  // two frames lost
+  EXPECT_EQ(counters.gaps, 2u);
+  FrameSequence wrapping;
+  counters = FrameSourceCounters{};
+  EXPECT_EQ(wrapping.next(0xFFFFFFFEu, &counters), 0u);
+  counters.frames = 1;
+  EXPECT_EQ(wrapping.next(1, &counters), 3u);  // 0xFFFFFFFF and 0 lost across the wrap
+  EXPECT_EQ(counters.gaps, 2u);
+  EXPECT_EQ(wrapping.next(1, &counters), 4u);        // the same number again: a restart, +1
+  EXPECT_EQ(wrapping.next(5000000, &counters), 5u);  // a jump past 2^20: a restart, +1
+  EXPECT_EQ(counters.gaps, 2u);
+  wrapping.restart();  // the device was reopened
+  EXPECT_EQ(wrapping.next(0, &counters), 6u);
+  EXPECT_EQ(wrapping.next(1, &counters), 7u);
+  EXPECT_EQ(sequenceStep(10, 10), 1u);
+  EXPECT_EQ(sequenceStep(10, 13), 3u);
+  EXPECT_EQ(sequenceStep(0xFFFFFFFFu, 0), 1u);
 }
 
 }  // namespace

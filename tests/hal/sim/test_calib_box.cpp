@@ -22,10 +22,13 @@ struct Face {
 
 struct Pattern {
   double square = 0;
-  int columns = 0, rows = 0, blackParity = 0;
+  int columns = 0;
+  int rows = 0;
+  int blackParity = 0;
   std::vector<Face> faces;
   std::string referenceFace;
-  int referenceColumn = 0, referenceRow = 0;
+  int referenceColumn = 0;
+  int referenceRow = 0;
   double referenceDiameter = 0;
 
   Vec3<double> corner(const Face& f, double c, double r) const {
@@ -81,7 +84,8 @@ TEST(CalibBox, PatternFileDescribesTheScene) {
   for (const Vec3<double>& v : map.scene.vertices)
     vertices.insert({std::lround(v.x() * 100), std::lround(v.y() * 100), std::lround(v.z() * 100)});
   const Bvh bvh(map.scene);
-  int corners = 0, squares = 0;
+  int corners = 0;
+  int squares = 0;
   for (const Face& f : p.faces) {
     for (int c = 0; c <= p.columns; ++c)
       for (int r = 0; r <= p.rows; ++r) {
@@ -120,8 +124,10 @@ TEST(CalibBox, PatternFillsWhatTheMirrorSees) {
   const Bvh bvh(map.scene);
   const SensorModel<double> m(test::paperSensorFile());
   const PoseTransform<double> pose(Pose<double>{});
-  const double zLow = p.faces[0].origin.z(), zHigh = zLow + p.rows * p.square;
-  double seenLow = 1e9, seenHigh = -1e9;
+  const double zLow = p.faces[0].origin.z();
+  const double zHigh = zLow + p.rows * p.square;
+  double seenLow = 1e9;
+  double seenHigh = -1e9;
   int n = 0;
   for (int v = 0; v < m.params().height; v += 3)
     for (int u = 0; u < m.params().width; u += 3) {
@@ -131,7 +137,8 @@ TEST(CalibBox, PatternFillsWhatTheMirrorSees) {
       ASSERT_TRUE(
           bvh.intersect(ray.origin.cast<float>(), ray.dir.cast<float>(), 1e-3f, 1e9f, &hit));
       const Vec3<double> at = ray.origin + double(hit.t) * ray.dir;
-      seenLow = std::min(seenLow, at.z()), seenHigh = std::max(seenHigh, at.z());
+      seenLow = std::min(seenLow, at.z());
+      seenHigh = std::max(seenHigh, at.z());
       ++n;
     }
   std::printf("calib box: the mirror sees z = %.2f .. %.2f mm; pattern z = %.1f .. %.1f mm\n",
@@ -157,7 +164,8 @@ TEST(CalibBox, CornersAndMarkRenderWhereProjected) {
   for (const Pose<double>& pose : poses) {
     const PoseTransform<double> pt(pose);
     double worst = 0;
-    int n = 0, k = 0;
+    int n = 0;
+    int k = 0;
     for (const Face& f : p.faces)
       // Corners a square or more inside the pattern: the plain face around it is not
       // point-symmetric about the outermost ones.
@@ -170,7 +178,8 @@ TEST(CalibBox, CornersAndMarkRenderWhereProjected) {
           const double radius = std::hypot(px.x() - sp.u0, px.y() - sp.v0);
           if (radius < 100 || radius > 250) continue;
           RenderOptions o;
-          const int i = int(std::lround(px.x())), j = int(std::lround(px.y()));
+          const int i = int(std::lround(px.x()));
+          const int j = int(std::lround(px.y()));
           o.window = {i - 14, j - 14, i + 14, j + 14};
           const Image img = renderer.render(pose, o);
           const auto x = refineXCorner(img.view(), px + Vec2<double>(0.5, 0.4));
@@ -185,7 +194,8 @@ TEST(CalibBox, CornersAndMarkRenderWhereProjected) {
 
     // The mark's centre is white; 4 mm from it along the row, still in the square, is black.
     const Face& rf = referenceFace();
-    const double c = p.referenceColumn + 0.5, r = p.referenceRow + 0.5;
+    const double c = p.referenceColumn + 0.5;
+    const double r = p.referenceRow + 0.5;
     Vec2<double> centre, beside;
     ASSERT_EQ(projectExact(renderer.model(), pt, p.corner(rf, c, r), &centre), Visibility::kSeen);
     ASSERT_EQ(projectExact(renderer.model(), pt, p.corner(rf, c + 0.4, r), &beside),

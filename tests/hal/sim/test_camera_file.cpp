@@ -58,12 +58,16 @@ TEST(CameraFile, ShippedFilesAreTheBuiltInProfiles) {
 // including those no camera file can set (supersampling, seed, motion's velocities).
 TEST(CameraFile, KeysSetTheirOptionsAndNothingElse) {
   RenderOptions base;
-  base.supersample = 3, base.seed = 42, base.noiseSigma = 1;
+  base.supersample = 3;
+  base.seed = 42;
+  base.noiseSigma = 1;
   base.motion.velocity = Vec3<double>(500, 0, 0);
   const auto o = parseCameraFile("gain = 2\nsubposes = 5\ninterlaced = true\n", "c.toml", base);
   ASSERT_TRUE(o) << o.error().message;
   RenderOptions expected = base;
-  expected.gain = 2, expected.motion.subposes = 5, expected.motion.interlaced = true;
+  expected.gain = 2;
+  expected.motion.subposes = 5;
+  expected.motion.interlaced = true;
   expectSameCamera(*o, expected, "c.toml");
   EXPECT_EQ(o->supersample, 3);
   EXPECT_EQ(o->seed, 42u);
@@ -127,12 +131,14 @@ TEST(CameraFile, DimProfileGivesTheIssuesContrast) {
   for (const Landmark& l : map.landmarks) {
     Vec2<double> px;
     ASSERT_EQ(projectExact(renderer.model(), transform, l.position, &px), Visibility::kSeen);
-    const int i0 = int(std::lround(px.x())), j0 = int(std::lround(px.y()));
+    const int i0 = int(std::lround(px.x()));
+    const int j0 = int(std::lround(px.y()));
     std::vector<int> v;
     for (int dj = -7; dj <= 7; ++dj)
       for (int di = -7; di <= 7; ++di) v.push_back(img.at(i0 + di, j0 + dj));
     std::sort(v.begin(), v.end());
-    const int dark = v[v.size() / 10], bright = v[v.size() * 9 / 10];
+    const int dark = v[v.size() / 10];
+    const int bright = v[v.size() * 9 / 10];
     std::printf("landmark %2d at (%5.1f, %5.1f): %3d..%3d, contrast %d\n", l.id, px.x(), px.y(),
                 dark, bright, bright - dark);
     EXPECT_GE(bright - dark, 60) << "landmark " << l.id;

@@ -50,20 +50,23 @@ std::string tempPath(const std::string& name) {
 // Property: a frame of paper-lab is written as PNG and as PGM with identical pixels; the mirror
 // disc holds both black motifs and white, the housing around it is black.
 TEST(CliRender, WritesPngAndPgmOfTheSameFrame) {
-  const std::string png = tempPath("f.png"), pgm = tempPath("f.pgm");
+  const std::string png = tempPath("f.png");
+  const std::string pgm = tempPath("f.pgm");
   const std::string common = "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose +
                              " --supersample 2 --blur 0.7 --noise 2 --seed 1";
   CliResult r = run(common + " -o " + png + " --threads 2");
   ASSERT_EQ(r.exit, 0) << r.err;
   r = run(common + " -o " + pgm + " --threads 1");
   ASSERT_EQ(r.exit, 0) << r.err;
-  const auto a = readImage(png), b = readImage(pgm);
+  const auto a = readImage(png);
+  const auto b = readImage(pgm);
   ASSERT_TRUE(a) << a.error().message;
   ASSERT_TRUE(b) << b.error().message;
   ASSERT_EQ(a->width(), 768);
   ASSERT_EQ(a->height(), 576);
   EXPECT_TRUE(std::equal(a->data(), a->data() + 768 * 576, b->data()));
-  int dark = 0, light = 0;
+  int dark = 0;
+  int light = 0;
   for (int j = 150; j < 430; ++j)
     for (int i = 250; i < 520; ++i) dark += a->at(i, j)<40, light += a->at(i, j)> 180;
   EXPECT_GT(dark, 5000);
@@ -107,19 +110,24 @@ TEST(CliRender, RefusesBadInputWithOneLine) {
 // override it: a file with gain 1 overridden by --gain 0.45 --black-level 12 renders the same
 // bytes as the file saying gain 0.45 and black_level 12; the profile's frame differs from both.
 TEST(CliRender, CommandLineOptionsOverrideTheCamera) {
-  const std::string fileA = tempPath("a.toml"), fileB = tempPath("b.toml");
+  const std::string fileA = tempPath("a.toml");
+  const std::string fileB = tempPath("b.toml");
   std::ofstream(fileA) << "gain = 1\nblack_level = 3\ngamma = 0.5\nnoise = 2\n";
   std::ofstream(fileB) << "gain = 0.45\nblack_level = 12\ngamma = 0.5\nnoise = 2\n";
   const std::string common = "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose +
                              " --supersample 1 --threads 2 --seed 4";
-  const std::string a = tempPath("a.pgm"), b = tempPath("b.pgm"), p = tempPath("p.pgm");
+  const std::string a = tempPath("a.pgm");
+  const std::string b = tempPath("b.pgm");
+  const std::string p = tempPath("p.pgm");
   CliResult r = run(common + " --camera " + fileA + " --gain 0.45 --black-level 12 -o " + a);
   ASSERT_EQ(r.exit, 0) << r.err;
   r = run(common + " --camera " + fileB + " -o " + b);
   ASSERT_EQ(r.exit, 0) << r.err;
   r = run(common + " --camera pal-ccd-dim -o " + p);
   ASSERT_EQ(r.exit, 0) << r.err;
-  const auto ia = readImage(a), ib = readImage(b), ip = readImage(p);
+  const auto ia = readImage(a);
+  const auto ib = readImage(b);
+  const auto ip = readImage(p);
   ASSERT_TRUE(ia && ib && ip);
   EXPECT_TRUE(std::equal(ia->data(), ia->data() + 768 * 576, ib->data()));
   EXPECT_FALSE(std::equal(ia->data(), ia->data() + 768 * 576, ip->data()));
@@ -129,7 +137,8 @@ TEST(CliRender, CommandLineOptionsOverrideTheCamera) {
 // Property: a bad camera, velocity or camera option is refused in one line before anything is
 // written.
 TEST(CliRender, RefusesBadCameraInputWithOneLine) {
-  const std::string out = tempPath("never.pgm"), file = tempPath("bad.toml");
+  const std::string out = tempPath("never.pgm");
+  const std::string file = tempPath("bad.toml");
   const std::string base =
       "render --sensor " + kSensor + " --map " + kMap + " --pose " + kPose + " -o " + out;
   CliResult r = run(base + " --camera pal-cdd");

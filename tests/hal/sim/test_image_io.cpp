@@ -76,10 +76,13 @@ TEST(ImageIo, ReadsPgmHeaderComments) {
 // that is neither .pgm nor .png.
 TEST(ImageIo, RefusesTruncatedAndMalformedFiles) {
   const Image img = randomImage(768, 576);
-  const std::string pgm = tempPath("t.pgm"), png = tempPath("t.png"), bad = tempPath("bad");
+  const std::string pgm = tempPath("t.pgm");
+  const std::string png = tempPath("t.png");
+  const std::string bad = tempPath("bad");
   ASSERT_TRUE(writeImage(pgm, img));
   ASSERT_TRUE(writeImage(png, img));
-  const std::string pgmBytes = slurp(pgm), pngBytes = slurp(png);
+  const std::string pgmBytes = slurp(pgm);
+  const std::string pngBytes = slurp(png);
 
   spit(bad, pgmBytes.substr(0, 1000));
   EXPECT_EQ(readError(bad), bad + ": truncated PGM (985 of 442368 pixel bytes)");
@@ -119,7 +122,8 @@ TEST(ImageIo, RefusesTruncatedAndMalformedFiles) {
 // the expected size reads as without.
 TEST(ImageIo, ExpectedSizeIsCheckedBeforeDecoding) {
   const Image img = randomImage(64, 48);
-  const std::string pgm = tempPath("s.pgm"), png = tempPath("s.png");
+  const std::string pgm = tempPath("s.pgm");
+  const std::string png = tempPath("s.png");
   ASSERT_TRUE(writeImage(pgm, img));
   ASSERT_TRUE(writeImage(png, img));
   const ImageSize expected{32, 48};

@@ -165,7 +165,8 @@ TEST(MapFile, CommittedMapsLoad) {
   for (int k = 0; k < 12; ++k) {
     const Landmark& l = lab->landmarks[size_t(k)];
     EXPECT_EQ(l.id, k + 1);
-    const double x = l.position.x(), y = l.position.y();
+    const double x = l.position.x();
+    const double y = l.position.y();
     EXPECT_TRUE(x == 3499 || y == 1999 || y == 1) << "landmark " << l.id;
     EXPECT_GT(l.position.z(), 400);
     EXPECT_LT(l.position.z(), 700);

@@ -26,7 +26,9 @@ TEST(PaperLab, EveryLandmarkIsUsableFromEveryRecordedPose) {
   const SensorModel<double> m(test::paperSensorFile());
   const auto poses = allRecordedPoses();
   ASSERT_EQ(poses.size(), 41u);
-  double rMin = 1e9, rMax = 0, sepMin = 1e9;
+  double rMin = 1e9;
+  double rMax = 0;
+  double sepMin = 1e9;
   for (const auto& f : poses) {
     const PoseTransform<double> pose(f.pose);
     std::vector<Vec2<double>> px;
@@ -35,7 +37,8 @@ TEST(PaperLab, EveryLandmarkIsUsableFromEveryRecordedPose) {
       ASSERT_EQ(projectExact(m, pose, l.position, &p), Visibility::kSeen)
           << f.image << " landmark " << l.id;
       const double r = std::hypot(p.x() - m.params().u0, p.y() - m.params().v0);
-      rMin = std::min(rMin, r), rMax = std::max(rMax, r);
+      rMin = std::min(rMin, r);
+      rMax = std::max(rMax, r);
       EXPECT_GE(r, 80) << f.image << " landmark " << l.id;
       EXPECT_LE(r, 245) << f.image << " landmark " << l.id;
       for (const Vec2<double>& q : px) sepMin = std::min(sepMin, (q - p).norm());
@@ -56,12 +59,14 @@ TEST(PaperLab, LandmarkCornersRenderAtTheirExactProjection) {
   const Bvh bvh(map.scene);
   const Renderer renderer(sp, bvh);
   std::vector<test::RecordedFrame> poses;
-  const auto table4 = test::recordedFrames("table4"), random = test::recordedFrames("random");
+  const auto table4 = test::recordedFrames("table4");
+  const auto random = test::recordedFrames("random");
   ASSERT_EQ(table4.size(), 21u);
   ASSERT_GE(random.size(), 3u);
   for (int k : {0, 10, 20}) poses.push_back(table4[size_t(k)]);
   for (int k : {0, 1, 2}) poses.push_back(random[size_t(k)]);
-  double worst = 0, sumSq = 0;
+  double worst = 0;
+  double sumSq = 0;
   int n = 0;
   for (const auto& f : poses) {
     const PoseTransform<double> pose(f.pose);
@@ -70,7 +75,8 @@ TEST(PaperLab, LandmarkCornersRenderAtTheirExactProjection) {
       ASSERT_EQ(projectExact(renderer.model(), pose, l.position, &p), Visibility::kSeen);
       // Only the pixels around the landmark: a window leaves the pixels it keeps unchanged.
       RenderOptions o;
-      const int i = int(std::lround(p.x())), j = int(std::lround(p.y()));
+      const int i = int(std::lround(p.x()));
+      const int j = int(std::lround(p.y()));
       o.window = {i - 14, j - 14, i + 14, j + 14};
       const Image img = renderer.render(f.pose, o);
       const auto c = refineXCorner(img.view(), p + Vec2<double>(0.6, -0.5));
@@ -91,7 +97,9 @@ TEST(PaperLab, FramesDoNotDependOnTheThreadCount) {
   const Bvh bvh(map.scene);
   const Renderer renderer(test::paperSensorFile(), bvh);
   RenderOptions o;
-  o.blurSigma = 0.7, o.noiseSigma = 2, o.seed = 5;
+  o.blurSigma = 0.7;
+  o.noiseSigma = 2;
+  o.seed = 5;
   const Pose<double> pose = test::recordedFrames("table4")[4].pose;
   o.threads = 1;
   const Image one = renderer.render(pose, o);

@@ -24,7 +24,10 @@ void checkSet(const std::string& set, size_t expected) {
     ASSERT_EQ(recorded->width(), sp.width);
     ASSERT_EQ(recorded->height(), sp.height);
     RenderOptions o;  // as tests/data/frames/regenerate.sh renders them
-    o.supersample = 4, o.blurSigma = 0.7, o.noiseSigma = 2, o.seed = f.seed;
+    o.supersample = 4;
+    o.blurSigma = 0.7;
+    o.noiseSigma = 2;
+    o.seed = f.seed;
     o.threads = 2;
     const Image now = renderer.render(f.pose, o);
     size_t close = 0;

@@ -15,8 +15,10 @@
 namespace syclop {
 
 struct LibcameraOptions {
-  std::string cameraId;         // libcamera's id ("/base/soc/.../imx219@10"); "" for the first
-  int width = 0, height = 0;    // stream size, pixels (the sensor's)
+  std::string cameraId;  // libcamera's id ("/base/soc/.../imx219@10"); "" for the first
+  // stream size, pixels (the sensor's)
+  int width = 0;
+  int height = 0;
   std::string format = "auto";  // a pixelFormatName() (R8 for GREY), or auto (planar first)
   int buffers = 4;
   MonoNs stallTimeoutNs = msToNs(2000);  // no completed request this long: reset

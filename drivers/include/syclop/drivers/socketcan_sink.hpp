@@ -55,7 +55,9 @@ class SocketCanSink final : public CanSink {
   BusState state_ = BusState::kDown;
   bool recovered_ = false;
   bool everUp_ = false;
-  MonoNs backoffNs_ = 0, retryAt_ = 0, lastLinkCheck_ = 0;
+  MonoNs backoffNs_ = 0;
+  MonoNs retryAt_ = 0;
+  MonoNs lastLinkCheck_ = 0;
   CanSinkCounters counters_;
   char error_[160] = {};
 };

@@ -18,9 +18,11 @@
 namespace syclop {
 
 struct V4l2Options {
-  std::string device;           // "/dev/video0", a udev symlink ("/dev/syclop-camera"); or "" and:
-  std::string card;             // the card name VIDIOC_QUERYCAP reports, looked up in /dev/video*
-  int width = 0, height = 0;    // frame size, pixels (the sensor's)
+  std::string device;  // "/dev/video0", a udev symlink ("/dev/syclop-camera"); or "" and:
+  std::string card;    // the card name VIDIOC_QUERYCAP reports, looked up in /dev/video*
+  // frame size, pixels (the sensor's)
+  int width = 0;
+  int height = 0;
   std::string format = "auto";  // a pixelFormatName(), or auto (the first offered, planar first)
   int buffers = 4;              // mmap buffers, fixed
   double rateHz = 0;            // frame rate to ask for; 0: the driver's default
@@ -90,9 +92,10 @@ class V4l2Camera final : public FrameSource, public ExposureControl {
   std::vector<Mapping> maps_;       // sized at create(): options.buffers
   std::vector<std::uint8_t> luma_;  // packed formats' luma, width * height
   int out_ = -1;                    // buffer index lent to the loop
-  MonoNs backoffNs_ = 0, retryAt_ = 0, lastFrameNs_ = 0;
-  bool haveSeq_ = false;
-  std::uint32_t lastDriverSeq_ = 0, seq_ = 0;
+  MonoNs backoffNs_ = 0;
+  MonoNs retryAt_ = 0;
+  MonoNs lastFrameNs_ = 0;
+  FrameSequence sequence_;
   FrameSourceCounters counters_;
   V4l2Counters v4l2_;
   // Exposure: the control ids found at open (0: none), exposure_absolute's 100 us unit, and

@@ -40,6 +40,28 @@ struct FrameSourceCounters {
   std::uint64_t errors = 0;   // failed system calls (each one also logged)
 };
 
+// How far a frame counter moved from `last` to `now`, modulo 2^32 (a wrapping counter stays
+// continuous): 1 when it did not move or jumped by more than 2^20, which is a counter that
+// restarted, not 2^20 lost frames.
+std::uint32_t sequenceStep(std::uint32_t last, std::uint32_t now);
+
+// Frame::seq from a driver's own sequence numbers, the frames it skipped counted as gaps: 0 for
+// the first frame, then +1 plus the skipped ones. A driver that restarted its count (a step of
+// 0 or of more than 2^20) goes on by one, and so does the first frame after a reopen.
+class FrameSequence {
+ public:
+  // The number of the frame the driver numbered `driverSeq`; `counters` tells whether any frame
+  // came before (frames + corrupt) and receives the gaps.
+  std::uint32_t next(std::uint32_t driverSeq, FrameSourceCounters* counters);
+  // After the device was reopened: its next number starts a count of its own.
+  void restart() { haveDriverSeq_ = false; }
+
+ private:
+  bool haveDriverSeq_ = false;
+  std::uint32_t driverSeq_ = 0;
+  std::uint32_t seq_ = 0;
+};
+
 // Contract:
 // - acquire() waits at most until `deadline` (CLOCK_MONOTONIC ns) and never allocates once the
 //   source is created: every buffer exists from create() on;

@@ -63,7 +63,8 @@ class ReplayFrameSource final : public FrameSource {
   Clock& clock_;
   MonoNs periodNs_;
   bool loop_;
-  int width_ = 0, height_ = 0;
+  int width_ = 0;
+  int height_ = 0;
   std::size_t next_ = 0;     // entry to play next
   std::uint64_t round_ = 0;  // completed passes over the folder (loop)
   bool started_ = false;

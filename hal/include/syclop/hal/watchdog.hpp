@@ -35,7 +35,9 @@ class NullWatchdog final : public Watchdog {
   const char* lastStatus() const { return status_; }
 
  private:
-  long readies_ = 0, kicks_ = 0, stoppings_ = 0;
+  long readies_ = 0;
+  long kicks_ = 0;
+  long stoppings_ = 0;
   char status_[256] = {};
 };
 

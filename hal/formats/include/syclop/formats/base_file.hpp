@@ -27,7 +27,8 @@ inline constexpr std::size_t kBaseHeaderSize = 128;
 struct BaseFileInfo {
   BaseGrid grid;
   int landmarkCount = 0;
-  std::uint64_t sensorDigest = 0, landmarkDigest = 0;
+  std::uint64_t sensorDigest = 0;
+  std::uint64_t landmarkDigest = 0;
 };
 
 // Writes header, entries and CRC to a temporary file and renames it over `path`: a reader never

@@ -25,11 +25,14 @@ struct PatternFace {
 // g = face * (columns + 1) + c.
 struct CalibrationPattern {
   double square = 10;  // mm
-  int columns = 22, rows = 12;
+  int columns = 22;
+  int rows = 12;
   int blackParity = 0;  // square (c, r) is black when (c + r) % 2 == blackParity
   std::vector<PatternFace> faces;
   // The reference mark: a white disc centred in the black square (column, row) of one face.
-  int referenceFace = 0, referenceColumn = 0, referenceRow = 0;
+  int referenceFace = 0;
+  int referenceColumn = 0;
+  int referenceRow = 0;
   double referenceDiameter = 6;  // mm
 
   int edgesPerFace() const { return columns + 1; }

@@ -65,7 +65,8 @@ struct CalibrationResult {
   std::vector<ImageCalibration> images;
   double rmsPx = 0;  // over all inliers: sqrt(mean |r|^2)
   double sigmaPx = 0;
-  int points = 0, inliers = 0;
+  int points = 0;
+  int inliers = 0;
   // Observability: reciprocal condition number (smallest over largest eigenvalue) of the
   // column-scaled J^T J of all unknowns, and the unit eigenvector of its smallest eigenvalue
   // over (sensor parameters, then 6 per image) in that scaling.

@@ -25,12 +25,15 @@ struct EdgePoint {
   Vec2<double> position;  // pixels, image frame (SPEC §2)
   Vec2<double> normal;    // unit gradient direction, from dark to light
   double magnitude = 0;   // grey levels per pixel
-  int i = 0, j = 0;       // the pixel it was found at
+  // the pixel it was found at
+  int i = 0;
+  int j = 0;
 };
 
 // The gradient of the Deriche-smoothed image, row-major, grey levels per pixel.
 struct GradientImage {
-  int width = 0, height = 0;
+  int width = 0;
+  int height = 0;
   std::vector<float> gx, gy;
 };
 

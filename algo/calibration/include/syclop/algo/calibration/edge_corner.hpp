@@ -34,8 +34,11 @@ struct EdgeNearCorner {
 
 struct EdgeCorner {
   Vec2<double> position;  // pixels, image frame
-  int pointsA = 0, pointsB = 0;
-  double rmsA = 0, rmsB = 0;  // of the local fits, pixels
+  int pointsA = 0;
+  int pointsB = 0;
+  // of the local fits, pixels
+  double rmsA = 0;
+  double rmsB = 0;
 };
 
 // The corner near `guess` where edges a and b cross. Each edge is fitted in a frame aligned with

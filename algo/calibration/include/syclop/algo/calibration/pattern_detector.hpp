@@ -43,20 +43,26 @@ struct CalibrationPoint {
   Vec2<double> pixel;    // refined, pixels, image frame
   Vec2<double> initial;  // the radial line's intersection with the curve's conic
   Vec3<double> box;      // the corner, mm, box frame
-  int face = 0, column = 0, row = 0;
+  int face = 0;
+  int column = 0;
+  int row = 0;
 };
 
 // A fitted projected horizontal edge: one row of one face.
 struct DetectedArc {
-  int face = 0, row = 0;
+  int face = 0;
+  int row = 0;
   Conic ellipse, general;  // both fits
   // Sampson distances, pixels, over the arc's points within 1 px of both fits.
-  double ellipseRms = 0, generalRms = 0;
+  double ellipseRms = 0;
+  double generalRms = 0;
   bool generalKept = false;  // the general conic is the one intersected (see ConicChoice)
   int points = 0;
   // The angles about the centre its points span, radians: from angleFrom, growing by `span`;
   // their mean distance from the centre, pixels.
-  double angleFrom = 0, span = 0, radius = 0;
+  double angleFrom = 0;
+  double span = 0;
+  double radius = 0;
   const Conic& kept() const { return generalKept ? general : ellipse; }
 };
 

@@ -11,7 +11,9 @@
 namespace syclop {
 
 struct RadialLineOptions {
-  double minRadius = 60, maxRadius = 300;  // annulus about the centre used, pixels
+  // annulus about the centre used, pixels
+  double minRadius = 60;
+  double maxRadius = 300;
   // An edge point is a radial-line candidate when its gradient is within this of perpendicular
   // to the direction from the centre.
   double normalToleranceDeg = 12;
@@ -25,11 +27,13 @@ struct RadialLineOptions {
 
 // A fitted line, pixels, image frame.
 struct RadialLine {
-  Vec2<double> point;         // the point of the line nearest the centre
-  Vec2<double> direction;     // unit, pointing away from the centre
-  double angle = 0;           // atan2 of `direction`, radians in (-pi, pi]
-  double rMin = 0, rMax = 0;  // radial extent of its points, pixels from the centre
-  double rmsPx = 0;           // of its points' distances to it
+  Vec2<double> point;      // the point of the line nearest the centre
+  Vec2<double> direction;  // unit, pointing away from the centre
+  double angle = 0;        // atan2 of `direction`, radians in (-pi, pi]
+  // radial extent of its points, pixels from the centre
+  double rMin = 0;
+  double rMax = 0;
+  double rmsPx = 0;  // of its points' distances to it
   int points = 0;
 
   double distance(const Vec2<double>& p) const {

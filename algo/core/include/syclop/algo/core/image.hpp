@@ -10,7 +10,9 @@ namespace syclop {
 // A borrowed, row-major 8-bit image; `stride` is in bytes (>= width).
 struct ImageView {
   const std::uint8_t* data = nullptr;
-  int width = 0, height = 0, stride = 0;
+  int width = 0;
+  int height = 0;
+  int stride = 0;
 
   std::uint8_t at(int i, int j) const { return data[j * stride + i]; }
   const std::uint8_t* row(int j) const { return data + j * stride; }
@@ -32,7 +34,8 @@ class Image {
   ImageView view() const { return {pixels_.data(), width_, height_, width_}; }
 
  private:
-  int width_ = 0, height_ = 0;
+  int width_ = 0;
+  int height_ = 0;
   std::vector<std::uint8_t> pixels_;
 };
 

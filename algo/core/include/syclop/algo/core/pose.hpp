@@ -35,7 +35,9 @@ template <typename T>
 class PoseTransform {
  public:
   explicit PoseTransform(const Pose<T>& pose) : t_(pose.t) {
-    const Mat3<T> rx = rotX(pose.r.x()), ry = rotY(pose.r.y()), rz = rotZ(pose.r.z());
+    const Mat3<T> rx = rotX(pose.r.x());
+    const Mat3<T> ry = rotY(pose.r.y());
+    const Mat3<T> rz = rotZ(pose.r.z());
     rot_ = rz * ry * rx;
     rotT_ = rot_.transpose();
     // R^T = Rx^T Ry^T Rz^T; differentiate one factor at a time.

@@ -9,21 +9,24 @@ namespace syclop {
 
 template <typename T>
 Mat3<T> rotX(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << 1, 0, 0, 0, c, -s, 0, s, c;
   return m;
 }
 template <typename T>
 Mat3<T> rotY(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << c, 0, s, 0, 1, 0, -s, 0, c;
   return m;
 }
 template <typename T>
 Mat3<T> rotZ(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << c, -s, 0, s, c, 0, 0, 0, 1;
   return m;
@@ -32,21 +35,24 @@ Mat3<T> rotZ(T a) {
 // d/da of the elementary rotations above.
 template <typename T>
 Mat3<T> rotXDot(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << 0, 0, 0, 0, -s, -c, 0, c, -s;
   return m;
 }
 template <typename T>
 Mat3<T> rotYDot(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << -s, 0, c, 0, 0, 0, -c, 0, -s;
   return m;
 }
 template <typename T>
 Mat3<T> rotZDot(T a) {
-  const T c = std::cos(a), s = std::sin(a);
+  const T c = std::cos(a);
+  const T s = std::sin(a);
   Mat3<T> m;
   m << -s, -c, 0, c, -s, 0, 0, 0, 0;
   return m;

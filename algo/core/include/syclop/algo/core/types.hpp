@@ -1,6 +1,8 @@
 // Fixed-size Eigen aliases shared by the whole method.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace syclop {
@@ -24,6 +26,17 @@ constexpr T degToRad(T deg) {
 template <typename T>
 constexpr T radToDeg(T rad) {
   return rad * (T(180) / kPi<T>);
+}
+
+// An angle brought into [-pi, pi] radians, or [-180, 180] degrees: the difference of two headings.
+// The IEEE remainder, exact for any finite input.
+template <typename T>
+T wrapAngle(T rad) {
+  return std::remainder(rad, T(2) * kPi<T>);
+}
+template <typename T>
+T wrapDegrees(T deg) {
+  return std::remainder(deg, T(360));
 }
 
 }  // namespace syclop

@@ -13,7 +13,8 @@ namespace syclop {
 
 // One extracted point: pixel coordinates (image frame, SPEC §2) and the saddle strength.
 struct ImagePoint {
-  float u = 0, v = 0;
+  float u = 0;
+  float v = 0;
   float strength = 0;  // -det(Hessian) of the smoothed image at its saddle maximum, grey^2/px^4
 };
 
@@ -88,8 +89,10 @@ class LandmarkExtractor {
 
   ExtractorConfig config_;
   int width_, height_;
-  std::vector<Span> spans_;      // per row, the disc minus margins
-  float apexU_ = 0, apexV_ = 0;  // image of the apex
+  std::vector<Span> spans_;  // per row, the disc minus margins
+  // image of the apex
+  float apexU_ = 0;
+  float apexV_ = 0;
 
   // Half resolution: pixel (i, j) is the sum of full-resolution pixels (2i .. 2i+1, 2j .. 2j+1).
   int halfWidth_, halfHeight_;
@@ -109,9 +112,17 @@ class LandmarkExtractor {
   std::vector<std::int32_t> noiseBlocks_;  // top-left pixels (j * width + i) of the noise blocks
   std::vector<std::int32_t> noiseEnergy_;  // per block, the sum of squared mixed differences
   int lag_ = 2;                            // rows the maxima wait for the quick ring test
-  int quickR_ = 2, quickD_ = 1;            // offsets of the quick ring test, half pixels
-  int fullQuickR_ = 4, fullQuickD_ = 3;    // and at full resolution
-  int boxX0_ = 0, boxX1_ = 0, boxY0_ = 0, boxY1_ = 0;  // half-resolution smoothing box
+  // offsets of the quick ring test, half pixels
+  int quickR_ = 2;
+  int quickD_ = 1;
+  // and at full resolution
+  int fullQuickR_ = 4;
+  int fullQuickD_ = 3;
+  // half-resolution smoothing box
+  int boxX0_ = 0;
+  int boxX1_ = 0;
+  int boxY0_ = 0;
+  int boxY1_ = 0;
   std::vector<ImagePoint> candidates_;  // at full-resolution coordinates; capacity fixed at start
 
   // Full resolution, smoothed only about each candidate.

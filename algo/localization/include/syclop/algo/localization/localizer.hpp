@@ -122,7 +122,10 @@ struct LocalizeResult {
   bool tracked = false;  // solved from the prior without the global search
   bool dim = false;      // from the photometric extraction (LocalizerConfig::dimExtractor)
   // Microseconds per stage: extraction, base scan + fine search, refinement, LM solve.
-  double extractUs = 0, searchUs = 0, refineUs = 0, solveUs = 0;
+  double extractUs = 0;
+  double searchUs = 0;
+  double refineUs = 0;
+  double solveUs = 0;
   double scanUs = 0;  // of searchUs, the base scan alone
 };
 
@@ -147,7 +150,9 @@ class Localizer {
 
  private:
   struct Hypothesis {
-    double x = 0, y = 0, rz = 0;
+    double x = 0;
+    double y = 0;
+    double rz = 0;
     std::int32_t scoreSq = kNoMatchSq;
   };
   // The landmarks seen from one position at one orientation, about the apex image, in pixels
@@ -238,8 +243,10 @@ class Localizer {
   // Start-up: the views from a lattice of positions fine.stepMm apart over the base's area and
   // the fine search's margin, at orientation 0 (the fine search turns them).
   std::vector<ModelView> lattice_;
-  int latticeNx_ = 0, latticeNy_ = 0;
-  double latticeX0_ = 0, latticeY0_ = 0;
+  int latticeNx_ = 0;
+  int latticeNy_ = 0;
+  double latticeX0_ = 0;
+  double latticeY0_ = 0;
   // Per frame: the extracted points about the apex image (in the views' units), by increasing
   // radius; scratch.
   std::array<Polar, kMaxSetPoints> polar_{};

@@ -17,8 +17,13 @@ namespace syclop {
 // rz = k 360 / orientations degrees (k < orientations), rx = ry = 0. Entry order: i, then j,
 // then k (k fastest), so one position's orientations are contiguous.
 struct BaseGrid {
-  double x0 = 0, y0 = 0, step = 500, z = 0;
-  int nx = 0, ny = 0, orientations = 720;
+  double x0 = 0;
+  double y0 = 0;
+  double step = 500;
+  double z = 0;
+  int nx = 0;
+  int ny = 0;
+  int orientations = 720;
 
   std::size_t entryCount() const { return std::size_t(nx) * std::size_t(ny) * orientations; }
   std::size_t index(int i, int j, int k) const {
@@ -35,7 +40,9 @@ BaseGrid gridForArea(double xmin, double xmax, double ymin, double ymax, double 
 
 // The defaults of `syclop base build`: the paper's 500 mm windows over the landmarks' extent in
 // x and y, 720 orientations (0.5 degrees), the sensor 511.5 mm above the floor.
-inline constexpr double kDefaultGridMm = 500, kDefaultOrientStepDeg = 0.5, kDefaultHeightMm = 511.5;
+inline constexpr double kDefaultGridMm = 500;
+inline constexpr double kDefaultOrientStepDeg = 0.5;
+inline constexpr double kDefaultHeightMm = 511.5;
 BaseGrid gridForLandmarks(std::span<const Landmark> landmarks, double gridMm = kDefaultGridMm,
                           double orientStepDeg = kDefaultOrientStepDeg,
                           double heightMm = kDefaultHeightMm);

@@ -13,14 +13,22 @@ enum SensorParam : int { kAu, kAv, kU0, kV0, kK1, kCrx, kCry, kCtx, kCty, kCtz, 
 
 template <typename T>
 struct SensorParams {
-  T au = T(1015.75), av = T(1011.16);  // focal lengths, pixels
-  T u0 = T(384.06), v0 = T(287.79);    // principal point, pixels
-  T k1 = T(-2.292e-7);                 // radial distortion, 1/pixel^2
-  T crx = degToRad(T(0.200));          // camera-cone rotation, radians (rz fixed to 0)
+  // focal lengths, pixels
+  T au = T(1015.75);
+  T av = T(1011.16);
+  // principal point, pixels
+  T u0 = T(384.06);
+  T v0 = T(287.79);
+  T k1 = T(-2.292e-7);         // radial distortion, 1/pixel^2
+  T crx = degToRad(T(0.200));  // camera-cone rotation, radians (rz fixed to 0)
   T cry = degToRad(T(0.503));
-  Vec3<T> ct{T(1.814), T(-0.866), T(210.88)};    // apex in the camera frame, mm
-  T mirrorRadius = T(72), mirrorHeight = T(60);  // mm
-  int width = 768, height = 576;                 // pixels
+  Vec3<T> ct{T(1.814), T(-0.866), T(210.88)};  // apex in the camera frame, mm
+  // mm
+  T mirrorRadius = T(72);
+  T mirrorHeight = T(60);
+  // pixels
+  int width = 768;
+  int height = 576;
 
   Mat<T, kSensorParams, 1> calibVector() const {
     Mat<T, kSensorParams, 1> p;
@@ -28,17 +36,30 @@ struct SensorParams {
     return p;
   }
   void setCalibVector(const Mat<T, kSensorParams, 1>& p) {
-    au = p[kAu], av = p[kAv], u0 = p[kU0], v0 = p[kV0], k1 = p[kK1];
-    crx = p[kCrx], cry = p[kCry];
+    au = p[kAu];
+    av = p[kAv];
+    u0 = p[kU0];
+    v0 = p[kV0];
+    k1 = p[kK1];
+    crx = p[kCrx];
+    cry = p[kCry];
     ct = p.template segment<3>(kCtx);
   }
   template <typename U>
   SensorParams<U> cast() const {
     SensorParams<U> o;
-    o.au = U(au), o.av = U(av), o.u0 = U(u0), o.v0 = U(v0), o.k1 = U(k1);
-    o.crx = U(crx), o.cry = U(cry), o.ct = ct.template cast<U>();
-    o.mirrorRadius = U(mirrorRadius), o.mirrorHeight = U(mirrorHeight);
-    o.width = width, o.height = height;
+    o.au = U(au);
+    o.av = U(av);
+    o.u0 = U(u0);
+    o.v0 = U(v0);
+    o.k1 = U(k1);
+    o.crx = U(crx);
+    o.cry = U(cry);
+    o.ct = ct.template cast<U>();
+    o.mirrorRadius = U(mirrorRadius);
+    o.mirrorHeight = U(mirrorHeight);
+    o.width = width;
+    o.height = height;
     return o;
   }
 };
@@ -58,9 +79,12 @@ class SensorModel {
  public:
   explicit SensorModel(const SensorParams<T>& p) : p_(p) {
     alpha_ = std::atan2(p.mirrorRadius, p.mirrorHeight);
-    sinA_ = std::sin(alpha_), cosA_ = std::cos(alpha_);
-    sin2A_ = std::sin(T(2) * alpha_), cos2A_ = std::cos(T(2) * alpha_);
-    const Mat3<T> rx = rotX(p.crx), ry = rotY(p.cry);
+    sinA_ = std::sin(alpha_);
+    cosA_ = std::cos(alpha_);
+    sin2A_ = std::sin(T(2) * alpha_);
+    cos2A_ = std::cos(T(2) * alpha_);
+    const Mat3<T> rx = rotX(p.crx);
+    const Mat3<T> ry = rotY(p.cry);
     camRot_ = ry * rx;  // R(crx, cry, 0)
     dCamRot_[0] = ry * rotXDot(p.crx);
     dCamRot_[1] = rotYDot(p.cry) * rx;

@@ -29,7 +29,10 @@ enum class ReflectionModel : std::uint8_t {
 
 // Pixels (i, j) with i0 <= i <= i1 and j0 <= j <= j1; empty when i1 < i0 or j1 < j0.
 struct PixelWindow {
-  int i0 = 0, j0 = 0, i1 = -1, j1 = -1;
+  int i0 = 0;
+  int j0 = 0;
+  int i1 = -1;
+  int j1 = -1;
   bool empty() const { return i1 < i0 || j1 < j0; }
 };
 
@@ -87,7 +90,8 @@ std::optional<RenderOptionError> validateRenderOptions(const RenderOptions& o);
 
 // Grey levels 0..255 in float, row-major, as traced: before optics and sensor effects.
 struct GreyImage {
-  int width = 0, height = 0;
+  int width = 0;
+  int height = 0;
   std::vector<float> pixels;
 
   float at(int i, int j) const { return pixels[size_t(j) * size_t(width) + size_t(i)]; }

@@ -40,7 +40,7 @@ struct PoseSolverOptions {
   // Stops. The first two are in pixels so that millimetres and radians need no relative weights:
   // the gradient scaled by diag(J^T W J)^-1/2, and the change |W^1/2 J h| a step predicts in the
   // residuals. The third is relative: the cost decrease the next step predicts, over the cost.
-  double gradientTolerancePx = 1e-9;
+  double gradientTolerance = 1e-9;
   double stepTolerancePx = 1e-9;
   double costTolerance = 1e-8;
   // After a robust solve that left outliers, solve again on the inliers alone (repeated, at
