@@ -197,12 +197,6 @@ Status writeResidualPlots(const std::string& dir, const std::vector<ReportImage>
   scatter.setEqualAspect(true);
   Plot byRadius("Residual norm against the distance from the image centre",
                 "distance from the image centre (px)", "|residual| (px)");
-  std::vector<Vec2<double>> ring;
-  for (int k = 0; k <= 96; ++k) {
-    const double a = 2 * M_PI * k / 96;
-    ring.emplace_back(rmsPx * std::cos(a), rmsPx * std::sin(a));
-  }
-  scatter.addLine(ring, kPlotGrey, 1.5, "RMS " + fmt("%.4f", rmsPx) + " px", true);
   for (size_t i = 0; i < images.size(); ++i) {
     const ReportImage& r = images[i];
     std::vector<Vec2<double>> residuals;
@@ -217,6 +211,13 @@ Status writeResidualPlots(const std::string& dir, const std::vector<ReportImage>
     scatter.addPoints(residuals, imageColour(i), Marker::kDot, 4, r.name);
     byRadius.addPoints(norms, imageColour(i), Marker::kDot, 4, r.name);
   }
+  // The RMS circle over the points, which would hide it.
+  std::vector<Vec2<double>> ring;
+  for (int k = 0; k <= 96; ++k) {
+    const double a = 2 * M_PI * k / 96;
+    ring.emplace_back(rmsPx * std::cos(a), rmsPx * std::sin(a));
+  }
+  scatter.addLine(ring, kPlotBlack, 2.5, "RMS " + fmt("%.4f", rmsPx) + " px", true);
   const Status first = scatter.write(dir + "/residuals", 900, 760);
   if (!first) return first;
   return byRadius.write(dir + "/residual-norm", 1000, 640);
