@@ -59,9 +59,11 @@ if(SYCLOP_BUILD_FUZZ)
   target_include_directories(
     syclop_fuzz_code PUBLIC ${PROJECT_SOURCE_DIR}/hal/include ${PROJECT_SOURCE_DIR}/hal/formats/include
                             ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/app/syclopd)
+  # The drivers (uninstrumented) for what the daemon's configuration checks with them: the UDP
+  # output's address syntax.
   target_link_libraries(
-    syclop_fuzz_code PUBLIC syclop::algo tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader
-                            PNG::PNG ZLIB::ZLIB)
+    syclop_fuzz_code PUBLIC syclop::algo syclop::drivers tomlplusplus::tomlplusplus
+                            tinyobjloader::tinyobjloader PNG::PNG ZLIB::ZLIB)
   target_compile_options(syclop_fuzz_code PUBLIC -fsanitize=fuzzer-no-link,address,undefined)
 endif()
 
