@@ -29,56 +29,14 @@
 #include <sys/mman.h>
 
 #include <cstdint>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "probe_util.hpp"
+#include "uvc_device.hpp"  // the frames: readPgm, greyToYuyv
 
 namespace syclop::board {
 namespace {
-
-// One grey frame read from a binary PGM (P5, maxval 255).
-struct GreyFrame {
-  unsigned width = 0;
-  unsigned height = 0;
-  std::vector<std::uint8_t> pixels;
-};
-
-// Reads the next whitespace-separated header token of a PGM, skipping '#' comments.
-bool pgmToken(std::istream& in, std::string& token) {
-  token.clear();
-  for (int c; (c = in.get()) != EOF;) {
-    if (c == '#') {
-      while ((c = in.get()) != EOF && c != '\n') {
-      }
-      continue;
-    }
-    if (std::isspace(c)) {
-      if (!token.empty()) return true;
-      continue;
-    }
-    token.push_back(char(c));
-  }
-  return !token.empty();
-}
-
-bool readPgm(const std::string& path, GreyFrame& frame) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("cannot open %s", path.c_str());
-  std::string magic, w, h, maxval;
-  if (!pgmToken(in, magic) || magic != "P5" || !pgmToken(in, w) || !pgmToken(in, h) ||
-      !pgmToken(in, maxval) || maxval != "255")
-    return fail("%s: not a binary 8-bit PGM (P5, maxval 255)", path.c_str());
-  frame.width = unsigned(std::stoul(w));
-  frame.height = unsigned(std::stoul(h));
-  frame.pixels.resize(std::size_t(frame.width) * frame.height);
-  in.read(reinterpret_cast<char*>(frame.pixels.data()), std::streamsize(frame.pixels.size()));
-  if (in.gcount() != std::streamsize(frame.pixels.size()))
-    return fail("%s: %ux%u pixels announced, the file is shorter", path.c_str(), frame.width,
-                frame.height);
-  return true;
-}
 
 // The stream the gadget describes, as negotiated with the host.
 struct StreamSettings {
@@ -394,18 +352,9 @@ int main(int argc, char** argv) {
     return fail("usage: uvc_feed --device /dev/videoN [options] FRAME.pgm..."), 2;
   std::vector<std::vector<std::uint8_t>> yuyv;
   for (int i = first; i < argc; ++i) {
-    GreyFrame g;
-    if (!readPgm(argv[i], g)) return 1;
-    if (g.width != s.width || g.height != s.height)
-      return fail("%s is %ux%u, the stream %ux%u", argv[i], g.width, g.height, s.width, s.height),
-             1;
-    std::vector<std::uint8_t> out(g.pixels.size() * 2);
-    // YUYV 4:2:2: Y0 U Y1 V per pixel pair; a grey image has neutral chroma.
-    for (std::size_t p = 0; p < g.pixels.size(); ++p) {
-      out[2 * p] = g.pixels[p];
-      out[2 * p + 1] = 128;
-    }
-    yuyv.push_back(std::move(out));
+    std::vector<std::uint8_t> grey;
+    if (!readPgm(argv[i], s.width, s.height, grey)) return 1;
+    yuyv.push_back(greyToYuyv(grey));
   }
   Feeder feeder(device, s, std::move(yuyv), hold);
   if (!feeder.open()) return 1;
