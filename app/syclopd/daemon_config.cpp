@@ -301,9 +301,8 @@ Result<UdpDestination> parseUdpDestination(const std::string& text) {
     return Error{"'" + text + "': '" + destination.address +
                  "' is not a numeric IPv4 or IPv6 address (IPv6 in brackets: [::1]:5005)"};
   const std::string port = text.substr(colon + 1);
-  const bool digits = !port.empty() && port.size() <= 5 &&
-                      port.find_first_not_of("0123456789") == std::string::npos;
-  destination.port = digits ? std::stoi(port) : 0;
+  const std::optional<long> number = parseInteger(port);
+  destination.port = number && *number >= 1 && *number <= 65535 ? int(*number) : 0;
   if (destination.port < 1 || destination.port > 65535)
     return Error{"'" + text + "': port '" + port + "' must be 1 .. 65535"};
   return destination;
