@@ -38,6 +38,8 @@ install(FILES udev/90-syclop-camera.rules DESTINATION /lib/udev/rules.d)
 set(syclop_doc ${CMAKE_INSTALL_DATADIR}/doc/syclop)
 install(FILES README.md DESTINATION ${syclop_doc}/board)
 install(FILES can/syclop.dbc can/README.md DESTINATION ${syclop_doc}/can)
+# The unit's drop-in for the UDP pose stream: an example, as the stream is off by default.
+install(FILES systemd/udp-output.conf DESTINATION ${syclop_doc}/examples)
 install(FILES raspberrypi/README.md raspberrypi/config.txt raspberrypi/syclopd-rpi.toml.example
         DESTINATION ${syclop_doc}/raspberrypi)
 

@@ -55,8 +55,14 @@ Result<std::unique_ptr<UdpOutput>> UdpOutput::create(const UdpOutputOptions& opt
   const int fd = ::socket(address.ss_family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) {
     char message[160];
-    formatError(message, sizeof message, "socket", errno);
-    return Error{"output.udp: " + std::string(message)};
+    const int err = errno;
+    formatError(message, sizeof message, "socket", err);
+    // The packaged unit shuts IP unless its drop-in for this stream is installed.
+    const char* hint = err == EAFNOSUPPORT
+                           ? " (syclopd.service allows no IP socket without its drop-in "
+                             "udp-output.conf: board/README.md, \"UDP pose stream\")"
+                           : "";
+    return Error{"output.udp: " + std::string(message) + hint};
   }
   std::unique_ptr<UdpOutput> output(new UdpOutput(fd, address, length, log));
   if (address.ss_family == AF_INET6)

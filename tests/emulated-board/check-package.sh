@@ -70,6 +70,21 @@ if command -v systemd-analyze >/dev/null && [ -d /lib/systemd/system ]; then
   SYSTEMD_LOG_LEVEL=warning systemd-analyze verify "$tmp/syclopd.service" >"$tmp/verify.log" 2>&1 ||
     { cat "$tmp/verify.log" >&2; die "systemd-analyze verify syclopd.service"; }
   [ ! -s "$tmp/verify.log" ] || { cat "$tmp/verify.log" >&2; die "systemd-analyze warns"; }
+  # The unit's exposure as systemd rates it (issue: at most 1.5), without and with the UDP
+  # stream's drop-in, which must still parse.
+  exposure=$(systemd-analyze security --offline=yes "$tmp/syclopd.service" 2>&1 |
+    sed -n 's/.*Overall exposure level for syclopd.service: \([0-9.]*\).*/\1/p')
+  [ -n "$exposure" ] || die "systemd-analyze security gave no exposure level"
+  awk -v e="$exposure" 'BEGIN { exit !(e <= 1.5) }' ||
+    die "syclopd.service exposure $exposure (systemd-analyze security), above 1.5"
+  dropIn=$tmp/root/usr/share/doc/syclop/examples/udp-output.conf
+  [ -f "$dropIn" ] || die "the package has no udp-output.conf drop-in"
+  cat "$tmp/syclopd.service" "$dropIn" >"$tmp/syclopd-udp.service"
+  grep -q '^RestrictAddressFamilies=AF_INET AF_INET6$' "$tmp/syclopd-udp.service" ||
+    die "udp-output.conf does not open AF_INET and AF_INET6"
+  SYSTEMD_LOG_LEVEL=warning systemd-analyze verify "$tmp/syclopd-udp.service" >"$tmp/verify.log" 2>&1 ||
+    { cat "$tmp/verify.log" >&2; die "systemd-analyze verify with udp-output.conf"; }
+  echo "check-package: syclopd.service exposure $exposure (systemd-analyze security)"
 fi
 echo "check-package: $(basename "$deb"): $(du -k "$deb" | cut -f1) KiB, $(wc -l <<<"$contents") \
 entries; Depends: $depends"
