@@ -189,10 +189,23 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
 #else
   d->watchdog_ = std::make_unique<NullWatchdog>();
 #endif
+  // The loop kicks once per step; a step waits up to the cycle deadline (and, triggered, then up
+  // to the frame timeout for the edge's frame) before it localizes.
+  const LoopOptions loop = loopOptions(config);
+  const MonoNs longestWait = loop.timing.cycleDeadlineNs +
+                             (d->trigger_ != nullptr ? loop.timing.triggerFrameTimeoutNs : 0);
+  const MonoNs watchdogNs = d->watchdog_->intervalNs();
+  if (watchdogNs > 0 && longestWait >= watchdogNs / 2)
+    log.printf(LogLevel::kWarning,
+               "watchdog every %lld ms, but a step may wait %lld ms (loop.cycle_deadline_ms%s) "
+               "before localizing: the service manager may stop syclopd between two frames",
+               static_cast<long long>(watchdogNs / kNsPerMs),
+               static_cast<long long>(longestWait / kNsPerMs),
+               d->trigger_ != nullptr ? " + trigger.frame_timeout_ms" : "");
 
   LoopParts parts{d->clock_,     *d->source_, d->trigger_.get(), *d->localizer_, d->outputs_,
                   *d->watchdog_, log,         d->exposure_.get()};
-  d->loop_ = std::make_unique<PoseLoop>(parts, loopOptions(config));
+  d->loop_ = std::make_unique<PoseLoop>(parts, loop);
   return d;
 }
 

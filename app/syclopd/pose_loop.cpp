@@ -43,7 +43,6 @@ PoseLoop::PoseLoop(const LoopParts& parts, const LoopOptions& options)
     : parts_(parts), options_(options) {
   startNs_ = parts_.clock.now();
   lastReportNs_ = startNs_;
-  lastKickNs_ = startNs_;
   lastStatusNs_ = startNs_;
   lastResets_ = parts_.source.counters().resets;
 }
@@ -241,11 +240,10 @@ void PoseLoop::noteStatus(PoseStatus status) {
 }
 
 void PoseLoop::tickWatchdog(MonoNs now) {
-  const MonoNs interval = parts_.watchdog.intervalNs();
-  if (interval == 0 || now - lastKickNs_ >= interval / 2) {
-    parts_.watchdog.kick();
-    lastKickNs_ = now;
-  }
+  // Every step: a step can last a whole cycle deadline, so any rate limit on top of it adds to
+  // the longest gap systemd sees (a limit of half the interval with steps just under it let two
+  // kicks come almost a whole interval apart). One datagram per frame costs microseconds.
+  parts_.watchdog.kick();
   if (now - lastStatusNs_ >= options_.timing.statusPeriodNs) {
     char line[200];
     formatStatus(line, sizeof line);

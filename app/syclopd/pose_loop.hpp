@@ -133,7 +133,6 @@ class PoseLoop {
 
   MonoNs startNs_ = 0;
   MonoNs lastReportNs_ = 0;
-  MonoNs lastKickNs_ = 0;
   MonoNs lastStatusNs_ = 0;
   bool haveSeq_ = false;
   std::uint32_t lastSourceSeq_ = 0;

@@ -15,6 +15,8 @@ endfunction()
 find_package(nlohmann_json REQUIRED)
 syclopd_test(syclopd_faults SOURCES test_faults.cpp
              LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
+# systemd's watchdog: the longest gap between two kicks, on a manual clock.
+syclopd_test(syclopd_watchdog SOURCES test_watchdog.cpp LIBS syclopd_test_fakes)
 syclopd_test(syclopd_outputs SOURCES test_outputs.cpp
              LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
 # Sanitizers bring their own allocator, which replacing malloc would bypass: under them the test

@@ -16,7 +16,8 @@ class Watchdog {
   virtual void kick() = 0;                    // the loop is alive
   virtual void status(const char* line) = 0;  // one short line for `systemctl status`
   virtual void stopping() = 0;                // clean stop begun
-  // How often kick() must come, ns; 0 when nobody watches. The loop kicks at half of it.
+  // How often kick() must come, ns; 0 when nobody watches. The loop kicks once per step, so its
+  // longest step (the cycle deadline, or an edge's frame wait plus localization) must be shorter.
   virtual MonoNs intervalNs() const = 0;
 };
 
