@@ -15,8 +15,7 @@ function(syclop_add_test name)
 endfunction()
 
 # Counting allocation functions for the binaries that prove a path allocates nothing.
-add_library(syclop_alloc_counter OBJECT support/alloc_counter.cpp)
-target_include_directories(syclop_alloc_counter PUBLIC support)
+add_subdirectory(support)
 
 add_subdirectory(algo)
 add_subdirectory(hal)

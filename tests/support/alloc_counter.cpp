@@ -2,6 +2,8 @@
 // prove a code path allocates nothing (see alloc_counter.hpp).
 #include "alloc_counter.hpp"
 
+#include <pthread.h>
+
 #include <atomic>
 #include <cerrno>
 #include <cstdlib>
@@ -9,16 +11,30 @@
 
 namespace {
 
-std::atomic<long> gNewCalls{0};
-std::atomic<long> gMallocCalls{0};
+struct Counters {
+  std::atomic<long> news{0};
+  std::atomic<long> mallocs{0};
+};
+Counters gAll;
+Counters gWatched;  // the calls of the thread that called watchThisThread()
+std::atomic<bool> gWatching{false};
+std::atomic<pthread_t> gWatchedThread{};
+
+// pthread_self() reads the thread pointer: no call into the allocator, safe inside malloc.
+void count(std::atomic<long> Counters::*kind) {
+  (gAll.*kind).fetch_add(1, std::memory_order_relaxed);
+  if (gWatching.load(std::memory_order_relaxed) &&
+      pthread_equal(pthread_self(), gWatchedThread.load(std::memory_order_relaxed)))
+    (gWatched.*kind).fetch_add(1, std::memory_order_relaxed);
+}
 
 void* countedNew(std::size_t size) {
-  gNewCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::news);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
 void* countedAlignedNew(std::size_t size, std::align_val_t align) {
-  gNewCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::news);
   const std::size_t a = static_cast<std::size_t>(align);
   if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
   throw std::bad_alloc();
@@ -87,28 +103,54 @@ void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
 void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
+void* __libc_valloc(std::size_t);
+void* __libc_pvalloc(std::size_t);
 void __libc_free(void*);
 
 void* malloc(std::size_t size) {
-  gMallocCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::mallocs);
   return __libc_malloc(size);
 }
 void* calloc(std::size_t n, std::size_t size) {
-  gMallocCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::mallocs);
   return __libc_calloc(n, size);
 }
 void* realloc(void* p, std::size_t size) {
-  gMallocCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::mallocs);
   return __libc_realloc(p, size);
 }
+// glibc's reallocarray is __libc_realloc after this overflow check (its __libc_reallocarray is
+// private).
+void* reallocarray(void* p, std::size_t n, std::size_t size) {
+  count(&Counters::mallocs);
+  std::size_t bytes = 0;
+  if (__builtin_mul_overflow(n, size, &bytes)) {
+    errno = ENOMEM;
+    return nullptr;
+  }
+  return __libc_realloc(p, bytes);
+}
 void* aligned_alloc(std::size_t align, std::size_t size) {
-  gMallocCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::mallocs);
   return __libc_memalign(align, size);
 }
 int posix_memalign(void** out, std::size_t align, std::size_t size) {
-  gMallocCalls.fetch_add(1, std::memory_order_relaxed);
+  count(&Counters::mallocs);
   *out = __libc_memalign(align, size);
   return *out != nullptr ? 0 : ENOMEM;
+}
+// The obsolete ones (malloc.h): old code and libraries still call them.
+void* memalign(std::size_t align, std::size_t size) {
+  count(&Counters::mallocs);
+  return __libc_memalign(align, size);
+}
+void* valloc(std::size_t size) {
+  count(&Counters::mallocs);
+  return __libc_valloc(size);
+}
+void* pvalloc(std::size_t size) {
+  count(&Counters::mallocs);
+  return __libc_pvalloc(size);
 }
 void free(void* p) {
   __libc_free(p);
@@ -119,7 +161,19 @@ void free(void* p) {
 namespace syclop::test {
 
 AllocCounts allocationCounts() {
-  return {gNewCalls.load(), gMallocCalls.load()};
+  return {gAll.news.load(), gAll.mallocs.load()};
+}
+
+void watchThisThread() {
+  gWatching.store(false);
+  gWatched.news.store(0);
+  gWatched.mallocs.store(0);
+  gWatchedThread.store(pthread_self());
+  gWatching.store(true);
+}
+
+AllocCounts watchedThreadCounts() {
+  return {gWatched.news.load(), gWatched.mallocs.load()};
 }
 
 }  // namespace syclop::test

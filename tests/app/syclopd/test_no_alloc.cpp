@@ -1,6 +1,6 @@
 // syclopd_no_alloc: after start-up the loop allocates nothing. This binary links the tests'
-// counting allocation functions (tests/support/alloc_counter: operator new/delete and
-// malloc/calloc/realloc, which glibc's own code uses), builds the loop from host parts (replay
+// counting allocation functions (tests/support/alloc_counter: operator new/delete and every C
+// allocation function, which glibc's own code uses), builds the loop from host parts (replay
 // source over frames in memory, fake localizer, both outputs: CAN into a candump sink on a
 // pre-opened descriptor and the UDP JSON stream to a loopback socket, the exposure controller on
 // a fake camera control), and counts allocations over 1,000 iterations in each mode, faults and
@@ -10,9 +10,14 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <malloc.h>
+
+#include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <thread>
 
 #include "alloc_counter.hpp"
 #include "loop_fakes.hpp"
@@ -205,6 +210,57 @@ TEST(SyclopdNoAlloc, CounterSeesAllocations) {
   void* volatile q = ::operator new(40);
   ::operator delete(q);
   EXPECT_EQ(allocationsSince(before), kMallocCounted ? 2 : 1);
+}
+
+// Every C allocation function glibc offers is counted, the obsolete ones too, and reallocarray
+// refuses a size that overflows as glibc's does (null, ENOMEM), counted all the same.
+TEST(SyclopdNoAlloc, CounterSeesEveryCAllocationFunction) {
+  if (!kMallocCounted) GTEST_SKIP() << "the C allocator is counted on glibc without sanitizers";
+  const AllocCounts before = allocationCounts();
+  void* volatile p = std::calloc(4, 16);
+  p = std::realloc(p, 128);
+  p = reallocarray(p, 8, 32);
+  std::free(p);
+  p = std::aligned_alloc(64, 128);
+  std::free(p);
+  void* out = nullptr;
+  EXPECT_EQ(posix_memalign(&out, 64, 100), 0);
+  std::free(out);
+  p = memalign(64, 100);
+  std::free(p);
+  p = valloc(100);
+  std::free(p);
+  p = pvalloc(100);
+  std::free(p);
+  EXPECT_EQ(allocationsSince(before), 8);
+  errno = 0;
+  const volatile std::size_t half = std::numeric_limits<std::size_t>::max() / 2;  // not folded
+  EXPECT_EQ(reallocarray(nullptr, half, 3), nullptr);
+  EXPECT_EQ(errno, ENOMEM);
+  EXPECT_EQ(allocationsSince(before), 9);
+}
+
+// The watched thread's calls are counted apart: another thread's allocation is in the total
+// only (a camera library's threads, beside the loop's).
+TEST(SyclopdNoAlloc, WatchedThreadIsCountedApart) {
+  if (!kMallocCounted) GTEST_SKIP() << "the C allocator is counted on glibc without sanitizers";
+  std::atomic<int> stage{0};
+  std::thread other([&stage] {
+    while (stage.load() != 1) std::this_thread::yield();
+    void* volatile p = std::malloc(32);
+    std::free(p);
+    stage.store(2);
+  });
+  const AllocCounts before = allocationCounts();
+  watchThisThread();
+  stage.store(1);
+  while (stage.load() != 2) std::this_thread::yield();
+  EXPECT_EQ(watchedThreadCounts().mallocs, 0);
+  EXPECT_EQ(allocationsSince(before), 1);
+  void* volatile p = std::malloc(32);
+  std::free(p);
+  EXPECT_EQ(watchedThreadCounts().mallocs, 1);
+  other.join();
 }
 
 }  // namespace

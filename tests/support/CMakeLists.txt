@@ -1,0 +1,4 @@
+# Counting allocation functions, linked into the test binaries that prove a path allocates
+# nothing.
+add_library(syclop_alloc_counter OBJECT alloc_counter.cpp)
+target_include_directories(syclop_alloc_counter PUBLIC .)
