@@ -38,12 +38,15 @@ Result<std::unique_ptr<FrameSource>> createCamera(const DaemonConfig& c, int wid
       o.dir = c.replayDir;
       o.rateHz = c.rateHz;
       o.loop = c.replayLoop;
+      o.frames = std::uint64_t(c.replayFrames);
       o.width = width;
       o.height = height;
       Result<std::unique_ptr<ReplayFrameSource>> r = ReplayFrameSource::create(o, clock);
       if (!r) return Error{"camera.replay_dir: " + r.error().message};
-      log.printf(LogLevel::kNotice, "camera: replay of %zu frames from %s at %g Hz", (*r)->size(),
-                 c.replayDir.c_str(), c.rateHz);
+      const std::string count =
+          c.replayFrames > 0 ? ", " + std::to_string(c.replayFrames) + " frames in all" : "";
+      log.printf(LogLevel::kNotice, "camera: replay of %zu frames from %s at %g Hz%s", (*r)->size(),
+                 c.replayDir.c_str(), c.rateHz, count.c_str());
       return upcast(std::move(r));
     }
     case CameraKind::kV4l2: {

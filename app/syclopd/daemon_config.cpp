@@ -209,6 +209,7 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   r.number("camera.rate_hz", &c.rateHz, 0, 1000);
   r.path("camera.replay_dir", &c.replayDir);
   r.boolean("camera.replay_loop", &c.replayLoop);
+  r.integer("camera.replay_frames", &c.replayFrames, 1, 1000000000);
 
   int trigger = 0;
   r.choice("trigger.mode", {"free-running", "timer", "gpio"}, &trigger, true);
@@ -265,6 +266,10 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   // Keys that only make sense together.
   r.require(c.camera != CameraKind::kReplay || !c.replayDir.empty(), "camera.replay_dir",
             "is required with camera.source = \"replay\"");
+  r.require(c.replayFrames == 0 || !c.replayLoop, "camera.replay_frames",
+            "cannot be given with camera.replay_loop = true (which never ends)");
+  r.require(c.replayFrames == 0 || c.camera == CameraKind::kReplay, "camera.replay_frames",
+            "is for camera.source = \"replay\" only");
   r.require(c.camera != CameraKind::kV4l2 || !c.device.empty() || !c.card.empty(), "camera.device",
             "(or camera.card) is required with camera.source = \"v4l2\"");
   r.require(c.trigger != TriggerKind::kGpio || !c.gpioLine.empty() ||

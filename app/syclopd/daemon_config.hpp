@@ -34,6 +34,8 @@ struct DaemonConfig {
   double rateHz = 25;                // camera (or replay) frame rate
   std::string replayDir;             // replay: folder of frames
   bool replayLoop = false;           // replay: start over after the last frame
+  std::int64_t replayFrames = 0;     // replay: end after this many frames, starting over as
+                                     // often as needed (a soak test); 0: no count
 
   // [trigger]
   TriggerKind trigger = TriggerKind::kFreeRunning;

@@ -118,7 +118,8 @@ ReplayFrameSource::ReplayFrameSource(std::vector<ReplayEntry> entries, const Rep
     : entries_(std::move(entries)),
       clock_(clock),
       periodNs_(options.rateHz > 0 ? MonoNs(double(kNsPerSecond) / options.rateHz) : 0),
-      loop_(options.loop),
+      loop_(options.loop || options.frames > 0),
+      maxFrames_(options.frames),
       width_(options.width),
       height_(options.height) {
   span_ = entries_.back().number - entries_.front().number + 1;
@@ -130,6 +131,7 @@ MonoNs ReplayFrameSource::captureTime(std::size_t index, std::uint64_t round) co
 }
 
 FrameStatus ReplayFrameSource::acquire(MonoNs deadline, Frame* frame) {
+  if (maxFrames_ > 0 && playedFrames_ >= maxFrames_) return FrameStatus::kEnd;
   if (next_ >= entries_.size()) {
     if (!loop_) return FrameStatus::kEnd;
     next_ = 0;
@@ -147,6 +149,7 @@ FrameStatus ReplayFrameSource::acquire(MonoNs deadline, Frame* frame) {
   clock_.sleepUntil(t);
 
   const std::size_t index = next_++;
+  ++playedFrames_;
   const ReplayEntry& e = entries_[index];
   const std::uint64_t seq = round_ * span_ + (e.number - entries_.front().number);
   if (played_ && seq > lastSeq_ + 1) counters_.gaps += seq - lastSeq_ - 1;
@@ -172,6 +175,7 @@ void ReplayFrameSource::release(const Frame&) {
 
 bool ReplayFrameSource::pending() {
   if (periodNs_ == 0 || !started_) return false;
+  if (maxFrames_ > 0 && playedFrames_ >= maxFrames_) return false;
   std::size_t next = next_;
   std::uint64_t round = round_;
   if (next >= entries_.size()) {

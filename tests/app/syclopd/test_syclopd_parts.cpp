@@ -89,6 +89,31 @@ TEST(DaemonConfig, ExposureKeysNameTheKeyInTheirErrors) {
   EXPECT_EQ(error("target = 100\n"), "t.toml:11: unknown key 'exposure.target'");
 }
 
+// camera.replay_frames (a replay of that many frames, the folder again as often as needed) is
+// ranged like every integer key, and refused where it means nothing.
+TEST(DaemonConfig, ReplayFramesIsRangedAndForAFiniteReplayOnly) {
+  auto error = [](const std::string& camera) {
+    const std::string text =
+        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
+        "[can]\nsink = \"candump\"\n[camera]\n" +
+        camera;
+    Result<DaemonConfig> c = parseDaemonConfig(text, "t.toml");
+    return c.ok() ? "ok " + std::to_string(c->replayFrames) : c.error().message;
+  };
+  const std::string replay = "source = \"replay\"\nreplay_dir = \"f\"\n";
+  EXPECT_EQ(error(replay + "replay_frames = 10000\n"), "ok 10000");
+  EXPECT_EQ(error(replay), "ok 0");
+  EXPECT_EQ(error(replay + "replay_frames = 0\n"),
+            "t.toml:10: key 'camera.replay_frames' = 0: must be 1 .. 1000000000");
+  EXPECT_EQ(error(replay + "replay_frames = 1e4\n"),
+            "t.toml:10: key 'camera.replay_frames' = 1e4: must be an integer");
+  EXPECT_EQ(error(replay + "replay_frames = 100\nreplay_loop = true\n"),
+            "t.toml:10: key 'camera.replay_frames' = 100: cannot be given with "
+            "camera.replay_loop = true (which never ends)");
+  EXPECT_EQ(error("source = \"v4l2\"\ndevice = \"/dev/video0\"\nreplay_frames = 100\n"),
+            "t.toml:10: key 'camera.replay_frames' = 100: is for camera.source = \"replay\" only");
+}
+
 // Property: the required sensor.file given as an empty string is refused like a missing one
 // (found by fuzz_daemon_config: the daemon started without a sensor path).
 TEST(DaemonConfig, EmptySensorFileIsRefused) {

@@ -101,6 +101,39 @@ TEST(ReplayFrameSource, WrongSizeIsCorruptAndEmptyFolderIsAnError) {
   EXPECT_EQ(none.error().message, dir.path.string() + ": no .pgm or .png frames");
 }
 
+// A frame count plays the frames again as often as needed and ends after exactly that many
+// (a corrupt one counts, a gap in the numbering does not); sequence and time go on across passes.
+TEST(ReplayFrameSource, FrameCountStartsOverAndEndsAfterThatMany) {
+  std::vector<ReplayEntry> e(3);
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    e[i].number = std::uint32_t(2 * i);  // 0, 2, 4: a gap before each but the first
+    e[i].image = Image(8, 6, std::uint8_t(i));
+  }
+  e[1].image = Image();
+  e[1].error = "frame 2: truncated (test)";
+  ManualClock clock;
+  ReplayOptions o;
+  o.rateHz = 25;
+  o.frames = 7;
+  Result<std::unique_ptr<ReplayFrameSource>> src = ReplayFrameSource::fromEntries(e, o, clock);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  ReplayFrameSource& s = **src;
+  Frame f;
+  std::uint32_t lastSeq = 0;
+  for (int i = 0; i < 7; ++i) {
+    const FrameStatus status = s.acquire(clock.now() + kNsPerSecond, &f);
+    ASSERT_EQ(status, i % 3 == 1 ? FrameStatus::kCorrupt : FrameStatus::kFrame) << i;
+    lastSeq = f.seq;
+    if (status == FrameStatus::kFrame) s.release(f);
+  }
+  EXPECT_EQ(lastSeq, 10u);  // the third pass's first frame: 2 passes over numbers 0..4
+  EXPECT_EQ(f.captureNs, 10 * 40 * kMs);
+  clock.advance(kNsPerSecond);
+  EXPECT_FALSE(s.pending());
+  EXPECT_EQ(s.acquire(clock.now() + kNsPerSecond, &f), FrameStatus::kEnd);
+  EXPECT_EQ(s.counters().frames + s.counters().corrupt, 7u);
+}
+
 TEST(TimerTrigger, NewestEdgeWinsAndSkippedOnesAreCounted) {
   ManualClock clock(0);
   TimerTrigger t(clock, 40 * kMs);

@@ -21,6 +21,10 @@ struct ReplayOptions {
                        // ending with kEnd
   int width = 0;       // expected frame size, pixels; a frame of another size is corrupt.
   int height = 0;      // 0: the size of the first readable frame
+
+  // > 0: end with kEnd after this many frames (good or corrupt; gaps in the numbering are not
+  // frames), starting over as `loop` does as often as needed; 0: no count.
+  std::uint64_t frames = 0;
 };
 
 // One recorded frame as loaded at start-up: its pixels, or why it is unusable.
@@ -63,6 +67,8 @@ class ReplayFrameSource final : public FrameSource {
   Clock& clock_;
   MonoNs periodNs_;
   bool loop_;
+  std::uint64_t maxFrames_;  // 0: no count
+  std::uint64_t playedFrames_ = 0;
   int width_ = 0;
   int height_ = 0;
   std::size_t next_ = 0;     // entry to play next
