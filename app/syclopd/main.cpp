@@ -10,6 +10,7 @@
 #include "daemon.hpp"
 #include "daemon_config.hpp"
 #include "realtime.hpp"
+#include "resident_memory.hpp"
 #include "syclop/hal/log.hpp"
 
 namespace {
@@ -111,7 +112,9 @@ int main(int argc, char** argv) {
   syclop::Daemon& d = **daemon;
   d.watchdog().ready();
   d.watchdog().status("running");
-  log.printf(syclop::LogLevel::kNotice, "running: CAN base 0x%03X", unsigned(config->baseId));
+  const syclop::ResidentMemory memory = syclop::readResidentMemory();
+  log.printf(syclop::LogLevel::kNotice, "running: CAN base 0x%03X; resident %ld kB (peak %ld kB)",
+             unsigned(config->baseId), memory.residentKiB, memory.peakKiB);
   const std::uint64_t reports = d.loop().run(&gStop, &gReport);
   d.loop().report();
   // An output that can never deliver again (a CAN log on a full disk) ended the loop: an error,

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "resident_memory.hpp"
+
 namespace syclop {
 
 namespace {
@@ -335,6 +337,9 @@ void PoseLoop::report() {
                     " corrupt, %" PRIu64 " camera resets; %" PRIu64 " fallbacks",
                     counters_.framesSeen, counters_.dropped, counters_.staleFrames, fc.corrupt,
                     fc.resets, counters_.fallbacks);
+  const ResidentMemory memory = readResidentMemory();
+  parts_.log.printf(LogLevel::kInfo, "memory: resident %ld kB, peak %ld kB", memory.residentKiB,
+                    memory.peakKiB);
   parts_.output.report(parts_.log);
 }
 
