@@ -20,7 +20,8 @@ list(FILTER SYCLOPD_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 add_library(syclopd_core STATIC ${SYCLOPD_SOURCES})
 add_library(syclop::syclopd_core ALIAS syclopd_core)
 target_include_directories(syclopd_core PUBLIC syclopd)
-target_link_libraries(syclopd_core PUBLIC syclop::drivers PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(syclopd_core PUBLIC syclop::drivers PRIVATE tomlplusplus::tomlplusplus
+                                                                  ${CMAKE_DL_LIBS})
 add_executable(syclopd syclopd/main.cpp)
 target_link_libraries(syclopd PRIVATE syclopd_core CLI11::CLI11)
 

@@ -14,7 +14,8 @@ function(syclop_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# Counting allocation functions for the binaries that prove a path allocates nothing.
+# Counting allocation functions: for the binaries that prove a path allocates nothing, and the
+# tracer preloaded into the assembled daemon.
 add_subdirectory(support)
 
 add_subdirectory(algo)

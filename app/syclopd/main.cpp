@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "alloc_checkpoint.hpp"
 #include "daemon.hpp"
 #include "daemon_config.hpp"
 #include "realtime.hpp"
@@ -112,10 +113,13 @@ int main(int argc, char** argv) {
   syclop::Daemon& d = **daemon;
   d.watchdog().ready();
   d.watchdog().status("running");
+  const syclop::AllocCheckpoint checkpoint;
   const syclop::ResidentMemory memory = syclop::readResidentMemory();
   log.printf(syclop::LogLevel::kNotice, "running: CAN base 0x%03X; resident %ld kB (peak %ld kB)",
              unsigned(config->baseId), memory.residentKiB, memory.peakKiB);
+  checkpoint("loop-start", d.loop().counters().steps);
   const std::uint64_t reports = d.loop().run(&gStop, &gReport);
+  checkpoint("loop-end", d.loop().counters().steps);
   d.loop().report();
   // An output that can never deliver again (a CAN log on a full disk) ended the loop: an error,
   // said last, in one line.

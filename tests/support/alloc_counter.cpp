@@ -1,5 +1,6 @@
 // Counting replacements of the global allocation functions, linked into the test binaries that
-// prove a code path allocates nothing (see alloc_counter.hpp).
+// prove a code path allocates nothing, and preloaded into syclopd as libsyclop_alloc_trace.so
+// (alloc_trace.cpp); see alloc_counter.hpp.
 #include "alloc_counter.hpp"
 
 #include <pthread.h>

@@ -1,6 +1,7 @@
-// Heap-allocation counters for tests: a binary that links syclop_alloc_counter has every global
-// operator new (and, on glibc without sanitizers, malloc, calloc, realloc, reallocarray,
-// aligned_alloc, posix_memalign, memalign, valloc and pvalloc) counted.
+// Heap-allocation counters for tests: a binary that links syclop_alloc_counter (or runs with
+// libsyclop_alloc_trace.so preloaded) has every global operator new (and, on glibc without
+// sanitizers, malloc, calloc, realloc, reallocarray, aligned_alloc, posix_memalign, memalign,
+// valloc and pvalloc) counted.
 #pragma once
 
 namespace syclop::test {

@@ -32,6 +32,19 @@ target_compile_definitions(syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd
 add_dependencies(syclopd_replay syclopd)
 set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")
 
+# The assembled daemon's memory over a 10 000-frame replay, counted by the allocation tracer
+# preloaded into it; like syclopd_no_alloc, listed but not built under the sanitizers.
+if(NOT SYCLOP_SANITIZE)
+  syclopd_test(syclopd_memory SOURCES test_memory.cpp LIBS syclopd_test_fakes)
+  target_compile_definitions(syclopd_memory PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>"
+                                                    SYCLOP_ALLOC_TRACE="$<TARGET_FILE:syclop_alloc_trace>")
+  add_dependencies(syclopd_memory syclopd syclop_alloc_trace)
+  set_tests_properties(syclopd_memory PROPERTIES LABELS "integration;syclopd" TIMEOUT 120)
+else()
+  add_test(NAME syclopd_memory COMMAND ${CMAKE_COMMAND} -E false)
+  set_tests_properties(syclopd_memory PROPERTIES DISABLED TRUE LABELS "integration;syclopd")
+endif()
+
 # The histogram and the shipped configuration files (a GoogleTest binary like the others).
 syclop_add_test(test_syclopd_parts SOURCES test_syclopd_parts.cpp LIBS syclop::syclopd_core)
 # The exposure controller against a fake camera whose brightness follows the controls.

@@ -4,7 +4,9 @@
 // source over frames in memory, fake localizer, both outputs: CAN into a candump sink on a
 // pre-opened descriptor and the UDP JSON stream to a loopback socket, the exposure controller on
 // a fake camera control), and counts allocations over 1,000 iterations in each mode, faults and
-// latency reports included. The JSON line of any numbers is counted too.
+// latency reports included. The JSON line of any numbers is counted too. The real localizer is
+// counted by its own tests (tests/algo/localizer); the assembled daemon, its real localizer and
+// drivers, by syclopd_memory (test_memory.cpp) with the same functions preloaded into it.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
@@ -241,7 +243,7 @@ TEST(SyclopdNoAlloc, CounterSeesEveryCAllocationFunction) {
 }
 
 // The watched thread's calls are counted apart: another thread's allocation is in the total
-// only (a camera library's threads, beside the loop's).
+// only (what the tracer preloaded into syclopd reports for libcamera's threads).
 TEST(SyclopdNoAlloc, WatchedThreadIsCountedApart) {
   if (!kMallocCounted) GTEST_SKIP() << "the C allocator is counted on glibc without sanitizers";
   std::atomic<int> stage{0};

@@ -40,7 +40,7 @@ TEST(LatencyHistogram, BinsHoldTheirValuesAndQuantilesAreWithinABin) {
 }
 
 TEST(DaemonConfig, BoardConfigurationsLoad) {
-  for (const char* name : {"syclopd.toml", "replay-table4.toml"}) {
+  for (const char* name : {"syclopd.toml", "replay-table4.toml", "replay-table4-soak.toml"}) {
     const std::string path = std::string(SYCLOP_SOURCE_DIR "/board/config/") + name;
     Result<DaemonConfig> c = loadDaemonConfig(path);
     ASSERT_TRUE(c.ok()) << c.error().message;
