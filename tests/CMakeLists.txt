@@ -14,9 +14,9 @@ function(syclop_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# Counting allocation functions for the binaries that prove a path allocates nothing.
-add_library(syclop_alloc_counter OBJECT support/alloc_counter.cpp)
-target_include_directories(syclop_alloc_counter PUBLIC support)
+# Counting allocation functions: for the binaries that prove a path allocates nothing, and the
+# tracer preloaded into the assembled daemon.
+add_subdirectory(support)
 
 add_subdirectory(algo)
 add_subdirectory(hal)
