@@ -11,7 +11,11 @@ function(syclop_add_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE SYCLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
+  # A case that calls GTEST_SKIP (an instruction set this CPU lacks, no IPv6, no namespaces) exits
+  # 0; without the expression ctest would count it as passed. Each case runs alone, so the
+  # expression cannot hide another case's failure.
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} SKIP_REGULAR_EXPRESSION
+                       "\\[  SKIPPED \\]" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # Counting allocation functions for the binaries that prove a path allocates nothing.
