@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -93,9 +94,12 @@ struct Rig {
   NullWatchdog watchdog;
   NullLog log;
 
+  // `engine` null: the fake localizer above.
   std::vector<ReceivedGroup> run(FrameSource& source, Trigger* trigger = nullptr,
-                                 int maxSteps = 10000) {
-    PoseLoop loop({clock, source, trigger, localizer, output, watchdog, log}, testOptions());
+                                 int maxSteps = 10000, const LoopOptions& options = testOptions(),
+                                 FrameLocalizer* engine = nullptr) {
+    PoseLoop loop({clock, source, trigger, engine ? *engine : localizer, output, watchdog, log},
+                  options);
     for (int i = 0; i < maxSteps && loop.step() == PoseLoop::StepResult::kContinue; ++i) {
     }
     loop.finish();
@@ -250,6 +254,83 @@ TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   EXPECT_NEAR(g[4].group.quality.reprojRmsPx, 4.5, 0.006);
   EXPECT_EQ(rig.counters.fallbacks, 2u);  // frame 2 (tracking refused) and frame 4 (both refused)
   EXPECT_EQ(rig.localizer.calls, 8);
+}
+
+// Before the first frame, a missing frame is Starting for startupGraceNs, then NoFrame. Free-
+// running: the camera never delivers (a frame takes longer than the cycle deadline), deadlines
+// at 60, 120 ms (Starting, within the 150 ms grace), 180, 240 ms (NoFrame). Triggered: no edge
+// at 60, 120 ms (Starting), the first edge at 130 gives a pose; the silence after it is NoFrame
+// although the grace (here 1 s) has not run out: Starting means "no frame yet", not "early".
+TEST(SyclopdFaults, StartingUntilTheFirstFrameOrTheGraceEnds) {
+  using S = ScriptedSource::Step;
+  {
+    Rig rig;
+    LoopOptions o = testOptions();
+    o.timing.startupGraceNs = 150 * kNsPerMs;
+    ScriptedSource slow(rig.clock, kW, kH, 100 * kNsPerMs, std::vector<S>(3, S::kFrame));
+    const std::vector<ReceivedGroup> g = rig.run(slow, nullptr, 4, o);
+    EXPECT_EQ(reasonNames(g), (Names{"Starting", "Starting", "NoFrame", "NoFrame", "Stopping"}));
+    expectWellFormed(g);
+    for (const ReceivedGroup& group : g) EXPECT_FALSE(group.group.status.valid);
+    EXPECT_EQ(rig.counters.statuses[std::size_t(PoseStatus::kStarting)], 2u);
+  }
+  {
+    Rig rig;
+    LoopOptions o = testOptions();
+    o.timing.startupGraceNs = 1000 * kNsPerMs;
+    const MonoNs t0 = rig.clock.now();
+    ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(3, S::kFrame));
+    ScriptedTrigger trigger(rig.clock, {t0 + 130 * kNsPerMs});
+    const std::vector<ReceivedGroup> g = rig.run(source, &trigger, 4, o);
+    EXPECT_EQ(reasonNames(g), (Names{"Starting", "Starting", "Ok", "NoFrame", "Stopping"}));
+    expectWellFormed(g);
+    expectPose(g[2], 0);
+  }
+}
+
+// The fake localizer taking as long as the test says per frame id, on the test's clock.
+class SlowLocalizer final : public FrameLocalizer {
+ public:
+  SlowLocalizer(ManualClock& clock, FakeFrameLocalizer& inner) : clock_(clock), inner_(inner) {}
+  FrameLocalization localize(const ImageView& frame, const PoseHint* prior) override {
+    const auto d = delayNs.find(frameId(frame));
+    if (d != delayNs.end()) clock_.advance(d->second);
+    return inner_.localize(frame, prior);
+  }
+  int width() const override { return inner_.width(); }
+  int height() const override { return inner_.height(); }
+
+  std::map<std::uint32_t, MonoNs> delayNs;
+
+ private:
+  ManualClock& clock_;
+  FakeFrameLocalizer& inner_;
+};
+
+// A pose that is ready later than maxLatencyNs (200 ms) after its capture goes out as Overrun,
+// invalid and without the pose (a navigation filter must not fuse it as current); one ready at
+// exactly the limit is still Ok, and the frame after an overrun is a pose again.
+TEST(SyclopdFaults, ALatePoseIsOverrun) {
+  using S = ScriptedSource::Step;
+  Rig rig;
+  SlowLocalizer slow(rig.clock, rig.localizer);
+  slow.delayNs[1] = 250 * kNsPerMs;
+  slow.delayNs[2] = 200 * kNsPerMs;
+  slow.delayNs[3] = 201 * kNsPerMs;
+  ScriptedSource source(rig.clock, kW, kH, kPeriod, std::vector<S>(5, S::kFrame));
+  LoopOptions o = testOptions();
+  ASSERT_EQ(o.timing.maxLatencyNs, 200 * kNsPerMs);
+  const std::vector<ReceivedGroup> g = rig.run(source, nullptr, 10000, o, &slow);
+  EXPECT_EQ(reasonNames(g), (Names{"Ok", "Overrun", "Ok", "Overrun", "Ok", "Stopping"}));
+  expectWellFormed(g);
+  ASSERT_EQ(g.size(), 6u);
+  expectPose(g[0], 0);
+  EXPECT_FALSE(g[1].group.status.valid);
+  EXPECT_EQ(g[1].group.status.frameSeq, 1u);
+  EXPECT_NEAR(g[1].group.status.latencyMs, 250, 1);  // the latency says why
+  expectPose(g[2], 2);
+  expectPose(g[4], 4);
+  EXPECT_EQ(rig.counters.statuses[std::size_t(PoseStatus::kOverrun)], 2u);
 }
 
 // A CAN log that cannot be written (a full disk) ends the loop after the first report, with the
