@@ -9,3 +9,6 @@ syclop_add_test(test_localizer_alloc SOURCES test_localizer_allocation.cpp
                 LIBS syclop_localizer_fixture syclop_alloc_counter)
 # The recorded degraded frames (issue 12): never a confident wrong pose.
 syclop_add_test(test_degraded_frames SOURCES test_degraded_frames.cpp LIBS syclop_localizer_fixture)
+# Random poses over the whole floor, rendered at test time (a few seconds): label "frames".
+syclop_add_test(test_random_floor SOURCES test_random_floor.cpp LABEL frames
+                LIBS syclop_localizer_fixture)

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "syclop/formats/image_io.hpp"
 #include "syclop/formats/map_file.hpp"
@@ -55,6 +57,38 @@ double planarErrorMm(const Pose<double>& a, const Pose<double>& truth) {
 
 double rzErrorDeg(const Pose<double>& a, const Pose<double>& truth) {
   return std::abs(std::remainder(radToDeg(a.r.z() - truth.r.z()), 360.0));
+}
+
+void Stats::add(const LocalizeResult& r, const Pose<double>& truth) {
+  ++n;
+  if (!r.valid) return;
+  ++valid;
+  const double e = planarErrorMm(r.pose, truth);
+  maxPlanar = std::max(maxPlanar, e);
+  sum2 += e * e;
+  maxRz = std::max(maxRz, rzErrorDeg(r.pose, truth));
+  maxZ = std::max(maxZ, std::abs(r.pose.t.z() - truth.t.z()));
+  maxTilt = std::max({maxTilt, radToDeg(std::abs(r.pose.r.x() - truth.r.x())),
+                      radToDeg(std::abs(r.pose.r.y() - truth.r.y()))});
+}
+
+double Stats::rms() const {
+  return valid ? std::sqrt(sum2 / valid) : 0;
+}
+
+void Stats::print(const char* what) const {
+  std::printf(
+      "%s: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg, max z %.3f mm, "
+      "max rx/ry %.4f deg\n",
+      what, valid, n, maxPlanar, rms(), maxRz, maxZ, maxTilt);
+}
+
+void expectWithin(const Stats& s, const Limits& l, const char* what) {
+  EXPECT_LE(s.maxPlanar, l.maxPlanarMm) << what;
+  EXPECT_LE(s.rms(), l.rmsMm) << what;
+  EXPECT_LE(s.maxRz, l.maxRzDeg) << what;
+  EXPECT_LE(s.maxZ, l.maxZMm) << what;
+  EXPECT_LE(s.maxTilt, l.maxTiltDeg) << what;
 }
 
 }  // namespace syclop::test

@@ -34,4 +34,27 @@ std::vector<RecordedFrame> recordedFrames(const std::string& set);
 double planarErrorMm(const Pose<double>& a, const Pose<double>& truth);
 double rzErrorDeg(const Pose<double>& a, const Pose<double>& truth);
 
+// The errors of a run of results against their truths: the valid ones' worst planar, z, rz and
+// rx/ry errors and planar RMS.
+struct Stats {
+  double maxPlanar = 0;  // mm
+  double sum2 = 0;       // mm^2, of the planar errors
+  double maxRz = 0;      // degrees
+  double maxZ = 0;       // mm, against the truth's height
+  double maxTilt = 0;    // degrees, the larger of rx and ry against the truth
+  int n = 0;
+  int valid = 0;
+  void add(const LocalizeResult& r, const Pose<double>& truth);
+  double rms() const;
+  void print(const char* what) const;
+};
+
+// Regression limits, about twice what a test measures today (printed by Stats::print): a change
+// that costs accuracy fails there long before it reaches the targets (dropping the
+// exact-model final solve, for one, gives about 2.3 mm on Table 4).
+struct Limits {
+  double maxPlanarMm, rmsMm, maxRzDeg, maxZMm, maxTiltDeg;
+};
+void expectWithin(const Stats& s, const Limits& l, const char* what);
+
 }  // namespace syclop::test

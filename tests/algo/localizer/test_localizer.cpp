@@ -13,27 +13,12 @@
 namespace syclop {
 namespace {
 
+using test::expectWithin;
+using test::Limits;
 using test::paperLab;
 using test::planarErrorMm;
 using test::rzErrorDeg;
-
-struct Stats {
-  double maxPlanar = 0;
-  double sum2 = 0;
-  double maxRz = 0;
-  int n = 0;
-  int valid = 0;
-  void add(const LocalizeResult& r, const Pose<double>& truth) {
-    ++n;
-    if (!r.valid) return;
-    ++valid;
-    const double e = planarErrorMm(r.pose, truth);
-    maxPlanar = std::max(maxPlanar, e);
-    sum2 += e * e;
-    maxRz = std::max(maxRz, rzErrorDeg(r.pose, truth));
-  }
-  double rms() const { return valid ? std::sqrt(sum2 / valid) : 0; }
-};
+using test::Stats;
 
 // Every frame of a recorded set located with no prior (each expected valid), and their errors.
 Stats locateEachWithoutPrior(const char* set, std::size_t expectedFrames) {
@@ -48,10 +33,12 @@ Stats locateEachWithoutPrior(const char* set, std::size_t expectedFrames) {
                          << localizeStatusName(r.status);
     s.add(r, f.truth.pose);
   }
-  std::printf("%s: %d/%d valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n", set, s.valid,
-              s.n, s.maxPlanar, s.rms(), s.maxRz);
+  s.print(set);
   return s;
 }
+
+// Table 4 measured: 0.183 mm worst, 0.080 mm RMS, rz 0.0031, z 0.061 mm, rx/ry 0.0015 degree.
+constexpr Limits kTable4Limits{0.37, 0.16, 0.0065, 0.12, 0.003};
 
 // Property: on every recorded frame, each landmark the mirror shows is extracted, within 0.15 px
 // of its exact projection (the frames carry optics blur and noise; the search starts on a half-
@@ -88,26 +75,32 @@ TEST(Localizer, ExtractionFindsEveryLandmarkOfTheRecordedFrames) {
   EXPECT_GE(seen, 41 * 12);
 }
 
-// Property: every Table 4 frame is localized without a prior, within 5 mm (max), 2 mm (RMS) and
-// 0.1 degree in rz.
+// Property: every Table 4 frame is localized without a prior, within the localization issue's
+// targets (5 mm max, 2 mm RMS, 0.1 degree in rz) and within the regression limits in all six
+// coordinates (the README states 0.18 mm).
 TEST(Localizer, Table4FramesMeetTheTargets) {
   const Stats s = locateEachWithoutPrior("table4", 21);
   EXPECT_EQ(s.valid, 21);
-  EXPECT_LE(s.maxPlanar, 5.0);
+  EXPECT_LE(s.maxPlanar, 5.0);  // the targets
   EXPECT_LE(s.rms(), 2.0);
   EXPECT_LE(s.maxRz, 0.1);
+  expectWithin(s, kTable4Limits, "table4");
 }
 
-// Property: global localization with no prior over the free floor (any rz, small tilts): all
-// valid, within 10 mm.
+// Property: global localization with no prior of the recorded random frames (any rz, tilts up
+// to 1 degree; chosen by regenerate.sh where all twelve landmarks are well placed in the image,
+// so the easy part of the floor; RandomFloorPosesAreRightOrRefused covers the rest): all valid,
+// within the 10 mm, and within the regression limits (measured 0.111 mm worst, 0.055 mm
+// RMS, rz 0.0020, z 0.068 mm, rx/ry 0.0016 degree).
 TEST(Localizer, RandomFramesGlobal) {
   const Stats s = locateEachWithoutPrior("random", 20);
   EXPECT_EQ(s.valid, 20);
-  EXPECT_LE(s.maxPlanar, 10.0);
+  EXPECT_LE(s.maxPlanar, 10.0);  // the target
+  expectWithin(s, {0.22, 0.11, 0.004, 0.14, 0.0035}, "random");
 }
 
 // Property: as a sequence, every frame after the first is solved from the previous pose
-// (tracking), with the same accuracy as the global search.
+// (tracking), with the same accuracy as the global search (the same limits, RMS included).
 TEST(Localizer, TrackingTheTable4Sequence) {
   const auto frames = test::recordedFrames("table4");
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
@@ -123,10 +116,13 @@ TEST(Localizer, TrackingTheTable4Sequence) {
     have = r.valid;
     prior = r.pose;
   }
+  s.print("table4 tracked");
   EXPECT_EQ(s.valid, 21);
   EXPECT_EQ(tracked, 20);
-  EXPECT_LE(s.maxPlanar, 5.0);
+  EXPECT_LE(s.maxPlanar, 5.0);  // the targets
+  EXPECT_LE(s.rms(), 2.0);
   EXPECT_LE(s.maxRz, 0.1);
+  expectWithin(s, kTable4Limits, "table4 tracked");
 }
 
 // The extracted points of a frame, split into those at a landmark (index = landmark) and the
