@@ -47,7 +47,8 @@ TEST(ExactModel, BackProjectThenProjectIsIdentity) {
 }
 
 // Property: with the camera centre on the cone axis the virtual-point model is exact: both
-// models agree within 1e-6 px on 1,000 random seen points.
+// models agree within 1e-9 px (the README's figure; measured 7e-13 px, round-off, which a
+// tighter limit would hold to one compiler's rounding) on 1,000 random seen points.
 TEST(ExactModel, AgreesWithVirtualModelWhenCameraOnAxis) {
   const SensorModel<double> m(test::alignedSensor());
   std::mt19937 rng(11);
@@ -61,7 +62,8 @@ TEST(ExactModel, AgreesWithVirtualModelWhenCameraOnAxis) {
     worst = std::max(worst, (a - b).norm());
     ++done;
   }
-  EXPECT_LT(worst, 1e-6);
+  std::printf("camera on the axis: models agree within %.2e px\n", worst);
+  EXPECT_LT(worst, 1e-9);
 }
 
 // Measures the virtual-point model's error for the paper's (misaligned) sensor over the whole
@@ -87,7 +89,7 @@ TEST(ExactModel, VirtualPointGapOfPaperSensor) {
   std::printf(
       "virtual-point gap, paper sensor: max %.3f px at (%.0f, %.0f), RMS %.3f px, %d samples\n",
       worst, worstPx.x(), worstPx.y(), std::sqrt(sum2 / n), n);
-  EXPECT_GT(worst, 0.2);
+  EXPECT_GT(worst, 0.3);  // within 2x of the measured 0.599 px (the README's 0.6) both ways
   EXPECT_LT(worst, 1.0);
 }
 

@@ -52,8 +52,8 @@ Trajectory localize(const SensorParams<double>& sensor, const std::vector<Landma
 
 // Property: calibrate from the five box images, write and read back the sensor file, build the
 // base from it, and localize the 21 Table 4 frames taken by the true sensor: all valid, within
-// 5 mm (max), 2 mm (RMS) and 0.1 degree. The nominal sensor file on the same frames is printed
-// for comparison.
+// 5 mm (max), 2 mm (RMS) and 0.1 degree, and within about twice the measured errors. The
+// nominal sensor file on the same frames does worse (fewer valid poses).
 TEST(CalibratedLocalization, Table4WithTheRecoveredSensor) {
   const PatternDetector det(test::boxPattern(), test::nominalSensor());
   const auto images = test::detectAll(det, test::trueImages());
@@ -81,15 +81,23 @@ TEST(CalibratedLocalization, Table4WithTheRecoveredSensor) {
     frames.push_back(ren.render(test::trajectoryPose(k), o));
   }
   const Trajectory nominal = localize(test::nominalSensor(), map->landmarks, frames);
-  std::printf("nominal sensor:   %d/21 valid, max planar %.2f mm, RMS %.2f mm, max rz %.3f deg\n",
+  std::printf("nominal sensor:   %d/21 valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n",
               nominal.valid, nominal.maxPlanar, nominal.rms(), nominal.maxRz);
   const Trajectory t = localize(*recovered, map->landmarks, frames);
-  std::printf("recovered sensor: %d/21 valid, max planar %.2f mm, RMS %.2f mm, max rz %.3f deg\n",
+  std::printf("recovered sensor: %d/21 valid, max planar %.3f mm, RMS %.3f mm, max rz %.4f deg\n",
               t.valid, t.maxPlanar, t.rms(), t.maxRz);
   EXPECT_EQ(t.valid, test::kTrajectoryPositions);
-  EXPECT_LE(t.maxPlanar, 5.0);
+  EXPECT_LE(t.maxPlanar, 5.0);  // the targets
   EXPECT_LE(t.rms(), 2.0);
   EXPECT_LE(t.maxRz, 0.1);
+  // About twice the measured 0.195 mm, 0.079 mm RMS, 0.0031 degree (docs/calibration.md: 0.20 mm,
+  // 0.003 degree).
+  EXPECT_LE(t.maxPlanar, 0.40);
+  EXPECT_LE(t.rms(), 0.16);
+  EXPECT_LE(t.maxRz, 0.0065);
+  // The nominal sensor file gives no valid pose on these frames (measured 0 of 21): without
+  // calibration the localizer refuses rather than guesses.
+  EXPECT_LT(nominal.valid, t.valid);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@ Mat<double, kSensorParams, 1> errors(const Mat<double, kSensorParams, 1>& v) {
   return e;
 }
 
+// The calibration issue's targets.
 void expectTargets(const Mat<double, kSensorParams, 1>& e, const char* what) {
   EXPECT_LT(std::abs(e[kAu]), 0.2) << what;    // %
   EXPECT_LT(std::abs(e[kAv]), 0.2) << what;    // %
@@ -37,10 +38,34 @@ void expectTargets(const Mat<double, kSensorParams, 1>& e, const char* what) {
   EXPECT_LT(std::abs(e[kCry]), 0.05) << what;  // degrees
 }
 
+// Regression limits of the joint solution on these images, about twice the errors measured
+// (docs/calibration.md's table: au -0.017 %, av -0.017 %, u0 +0.29 px, v0 -0.17 px, k1 +0.19 %,
+// crx -0.009 deg, cry -0.017 deg, ctx -0.061 mm, cty +0.039 mm, ctz -0.074 mm), every parameter
+// included: a change that costs accuracy fails here long before the targets. u0 stays at its
+// target (0.5 px is below twice 0.29 px).
+void expectMeasured(const Mat<double, kSensorParams, 1>& e) {
+  constexpr double kLimit[kSensorParams] = {0.035, 0.035, 0.5,   0.35, 0.4,
+                                            0.02,  0.035, 0.125, 0.08, 0.15};
+  for (int k = 0; k < kSensorParams; ++k)
+    EXPECT_LT(std::abs(e[k]), kLimit[k]) << kNames[k] << " (joint, against the true sensor)";
+}
+
+// The reprojection RMS (px) of the points with `sensor` held fixed and only the box poses solved.
+double rmsWithSensorFixed(const SensorParams<double>& sensor,
+                          const std::vector<CalibrationImage>& images) {
+  CalibratorOptions o;
+  o.fixed.fill(true);
+  const CalibrationResult r = Calibrator(sensor, o).solve(images);
+  EXPECT_TRUE(r.converged) << terminationName(r.termination);
+  return r.rmsPx;
+}
+
 // Property: the joint solution (the one `syclop calibrate` writes) recovers au, av within
 // 0.2 %, u0, v0 within 0.5 px, ctz within 1 mm, crx, cry within 0.05 degree, with a
-// reprojection RMS of at most 0.15 px; every image converges alone too, and the table of
-// per-image mean and spread (the paper's Table 2) is printed beside it.
+// reprojection RMS of at most 0.15 px (the targets), and every parameter and the RMS
+// within about twice what it measures today; every image converges alone too, and the table
+// of per-image mean and spread (the paper's Table 2) is printed beside it. The calibrated
+// sensor reprojects the points better than the nominal one, and as well as the true one.
 TEST(CalibrationAccuracy, FiveRenderedImages) {
   const PatternDetector det(test::boxPattern(), nominalSensor());
   const auto images = test::detectAll(det, test::trueImages());
@@ -69,12 +94,24 @@ TEST(CalibrationAccuracy, FiveRenderedImages) {
                 errors(r.sensor.calibVector())[kAu], errors(r.sensor.calibVector())[kU0],
                 errors(r.sensor.calibVector())[kV0], errors(r.sensor.calibVector())[kCtz]);
   expectTargets(ej, "joint");
-  EXPECT_LE(j.rmsPx, 0.15);
+  expectMeasured(ej);
+  EXPECT_LE(j.rmsPx, 0.15);   // the target
+  EXPECT_LE(j.rmsPx, 0.032);  // 2x the measured 0.0157 px (the README's 0.016)
   EXPECT_GE(j.inliers, 1700);
   for (const CalibrationResult& r : st.perImage) {
     EXPECT_TRUE(r.converged);
     EXPECT_LE(r.rmsPx, 0.15);
+    EXPECT_LE(r.rmsPx, 0.034);  // 2x the worst measured, 0.0167 px
   }
+
+  // Calibrating is worth it: the same points reproject far worse with the nominal sensor (its
+  // box poses solved for), and no better with the true one than with the calibrated one.
+  const double nominalRms = rmsWithSensorFixed(nominalSensor(), images);
+  const double trueRms = rmsWithSensorFixed(trueSensor(), images);
+  std::printf("reprojection RMS: nominal sensor %.4f px, true %.4f px, calibrated %.4f px\n",
+              nominalRms, trueRms, j.rmsPx);
+  EXPECT_GT(nominalRms, 2.0);  // half the measured 4.18 px
+  EXPECT_LE(j.rmsPx, trueRms * 1.001);
 }
 
 }  // namespace

@@ -72,9 +72,11 @@ TEST(CliCalibrate, CalibratesFromImageFiles) {
   EXPECT_EQ(json.front(), '{') << json;
   EXPECT_NO_THROW((void)nlohmann::json::parse(json)) << json;  // strict JSON
   EXPECT_EQ(jsonNumber(json, "images"), 5) << json;
-  EXPECT_LE(jsonNumber(json, "rms_px"), 0.15) << json;
+  EXPECT_LE(jsonNumber(json, "rms_px"), 0.15) << json;   // the target
+  EXPECT_LE(jsonNumber(json, "rms_px"), 0.032) << json;  // 2x the measured 0.0157 px
   EXPECT_GE(jsonNumber(json, "points"), 1700) << json;
 
+  // The targets here; CalibrationAccuracy holds every parameter to twice its error.
   const auto s = loadSensorFile(out);
   ASSERT_TRUE(s) << s.error().message;
   const SensorParams<double>& t = test::trueSensor();

@@ -162,8 +162,9 @@ void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
 }
 
 // Robustness (point level, on every Table 4 frame, 5 random draws each): with 2 of the 12
-// landmarks hidden and 10 spurious points every pose is valid and within 15 mm; with 6 hidden
-// the pose is either not valid or within 15 mm - never a confident wrong pose.
+// landmarks hidden and 10 spurious points every pose is valid and within 15 mm (and within 5 mm,
+// twice the measured worst); with 6 hidden the pose is either not valid or within 15 mm - never
+// a confident wrong pose.
 TEST(Localizer, HiddenLandmarksAndClutter) {
   const auto frames = test::recordedFrames("table4");
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
@@ -221,14 +222,16 @@ TEST(Localizer, HiddenLandmarksAndClutter) {
       "%d/%d valid, %d confidently wrong\n",
       validWith2, trials2, worst2, valid6, trials6, confidentWrong6);
   EXPECT_EQ(validWith2, trials2);
+  EXPECT_LE(worst2, 5.0);  // 2x the measured 2.39 mm
   EXPECT_EQ(confidentWrong6, 0);
 }
 
 // Property (point level): global localization with no prior for a sensor tilted up to 5 degrees
 // in any direction and up to 30 mm off the base's height, from the exact projections of the
 // landmarks it sees (noise 0.02 px) plus 5 spurious points: over 300 random poses of the central
-// floor, at least 99 % valid and right (planar <= 5 mm, every angle <= 0.1 degree), and never a
-// valid pose more than 50 mm or 1 degree off. The base is built level at 511.5 mm: the base
+// floor, at least 99 % valid and right (planar <= 5 mm, every angle <= 0.1 degree; the right
+// ones within twice the measured worst planar error), and never a valid pose more than 50 mm or
+// 1 degree off. The base is built level at 511.5 mm: the base
 // search alone loses such frames (2 degrees: 2 of 8), the bearing search brings them back.
 TEST(Localizer, TiltedAndRaisedSensorsAreLocalizedGlobally) {
   const SensorModel<double> model(paperLab().sensor);
@@ -276,7 +279,8 @@ TEST(Localizer, TiltedAndRaisedSensorsAreLocalizedGlobally) {
   std::printf("tilt <= 5 deg, height +-30 mm: %d/%d right (worst %.3f mm), %d confidently wrong\n",
               right, tried, worst, confidentWrong);
   EXPECT_GE(tried, 250);
-  EXPECT_GE(right, int(std::ceil(0.99 * tried)));
+  EXPECT_GE(right, int(std::ceil(0.99 * tried)));  // measured 300 of 300
+  EXPECT_LE(worst, 0.65);                          // 2x the measured 0.31 mm (the README's)
   EXPECT_EQ(confidentWrong, 0);
 }
 
