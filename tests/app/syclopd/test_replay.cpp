@@ -37,6 +37,13 @@ constexpr double kMaxPlanarErrorMm = 5.0;
 constexpr double kMaxPlanarRmsMm = 2.0;
 constexpr double kMaxZErrorMm = 5.0;
 constexpr double kMaxAngleErrorDeg = 0.1;
+// And about twice what the loop sends today (measured through the CAN signals, whose 0.1 mm and
+// 0.01 degree steps round the localizer's 0.183 mm, 0.061 mm and 0.003 degree): worst planar
+// 0.220 mm, RMS 0.084 mm, z 0.100 mm; every angle rounds to the truth, so one step at most.
+constexpr double kWorstPlanarMm = 0.45;
+constexpr double kPlanarRmsMm = 0.17;
+constexpr double kWorstZMm = 0.2;
+constexpr double kWorstAngleDeg = 0.01 + 1e-9;
 
 const std::string kFrames = SYCLOP_SOURCE_DIR "/tests/data/frames/table4";
 
@@ -110,6 +117,9 @@ TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
   std::map<long, bool> seen;
   double sumSq = 0;
   int n = 0;
+  double worstPlanar = 0;
+  double worstZ = 0;
+  double worstAngle = 0;
   for (const auto& g : groups) {
     if (g.at("Reason") == 14) continue;  // Stopping
     const long frame = first + long(g.at("FrameSeq"));
@@ -125,10 +135,22 @@ TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
     sumSq += planar * planar;
     ++n;
     seen[frame] = true;
+    worstPlanar = std::max(worstPlanar, planar);
+    worstZ = std::max(worstZ, std::abs(g.at("Z") - t.v[2]));
+    int k = 3;
+    for (const char* angle : {"Rx", "Ry", "Rz"})
+      worstAngle = std::max(worstAngle, std::abs(wrapDeg(g.at(angle) - t.v[k++])));
   }
   EXPECT_EQ(seen.size(), truth.size()) << "every recorded frame must give a valid pose";
   ASSERT_GT(n, 0);
-  EXPECT_LE(std::sqrt(sumSq / n), kMaxPlanarRmsMm);
+  const double rms = std::sqrt(sumSq / n);
+  std::printf("%d poses on CAN: worst planar %.3f mm, RMS %.3f mm, z %.3f mm, angle %.4f deg\n", n,
+              worstPlanar, rms, worstZ, worstAngle);
+  EXPECT_LE(rms, kMaxPlanarRmsMm);
+  EXPECT_LE(worstPlanar, kWorstPlanarMm);
+  EXPECT_LE(rms, kPlanarRmsMm);
+  EXPECT_LE(worstZ, kWorstZMm);
+  EXPECT_LE(worstAngle, kWorstAngleDeg);
 }
 
 // The acceptance of issue 15's UDP output: syclopd --udp 127.0.0.1:PORT beside --can-log gives
