@@ -60,7 +60,8 @@ Errors errorsOf(const Pose<double>& p, const Pose<double>& truth) {
 
 // Property: on every recorded degraded frame the pose is either valid and within 5 mm and
 // 0.1 degrees (each axis), or invalid; a valid pose more than 50 mm or 1 degree off (confident
-// wrong) never comes out. The degradations solved today must all be right.
+// wrong) never comes out. The degradations solved today must all be right, and the right frames
+// within about twice the errors they give today.
 TEST(DegradedFrames, NeverConfidentlyWrongAndRightWhereSolved) {
   const auto frames = test::recordedFrames("degraded");
   const auto kinds =
@@ -69,6 +70,7 @@ TEST(DegradedFrames, NeverConfidentlyWrongAndRightWhereSolved) {
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),
                 LocalizerConfig{});
   std::map<std::string, std::pair<int, int>> rightOf;  // kind -> (right, frames)
+  Errors worst{0, 0, 0};                               // over the right frames
   for (const auto& f : frames) {
     const auto kind = kinds.find(f.truth.frame);
     ASSERT_NE(kind, kinds.end()) << "frame " << f.truth.frame << " not in degradations.csv";
@@ -94,7 +96,17 @@ TEST(DegradedFrames, NeverConfidentlyWrongAndRightWhereSolved) {
     auto& [n, total] = rightOf[kind->second];
     n += right;
     ++total;
+    if (right)
+      worst = {std::max(worst.planarMm, e.planarMm), std::max(worst.heightMm, e.heightMm),
+               std::max(worst.angleDeg, e.angleDeg)};
   }
+  std::printf("right frames: worst planar %.3f mm, z %.3f mm, angle %.4f deg\n", worst.planarMm,
+              worst.heightMm, worst.angleDeg);
+  // About twice the measured 0.241 mm (interlaced:0.5), 0.067 mm, 0.0042 degree: "right" (5 mm,
+  // 0.1 degree) is the class, twenty times what these frames give.
+  EXPECT_LE(worst.planarMm, 0.5);
+  EXPECT_LE(worst.heightMm, 0.14);
+  EXPECT_LE(worst.angleDeg, 0.0085);
   for (const auto& [kind, count] : rightOf)
     std::printf("%-16s %d/%d right%s\n", kind.c_str(), count.first, count.second,
                 kSolvedToday.count(kind) ? "" : " (not required yet; the others were refused)");
