@@ -95,6 +95,10 @@ TEST(CalibrationAccuracy, FiveRenderedImages) {
                 errors(r.sensor.calibVector())[kV0], errors(r.sensor.calibVector())[kCtz]);
   expectTargets(ej, "joint");
   expectMeasured(ej);
+  // sigma(v0), which decides the advice to grab more images (> 0.17 px): within 2x of the
+  // measured 0.275 px (docs/calibration.md: 0.28 px) both ways.
+  EXPECT_GT(j.sigma[kV0], 0.14);
+  EXPECT_LT(j.sigma[kV0], 0.55);
   EXPECT_LE(j.rmsPx, 0.15);   // the target
   EXPECT_LE(j.rmsPx, 0.032);  // 2x the measured 0.0157 px (the README's 0.016)
   EXPECT_GE(j.inliers, 1700);
