@@ -6,10 +6,12 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "run_command.hpp"
 #include "syclop/formats/image_io.hpp"
@@ -186,7 +188,8 @@ TEST(CliExperiment, Table4WritesItsTableAndItsPlots) {
   EXPECT_EQ(names, (std::set<std::string>{"table4.csv", "table4.png", "table4.svg"}));
 }
 
-// A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it.
+// A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it,
+// with the size and the offset it was moved by.
 TEST(CliMapCheck, AMovedTargetStandsOut) {
   std::vector<Landmark> moved = labLandmarks();
   moved[6].position += Vec3<double>(25, 0, -10);  // landmark 7
@@ -198,6 +201,28 @@ TEST(CliMapCheck, AMovedTargetStandsOut) {
   EXPECT_NE(summary.find("\"flagged\":[7]"), std::string::npos) << r.out;
   EXPECT_EQ(jsonField(summary, "localized"), 21) << summary;
   EXPECT_NE(r.out.find("stands out"), std::string::npos);
+  // The table's rows (id, frames, du, dv, |mean|, rms | dx, dy, dz): measured 8.78 px and
+  // (-22.8, +2.5, +9.9) mm for the moved one, the truth's (-25, 0, +10) mm 3.3 mm away; at most
+  // 0.011 px for the others (docs/new-room.md: 8.8 px; under 0.02 px).
+  std::istringstream rows(r.out);
+  int parsed = 0;
+  for (std::string line; std::getline(rows, line);) {
+    int id = 0;
+    int seen = 0;
+    double du, dv, mean, rms, dx, dy, dz;
+    if (std::sscanf(line.c_str(), "%d %d %lf %lf %lf %lf | %lf %lf %lf", &id, &seen, &du, &dv,
+                    &mean, &rms, &dx, &dy, &dz) != 9)
+      continue;
+    ++parsed;
+    if (id == 7) {
+      EXPECT_GT(mean, 4.4) << line;
+      EXPECT_LT(mean, 17.6) << line;
+      EXPECT_LT((Vec3<double>(dx, dy, dz) - Vec3<double>(-25, 0, 10)).norm(), 6.7) << line;
+    } else {
+      EXPECT_LT(mean, 0.02) << line;
+    }
+  }
+  EXPECT_EQ(parsed, 12) << r.out;
 
   auto clean =
       runTool(SYCLOP_CLI, "map check --sensor " + kSensor + " --map " + kLab + frames("table4"));
