@@ -87,7 +87,8 @@ TEST(PoseSolver, ExactModelRecoversPoseFromNoiseFreeProjections) {
 }
 
 // Measures the exact model's error with 0.1 px of extraction noise over the trajectory (SPEC §3
-// says near 0.5 mm RMS); property: every solve is valid and the planar RMS stays below 1 mm.
+// says near 0.5 mm RMS); property: every solve is valid, the planar RMS stays below 1 mm, the
+// worst planar error and the rz RMS within about twice what they measure.
 TEST(PoseSolver, ExactModelWithTenthPixelNoise) {
   const PoseSolver solver(kPaperModel, withModel(ProjectionModel::kExact));
   std::mt19937 rng(2);
@@ -116,7 +117,9 @@ TEST(PoseSolver, ExactModelWithTenthPixelNoise) {
       "exact model, 0.1 px noise, %d solves: position RMS %.3f mm, planar RMS %.3f mm "
       "(worst %.3f), rz RMS %.4f deg, mean reprojection RMS %.3f px\n",
       n, std::sqrt(sum3 / n), std::sqrt(sum2 / n), worstPlanar, std::sqrt(sumRz / n), sumRms / n);
-  EXPECT_LT(std::sqrt(sum2 / n), 1.0);
+  EXPECT_LT(std::sqrt(sum2 / n), 1.0);    // measured 0.650 mm
+  EXPECT_LT(worstPlanar, 4.3);            // 2x the measured 2.12 mm
+  EXPECT_LT(std::sqrt(sumRz / n), 0.03);  // 2x the measured 0.0149 degree
 }
 
 // Measures the virtual-point model's error on noise-free exact projections over the trajectory:
