@@ -133,12 +133,19 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
   ASSERT_TRUE(surveyed.ok()) << surveyed.error().message;
   ASSERT_EQ(surveyed->size(), truth.size());
   double worst = 0;
+  int withinATenth = 0;  // of the nine surveyed (not fixed) landmarks
   for (size_t l = 0; l < truth.size(); ++l) {
     EXPECT_EQ((*surveyed)[l].id, truth[l].id);
-    worst = std::max(worst, ((*surveyed)[l].position - truth[l].position).norm());
+    const double error = ((*surveyed)[l].position - truth[l].position).norm();
+    std::printf("landmark %d: %.3f mm from the truth\n", truth[l].id, error);
+    worst = std::max(worst, error);
+    const bool fixed = truth[l].id == 1 || truth[l].id == 5 || truth[l].id == 9;
+    withinATenth += !fixed && error <= 0.2;
   }
   EXPECT_LT(worst, 2.0);  // the target
   EXPECT_LT(worst, 1.7);  // 2x the measured 0.83 mm
+  // The README: "0.1 mm for 7 of them"; here within twice that.
+  EXPECT_GE(withinATenth, 7);
   EXPECT_TRUE(fs::exists(out + "/survey.txt"));
   EXPECT_GT(fs::file_size(out + "/survey.png"), 10000u);  // the corrections on the floor plan
   EXPECT_NE(test::slurp(out + "/survey.svg").find("<svg"), std::string::npos);
