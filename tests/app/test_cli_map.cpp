@@ -6,10 +6,12 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "run_command.hpp"
 #include "syclop/formats/image_io.hpp"
@@ -131,12 +133,19 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
   ASSERT_TRUE(surveyed.ok()) << surveyed.error().message;
   ASSERT_EQ(surveyed->size(), truth.size());
   double worst = 0;
+  int withinATenth = 0;  // of the nine surveyed (not fixed) landmarks
   for (size_t l = 0; l < truth.size(); ++l) {
     EXPECT_EQ((*surveyed)[l].id, truth[l].id);
-    worst = std::max(worst, ((*surveyed)[l].position - truth[l].position).norm());
+    const double error = ((*surveyed)[l].position - truth[l].position).norm();
+    std::printf("landmark %d: %.3f mm from the truth\n", truth[l].id, error);
+    worst = std::max(worst, error);
+    const bool fixed = truth[l].id == 1 || truth[l].id == 5 || truth[l].id == 9;
+    withinATenth += !fixed && error <= 0.2;
   }
   EXPECT_LT(worst, 2.0);  // the target
   EXPECT_LT(worst, 1.7);  // 2x the measured 0.83 mm
+  // The README: "0.1 mm for 7 of them"; here within twice that.
+  EXPECT_GE(withinATenth, 7);
   EXPECT_TRUE(fs::exists(out + "/survey.txt"));
   EXPECT_GT(fs::file_size(out + "/survey.png"), 10000u);  // the corrections on the floor plan
   EXPECT_NE(test::slurp(out + "/survey.svg").find("<svg"), std::string::npos);
@@ -186,7 +195,8 @@ TEST(CliExperiment, Table4WritesItsTableAndItsPlots) {
   EXPECT_EQ(names, (std::set<std::string>{"table4.csv", "table4.png", "table4.svg"}));
 }
 
-// A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it.
+// A target moved 25 mm along its wall and 10 mm down after the survey stands out, and only it,
+// with the size and the offset it was moved by.
 TEST(CliMapCheck, AMovedTargetStandsOut) {
   std::vector<Landmark> moved = labLandmarks();
   moved[6].position += Vec3<double>(25, 0, -10);  // landmark 7
@@ -198,6 +208,28 @@ TEST(CliMapCheck, AMovedTargetStandsOut) {
   EXPECT_NE(summary.find("\"flagged\":[7]"), std::string::npos) << r.out;
   EXPECT_EQ(jsonField(summary, "localized"), 21) << summary;
   EXPECT_NE(r.out.find("stands out"), std::string::npos);
+  // The table's rows (id, frames, du, dv, |mean|, rms | dx, dy, dz): measured 8.78 px and
+  // (-22.8, +2.5, +9.9) mm for the moved one, the truth's (-25, 0, +10) mm 3.3 mm away; at most
+  // 0.011 px for the others (docs/new-room.md: 8.8 px; under 0.02 px).
+  std::istringstream rows(r.out);
+  int parsed = 0;
+  for (std::string line; std::getline(rows, line);) {
+    int id = 0;
+    int seen = 0;
+    double du, dv, mean, rms, dx, dy, dz;
+    if (std::sscanf(line.c_str(), "%d %d %lf %lf %lf %lf | %lf %lf %lf", &id, &seen, &du, &dv,
+                    &mean, &rms, &dx, &dy, &dz) != 9)
+      continue;
+    ++parsed;
+    if (id == 7) {
+      EXPECT_GT(mean, 4.4) << line;
+      EXPECT_LT(mean, 17.6) << line;
+      EXPECT_LT((Vec3<double>(dx, dy, dz) - Vec3<double>(-25, 0, 10)).norm(), 6.7) << line;
+    } else {
+      EXPECT_LT(mean, 0.02) << line;
+    }
+  }
+  EXPECT_EQ(parsed, 12) << r.out;
 
   auto clean =
       runTool(SYCLOP_CLI, "map check --sensor " + kSensor + " --map " + kLab + frames("table4"));
