@@ -10,7 +10,9 @@ endif()
 set(syclop_board_bin ${PROJECT_BINARY_DIR}/tests/emulated-board)
 # uvc_feed answers a configfs UVC gadget; usbip_camera serves a UVC camera over USB/IP (the
 # README's "A USB camera for libcamera" says why both exist and what each gave).
-foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe vivid_feed uvc_feed usbip_camera)
+# notify_probe plays systemd's side of sd_notify for the fault stage's watchdog.
+foreach(probe v4l2_loopback_probe gpio_edge_probe can_probe vivid_feed uvc_feed usbip_camera
+              notify_probe)
   add_executable(${probe} ${CMAKE_CURRENT_LIST_DIR}/probes/${probe}.cpp)
   set_target_properties(${probe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${syclop_board_bin})
 endforeach()
@@ -41,12 +43,19 @@ if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
                    --work ${syclop_board_bin}/probes-run)
   # The script bounds each of its steps; this is the backstop if it hangs itself.
   set_tests_properties(emulated_board_probes PROPERTIES LABELS board TIMEOUT 420 RUN_SERIAL ON)
+  # A stage that boots syclopd from the package (run.sh STAGE), after package_deb made it.
+  function(syclop_package_stage name stage timeout)
+    add_test(NAME ${name}
+             COMMAND ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/run.sh ${stage}
+                     --programs ${syclop_board_bin}
+                     --package ${PROJECT_BINARY_DIR}/syclop_${PROJECT_VERSION}_arm64.deb
+                     --work ${syclop_board_bin}/${stage}-run)
+    set_tests_properties(${name} PROPERTIES LABELS board TIMEOUT ${timeout} RUN_SERIAL ON
+                         FIXTURES_REQUIRED syclop_deb)
+  endfunction()
   # syclopd from the package on vivid, PL061 and vcan0, one trigger per Table 4 frame.
-  add_test(NAME emulated_board
-           COMMAND ${CMAKE_CURRENT_LIST_DIR}/run.sh firmware
-                   --programs ${syclop_board_bin}
-                   --package ${PROJECT_BINARY_DIR}/syclop_${PROJECT_VERSION}_arm64.deb
-                   --work ${syclop_board_bin}/firmware-run)
-  set_tests_properties(emulated_board PROPERTIES LABELS board TIMEOUT 600 RUN_SERIAL ON
-                       FIXTURES_REQUIRED syclop_deb)
+  syclop_package_stage(emulated_board firmware 600)
+  # The same package through bus-off, camera unplug, a stopped feed, corrupt frames and a
+  # trigger storm (guest/faults.sh); judged by check_faults.py.
+  syclop_package_stage(emulated_board_faults faults 720)
 endif()

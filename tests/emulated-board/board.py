@@ -10,6 +10,9 @@ Console protocol (guest lines, see guest/init and guest/lib.sh):
   @@RESULT <name> pass|fail ...  a step ended
   @@METRIC <key>=<value>         a measurement (numbers are collected into lists)
   @@TRIGGER-WAIT <n>             the guest waits for trigger n
+  @@TRIGGER-STORM <hz> <s>       a storm: rising edges on the trigger line at <hz> for <s> seconds,
+                                 driven through QEMU's qtest socket straight into the PL061's
+                                 input (system_powerdown cannot pulse faster than ~100 ms)
   @@EVENT <name>                 a moment of the run: its time from qemu's start is reported
   @@FILE <name> <line>           one line of a file sent to the host
   @@FILE-END <name> <bytes>      the file is complete (the host checks the size)
@@ -30,6 +33,8 @@ import time
 
 # Shortest time between two triggers: QEMU's virt board pulses PL061 line 3 for ~100 ms.
 MIN_TRIGGER_GAP_S = 0.3
+# The PL061 input line syclopd's trigger watches (the one QEMU's gpio-key drives).
+TRIGGER_LINE = 3
 
 
 class BoardError(Exception):
@@ -67,7 +72,13 @@ class Qmp:
         return json.loads(line)
 
     def execute(self, command):
-        self.sock.sendall(json.dumps({"execute": command}).encode() + b"\n")
+        return self.execute_args(command)
+
+    def execute_args(self, command, **arguments):
+        message = {"execute": command}
+        if arguments:
+            message["arguments"] = arguments
+        self.sock.sendall(json.dumps(message).encode() + b"\n")
         while True:  # skip asynchronous events until the reply
             msg = self._read()
             if "return" in msg:
@@ -78,6 +89,49 @@ class Qmp:
     def close(self):
         if self.sock:
             self.sock.close()
+
+
+class Qtest:
+    """QEMU's qtest protocol beside a running TCG guest: only set_irq_in, to drive one GPIO input
+    of a device directly (a storm of edges far faster than the gpio-key's 100 ms pulses)."""
+
+    def __init__(self, path, device):
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.sock.connect(path)
+        self.sock.settimeout(10)
+        self.file = self.sock.makefile("rwb", buffering=0)
+        self.device = device
+
+    def set_line(self, line, level):
+        self.file.write(f"set_irq_in {self.device} unnamed-gpio-in {line} {level}\n".encode())
+        reply = self.file.readline()
+        if not reply.startswith(b"OK"):
+            raise BoardError(f"qtest set_irq_in {self.device} {line}: {reply.strip().decode()}")
+
+    def storm(self, line, hz, seconds):
+        """Rising edges at `hz` for `seconds` (each a half-period pulse); returns the count."""
+        period = 1.0 / hz
+        start = time.monotonic()
+        edges = 0
+        while edges < round(hz * seconds):
+            self.set_line(line, 1)
+            edges += 1
+            time.sleep(max(0.0, start + (edges - 0.5) * period - time.monotonic()))
+            self.set_line(line, 0)
+            time.sleep(max(0.0, start + edges * period - time.monotonic()))
+        return edges, time.monotonic() - start
+
+    def close(self):
+        self.file.close()
+        self.sock.close()
+
+
+def find_device(qmp, type_name):
+    """The QOM path of the board's one device of `type_name` (QEMU numbers them as it builds)."""
+    for entry in qmp.execute_args("qom-list", path="/machine/unattached"):
+        if entry["type"] == f"child<{type_name}>":
+            return "/machine/unattached/" + entry["name"]
+    raise BoardError(f"the board has no {type_name} device")
 
 
 def main():
@@ -98,8 +152,10 @@ def main():
 
     os.makedirs(args.work, exist_ok=True)
     qmp_path = os.path.join(args.work, "qmp.sock")
-    if os.path.exists(qmp_path):
-        os.unlink(qmp_path)
+    qtest_path = os.path.join(args.work, "qtest.sock")
+    for path in (qmp_path, qtest_path):
+        if os.path.exists(path):
+            os.unlink(path)
     console_path = os.path.join(args.work, "console.log")
     cmd = [
         "qemu-system-aarch64", "-M", "virt", "-cpu", "cortex-a72", "-smp", str(args.smp),
@@ -108,6 +164,8 @@ def main():
         "-append", f"console=ttyAMA0 rdinit=/init quiet loglevel=3 panic=-1 "
                    f"syclop.stage={args.stage}",
         "-qmp", f"unix:{qmp_path},server=on,wait=off",
+        "-qtest", f"unix:{qtest_path},server=on,wait=off", "-qtest-log", "/dev/null",
+        "-accel", "tcg",
     ] + args.qemu_arg
     report = {"stage": args.stage, "results": {}, "metrics": {}, "files": {}, "triggers": 0,
               "events_s": {}}
@@ -124,6 +182,7 @@ def main():
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGINT, on_term)
     qmp = None
+    qtest = None
     last_trigger = -MIN_TRIGGER_GAP_S
     files = {}
     done_rc = None
@@ -187,6 +246,17 @@ def main():
                         qmp.execute("system_powerdown")
                         last_trigger = time.monotonic()
                         report["triggers"] += 1
+                    elif word == "TRIGGER-STORM":
+                        if qmp is None:
+                            raise BoardError("@@TRIGGER-STORM before @@BOOTED")
+                        hz, seconds = (float(v) for v in rest.split())
+                        if qtest is None:
+                            qtest = Qtest(qtest_path, find_device(qmp, "pl061"))
+                        edges, took = qtest.storm(TRIGGER_LINE, hz, seconds)
+                        print(f"board: storm of {edges} edges in {took:.2f} s", flush=True)
+                        report["storm_edges"] = report.get("storm_edges", 0) + edges
+                        report["storm_s"] = round(report.get("storm_s", 0) + took, 2)
+                        last_trigger = time.monotonic()
                     elif word == "FILE":
                         name, _, text = rest.partition(" ")
                         files.setdefault(name, []).append(text + "\n")
@@ -211,6 +281,8 @@ def main():
     finally:
         if qmp:
             qmp.close()
+        if qtest:
+            qtest.close()
         if qemu.poll() is None:
             qemu.terminate()
             try:
@@ -218,8 +290,9 @@ def main():
             except subprocess.TimeoutExpired:
                 qemu.kill()
                 qemu.wait()
-        if os.path.exists(qmp_path):
-            os.unlink(qmp_path)
+        for path in (qmp_path, qtest_path):
+            if os.path.exists(path):
+                os.unlink(path)
 
     report["elapsed_s"] = round(time.monotonic() - start, 2)
     report["guest_rc"] = done_rc

@@ -22,6 +22,11 @@ MAX_PLANAR_MM = 5.0
 MAX_PLANAR_RMS_MM = 2.0
 MAX_Z_MM = 5.0
 MAX_ANGLE_DEG = 0.1
+# The regression limits, about 2x what the board measures (README: worst 0.22 mm, RMS 0.08 mm;
+# the angles round to the CAN signals' 0.01 deg), so that a loss of accuracy fails here too.
+REGRESSION_PLANAR_MM = 0.45
+REGRESSION_PLANAR_RMS_MM = 0.17
+REGRESSION_ANGLE_DEG = 0.02
 # Status.Reason codes of groups sent by the cycle deadline rather than for a trigger.
 UNTRIGGERED = {"Starting", "NoFrame"}
 
@@ -92,37 +97,41 @@ def wrap_deg(a):
     return (a + 180.0) % 360.0 - 180.0
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--dbc", required=True)
-    ap.add_argument("--log", required=True)
-    ap.add_argument("--truth", required=True)
-    ap.add_argument("--triggers", type=int, required=True)
-    ap.add_argument("--json", help="also write the summary here")
-    args = ap.parse_args()
+# The fault stage's phase markers (probes/can_raw.hpp): ID and kinds.
+MARKER_ID = 0x7F0
+MARKER_KINDS = {1: "frame", 2: "blank", 3: "noise", 4: "damaged", 5: "storm", 6: "bus-down",
+                7: "bus-up", 8: "unplug", 9: "replug"}
 
-    dbc = load_dbc(args.dbc)
-    status = [m for m in dbc.values() if m["name"] == "SYCLOP_Status"]
-    if len(status) != 1 or "Reason" not in status[0]["values"]:
-        sys.exit(f"{args.dbc}: no SYCLOP_Status message with a value table for Reason")
-    reasons = status[0]["values"]["Reason"]
-    truth = read_truth(args.truth)
-    failures = []
+
+def read_log(dbc, path, failures):
+    """The candump -l log as events in bus order: syclopd's groups ({"kind": "group", "line",
+    "tag", "t", "messages", the physical signals, "Reason" by name}) and the fault stage's phase
+    markers ({"kind": "marker", "line", "marker", "frame"}). Every message's CRC and alive counter
+    (+1 mod 16; a gap is allowed only across a bus-up marker, as a receiver resynchronises at the
+    BusRecovered group) and every group's frame tag are checked; what fails goes into
+    `failures`."""
+    reasons = next(m for m in dbc.values() if m["name"] == "SYCLOP_Status")["values"]["Reason"]
     counters = {}
-    groups, group = [], None
-    frame_re = re.compile(r"^\((\d+\.\d{6})\) (\S+) ([0-9A-F]{3})#([0-9A-F]{16})$")
-    frames = 0
-    for n, line in enumerate(open(args.log, encoding="utf-8"), 1):
+    events, group = [], None
+    frame_re = re.compile(r"^\((\d+\.\d{6})\) (\S+) ([0-9A-F]{3})#((?:[0-9A-F]{2}){0,8})$")
+    for n, line in enumerate(open(path, encoding="utf-8"), 1):
         m = frame_re.match(line.rstrip("\n"))
-        if not m:
+        mid = int(m.group(3), 16) if m else None
+        data = bytes.fromhex(m.group(4)) if m else b""
+        if mid == MARKER_ID and len(data) == 4:
+            events.append({"kind": "marker", "line": n,
+                           "marker": MARKER_KINDS.get(data[0], f"unknown {data[0]}"),
+                           "frame": data[2] | data[3] << 8})
+            if events[-1]["marker"] == "bus-up":
+                counters.clear()  # messages were lost while it was down: resynchronise
+            continue
+        if not m or len(data) != 8:
             failures.append(f"can.log:{n}: not an 8-byte standard candump -l frame: {line.strip()}")
             continue
-        mid, data = int(m.group(3), 16), bytes.fromhex(m.group(4))
         msg = dbc.get(mid)
         if msg is None:
             failures.append(f"can.log:{n}: ID {mid:#x} is not in the DBC")
             continue
-        frames += 1
         did = msg["data_id"]
         if crc8_j1850(bytes([did & 0xFF, did >> 8]) + data[1:]) != data[0]:
             failures.append(f"can.log:{n}: {msg['name']}: CRC {data[0]:#04x} is wrong")
@@ -137,17 +146,60 @@ def main():
         for name, s in msg["signals"].items():
             phys[name] = None if sig[name] == s.invalid else round(sig[name] * s.factor, 6)
         if msg["name"] == "SYCLOP_Status":
-            group = {"line": n, "tag": sig["FrameTag"], "t": float(m.group(1))}
+            group = {"kind": "group", "line": n, "tag": sig["FrameTag"], "t": float(m.group(1)),
+                     "messages": 0}
         if group is None:
             continue  # the log began inside a group
         if sig["FrameTag"] != group["tag"]:
             failures.append(f"can.log:{n}: {msg['name']} has frame tag {sig['FrameTag']}, its "
                             f"group (line {group['line']}) {group['tag']}")
         group.update(phys)
+        group["messages"] += 1
         if msg["name"] == "SYCLOP_Quality":
             group["Reason"] = reasons.get(int(group["Reason"]), "?")
-            groups.append(group)
+            events.append(group)
             group = None
+    return events
+
+
+def pose_error(g, t):
+    """A group's pose against a truth row: planar and z error (mm), |rx|, |ry|, |rz| (deg)."""
+    d = math.hypot(g["X"] - t["x"], g["Y"] - t["y"])
+    dz = abs(g["Z"] - t["z"])
+    dr = [abs(wrap_deg(g[a] - t[b])) for a, b in (("Rx", "rx"), ("Ry", "ry"), ("Rz", "rz"))]
+    return d, dz, dr
+
+
+def finish(program, summary, json_path):
+    """Prints the summary's failures on stderr and the summary as the last line (also into
+    json_path when given); the exit status: 0 when nothing failed."""
+    line = json.dumps(summary)
+    if json_path:
+        with open(json_path, "w", encoding="utf-8") as f:
+            f.write(line + "\n")
+    for failure in summary["failures"]:
+        print(f"{program}: {failure}", file=sys.stderr)
+    print(line)
+    return 0 if not summary["failures"] else 1
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dbc", required=True)
+    ap.add_argument("--log", required=True)
+    ap.add_argument("--truth", required=True)
+    ap.add_argument("--triggers", type=int, required=True)
+    ap.add_argument("--json", help="also write the summary here")
+    args = ap.parse_args()
+
+    dbc = load_dbc(args.dbc)
+    status = [m for m in dbc.values() if m["name"] == "SYCLOP_Status"]
+    if len(status) != 1 or "Reason" not in status[0]["values"]:
+        sys.exit(f"{args.dbc}: no SYCLOP_Status message with a value table for Reason")
+    truth = read_truth(args.truth)
+    failures = []
+    groups = [e for e in read_log(dbc, args.log, failures) if e["kind"] == "group"]
+    frames = sum(g["messages"] for g in groups)
 
     triggered = [g for g in groups if g["Reason"] not in UNTRIGGERED and g["Reason"] != "Stopping"]
     if len(triggered) != args.triggers:
@@ -163,9 +215,7 @@ def main():
             print(f"frame {frame:3d}: {g['Reason']}")
             continue
         valid += 1
-        d = math.hypot(g["X"] - t["x"], g["Y"] - t["y"])
-        dz = abs(g["Z"] - t["z"])
-        dr = [abs(wrap_deg(g[a] - t[b])) for a, b in (("Rx", "rx"), ("Ry", "ry"), ("Rz", "rz"))]
+        d, dz, dr = pose_error(g, t)
         planar.append(d)
         worst_rz = max(worst_rz, dr[2])
         if g["Latency"] is not None:
@@ -179,6 +229,11 @@ def main():
     rms = math.sqrt(sum(d * d for d in planar) / len(planar)) if planar else None
     if rms is not None and rms > MAX_PLANAR_RMS_MM:
         failures.append(f"planar RMS {rms:.2f} mm is above {MAX_PLANAR_RMS_MM} mm")
+    if planar and (max(planar) > REGRESSION_PLANAR_MM or rms > REGRESSION_PLANAR_RMS_MM or
+                   worst_rz > REGRESSION_ANGLE_DEG):
+        failures.append(f"worst planar {max(planar):.2f} mm, RMS {rms:.2f} mm, rz {worst_rz:.3f} "
+                        f"deg: above the regression limits {REGRESSION_PLANAR_MM} mm, "
+                        f"{REGRESSION_PLANAR_RMS_MM} mm, {REGRESSION_ANGLE_DEG} deg")
     latency.sort()
     summary = {
         "can_frames": frames,
@@ -192,14 +247,7 @@ def main():
         "latency_ms_max": latency[-1] if latency else None,
         "failures": failures,
     }
-    line = json.dumps(summary)
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            f.write(line + "\n")
-    for f in failures:
-        print("check_poses: " + f, file=sys.stderr)
-    print(line)
-    return 0 if not failures else 1
+    return finish("check_poses", summary, args.json)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@
 #
 # Usage: tests/emulated-board/run.sh [STAGE] [--programs DIR] [--package DEB] [--work DIR]
 #   STAGE           firmware (default): syclopd from the package, end to end on the Table 4
-#                   frames; probes: the kernel interfaces, proved with the probe programs
+#                   frames; faults: the same syclopd through bus-off, camera unplug, a stopped
+#                   feed, noise and damaged frames and a trigger storm (guest/faults.sh);
+#                   probes: the kernel interfaces, proved with the probe programs
 #   --programs DIR  the cross-arm64 build's tests/emulated-board folder (default: the preset's)
 #   --package DEB   the arm64 package (default: the cross build's syclop_*_arm64.deb; make it
 #                   with `cpack -G DEB` in build/cross-arm64, or ctest's package_deb)
@@ -22,7 +24,7 @@ package=""
 work=""
 while [ $# -gt 0 ]; do
   case $1 in
-    probes | firmware) stage=$1; shift ;;
+    probes | firmware | faults) stage=$1; shift ;;
     --programs) programs=$2; shift 2 ;;
     --package) package=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
@@ -46,6 +48,7 @@ python=/usr/bin/python3
 initramfsLimit=600
 boardLimit=240
 [ "$stage" = firmware ] && boardLimit=420  # 21 frames localized on an emulated CPU
+[ "$stage" = faults ] && boardLimit=600    # 23 frames, 6 unfed triggers and a storm
 
 # Each stage names its programs, its guest script, the steps that must pass and the triggers it
 # takes. A new stage adds a block here and guest/STAGE.sh.
@@ -58,7 +61,7 @@ case $stage in
     expectTriggers=3
     expectCanLines=16
     ;;
-  firmware)
+  firmware | faults)
     if [ -z "$package" ]; then
       package=$(ls -t "$root"/build/cross-arm64/syclop_*_arm64.deb 2>/dev/null | head -n 1 || true)
     fi
@@ -68,12 +71,28 @@ case $stage in
     stagePrograms=(vivid_feed can_probe)
     files+=(--file "$package:/board/syclop.deb"
       --file "$root/board/config/emulated-board.toml:/board/emulated-board.toml")
-    for f in "$frames"/truth.csv "$frames"/frame_*.pgm; do
-      files+=(--file "$f:/board/frames/$(basename "$f")")
-    done
-    expectSteps=board,install,check,feed,stop,record
-    expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1))
     expectCanLines=0
+    if [ "$stage" = firmware ]; then
+      for f in "$frames"/truth.csv "$frames"/frame_*.pgm; do
+        files+=(--file "$f:/board/frames/$(basename "$f")")
+      done
+      expectSteps=board,install,check,feed,stop,record
+      expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1))
+    else
+      stagePrograms+=(notify_probe)
+      tracer=$programs/../support/libsyclop_alloc_trace.so
+      [ -f "$tracer" ] || die "no $tracer: build the cross preset's syclop_alloc_trace"
+      files+=(--file "$tracer:/usr/lib/libsyclop_alloc_trace.so")
+      mkdir -p "$work"
+      expectTriggers=$("$python" "$here/fault_phases.py" --frames "$frames" --out "$work/phase" |
+        tail -n 1) || die "making the fault stage's frames failed"
+      for f in "$work"/phase/*/*; do
+        files+=(--file "$f:/board/phase/${f#"$work/phase/"}")
+      done
+      expectSteps=board,install,feed-normal,blank-1,blank-2,feed-after-bus,unbind,unplug-1
+      expectSteps+=,unplug-2,bind,feed-after-camera,feed-noise,feed-damaged,feed-storm
+      expectSteps+=,feed-after-storm,stop,watchdog,record
+    fi
     ;;
 esac
 files+=(--file "$here/guest/$stage.sh:/board/$stage.sh")
@@ -86,7 +105,7 @@ done
 
 mkdir -p "$work"
 libArgs=()
-if [ "$stage" = firmware ]; then
+if [ "$stage" != probes ]; then
   # The libraries of the package's own syclopd go into the initramfs (Debian's arm64 builds, as
   # apt would install them from the package's Depends).
   rm -rf "$work/package"
@@ -106,11 +125,18 @@ timeout --foreground --kill-after=10 $((boardLimit + 30)) "$python" "$here/board
   rc=$?
 [ -f "$work/report.json" ] || die "the board driver wrote no report (exit $rc)"
 
-# The firmware stage's poses: the CAN log judged on the host from the DBC, against truth.csv.
+# The firmware stage's poses: the CAN log judged on the host from the DBC, against truth.csv;
+# the fault stage's: every group by the phase it came in (check_faults.py).
 poses="{}"
 if [ "$stage" = firmware ] && [ -f "$work/can.log" ]; then
   "$python" "$here/check_poses.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
     --truth "$frames/truth.csv" --triggers "$expectTriggers" --json "$work/poses.json" \
+    >"$work/poses.txt" || rc=1
+  cat "$work/poses.txt"
+  poses=$(cat "$work/poses.json")
+elif [ "$stage" = faults ] && [ -f "$work/can.log" ] && [ -f "$work/syclopd.log" ]; then
+  "$python" "$here/check_faults.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
+    --truth "$frames/truth.csv" --syclopd-log "$work/syclopd.log" --json "$work/poses.json" \
     >"$work/poses.txt" || rc=1
   cat "$work/poses.txt"
   poses=$(cat "$work/poses.json")
@@ -135,7 +161,24 @@ def stage_latency(stage):
 
 m = report["metrics"]
 summary = {"stage": report["stage"], "triggers": report["triggers"]}
-if report["stage"] == "firmware":
+if report["stage"] == "faults":
+    report["failures"] += poses.get("failures", ["the CAN log was not judged"])
+    summary.update({
+        "storm_edges": report.get("storm_edges"),
+        "storm_s": report.get("storm_s"),
+        "storm_groups": poses.get("storm_groups"),
+        "valid": poses.get("valid"),
+        "max_planar_mm": poses.get("max_planar_mm"),
+        "max_angle_deg": poses.get("max_angle_deg"),
+        "resume_frames_max": poses.get("resume_frames_max"),
+        "loop_allocations": poses.get("loop_allocations"),
+        "resident_kb_start_end": poses.get("resident_kb_start_end"),
+        "watchdog_max_gap_ms": (m.get("notify_watchdog_max_gap_ms") or [None])[0],
+        "watchdog_kicks": (m.get("notify_watchdog_kicks") or [None])[0],
+        "phases": {k: v["reasons"] for k, v in poses.get("phases", {}).items()},
+        "total_ms_p50_p99": stage_latency("total"),
+    })
+elif report["stage"] == "firmware":
     events = report.get("events_s", {})
     report["failures"] += poses.get("failures", ["the CAN log was not judged"])
     summary.update({

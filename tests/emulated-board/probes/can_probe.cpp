@@ -7,7 +7,15 @@
 //        can_probe record --out FILE [--iface vcan0] [--count N] [--timeout-s 30]
 //          writes every frame seen on the bus to FILE in candump -l format until N frames
 //          (0: no limit) or the timeout; exit 0 when N frames were recorded (or, with no limit,
-//          on the timeout or SIGTERM), 1 otherwise.
+//          on the timeout or SIGTERM), 1 otherwise. The interface going down and up again
+//          (the fault stage's bus-off) does not end the recording.
+//        can_probe mark --kind KIND [--frame N] [--iface vcan0]
+//          puts one phase marker of the fault stage on the bus (can_raw.hpp names the kinds).
+//        can_probe await [--trigger NAME] [--count 1] [--base 0x680] [--timeout-s 30]
+//                        [--iface vcan0]
+//          waits until syclopd has sent N triggered groups (Status not Starting or NoFrame, then
+//          Quality); with --trigger, asks the host for trigger NAME (@@TRIGGER-WAIT) once it
+//          listens. Exit 0 when the groups came, 1 on the timeout.
 #include <sys/time.h>
 
 #include <cstdint>
@@ -78,6 +86,10 @@ bool record(const std::string& iface, const std::string& out, long count, long t
       ok = false;
       break;
     }
+    if (r == Received::kBusDown) {
+      std::printf("can: %s went down; recording goes on\n", iface.c_str());
+      continue;
+    }
     if (r == Received::kTimeout) {
       // poll's rounding can wake it early; a stop request ends the recording like the timeout.
       if (!stopRequested() && monotonicNs() < deadline) continue;
@@ -106,6 +118,38 @@ bool record(const std::string& iface, const std::string& out, long count, long t
   return ok;
 }
 
+bool mark(const std::string& iface, const std::string& kindName, long frame) {
+  MarkerKind kind{};
+  if (!markerKindByName(kindName, kind)) return fail("no marker kind '%s'", kindName.c_str());
+  if (frame < 0 || frame > 0xFFFF) return fail("--frame %ld is not 0 .. 65535", frame);
+  UniqueFd s = openRaw(iface);
+  return s.valid() && sendMarker(s.get(), kind, static_cast<int>(frame));
+}
+
+bool await(const std::string& iface, const std::string& trigger, unsigned baseId, long count,
+           long timeoutS) {
+  UniqueFd s = openRaw(iface);
+  if (!s.valid()) return false;
+  if (!trigger.empty()) marker("TRIGGER-WAIT %s", trigger.c_str());
+  GroupWatcher group(baseId);
+  const std::int64_t deadline = monotonicNs() + timeoutS * 1'000'000'000;
+  long seen = 0;
+  while (seen < count) {
+    const std::int64_t left = deadline - monotonicNs();
+    can_frame frame{};
+    const Received r =
+        left > 0 ? receive(s.get(), left / 1'000'000 + 1, frame) : Received::kTimeout;
+    if (r == Received::kError) return false;
+    if (r == Received::kTimeout && monotonicNs() >= deadline)
+      return fail("%ld of %ld groups from syclopd in %ld s", seen, count, timeoutS);
+    if (r == Received::kFrame && group.closes(frame)) {
+      ++seen;
+      std::printf("can: group with reason %d\n", group.reason());
+    }
+  }
+  return true;
+}
+
 }  // namespace
 }  // namespace syclop::board
 
@@ -128,7 +172,23 @@ int main(int argc, char** argv) {
     if (out.empty()) return syclop::board::fail("record needs --out FILE"), 2;
     return syclop::board::record(iface, out, count, timeoutS) ? 0 : 1;
   }
+  if (command == "mark") {
+    std::string kind = opt.text("--kind", "");
+    long frame = opt.number("--frame", 0);
+    if (!opt.ok({"--iface", "--kind", "--frame"})) return 2;
+    return syclop::board::mark(iface, kind, frame) ? 0 : 1;
+  }
+  if (command == "await") {
+    std::string trigger = opt.text("--trigger", "");
+    long count = opt.number("--count", 1);
+    long base = opt.number("--base", 0x680);
+    long timeoutS = opt.number("--timeout-s", 30);
+    if (!opt.ok({"--iface", "--trigger", "--count", "--base", "--timeout-s"})) return 2;
+    if (count < 1 || base < 0 || base > 0x7F9 || timeoutS <= 0)
+      return syclop::board::fail("--count >= 1, --base 0 .. 0x7F9, --timeout-s > 0"), 2;
+    return syclop::board::await(iface, trigger, unsigned(base), count, timeoutS) ? 0 : 1;
+  }
   syclop::board::fail(
-      "usage: can_probe selftest|record [options] (see the header of can_probe.cpp)");
+      "usage: can_probe selftest|record|mark|await [options] (see the header of can_probe.cpp)");
   return 2;
 }

@@ -18,10 +18,13 @@
 
 namespace syclop::board {
 
-// vivid's fixed numbering (Documentation/admin-guide/media/vivid.rst): input 3 and output 1 are
-// its HDMI connectors, the only pair that loops every column of a 768-pixel-wide frame.
-inline constexpr unsigned kHdmiInput = 3;
-inline constexpr unsigned kHdmiOutput = 1;
+// The board loads vivid with one HDMI input and one HDMI output (guest/init: input_types=0x3,
+// output_types=0x1; Documentation/admin-guide/media/vivid.rst), the only pair that loops every
+// column of a 768-pixel-wide frame. Being input 0, HDMI is also the input a capture node has
+// from its creation: after the driver is unbound and bound again (the fault stage's unplug),
+// syclopd may be streaming before the feeder could choose an input, which vivid then refuses.
+inline constexpr unsigned kHdmiInput = 0;
+inline constexpr unsigned kHdmiOutput = 0;
 inline constexpr unsigned kBufferCount = 4;
 
 // One mmap'ed driver buffer; unmapped when it goes out of scope.

@@ -1,18 +1,22 @@
-// The camera side of the emulated board's firmware stage: plays recorded frames into vivid's
-// video output, which vivid loops back to the capture node syclopd streams from, and paces the
-// run one trigger per frame. For each frame of DIR/truth.csv, in order, it
+// The camera side of the emulated board's firmware and fault stages: plays recorded frames into
+// vivid's video output, which vivid loops back to the capture node syclopd streams from, and
+// paces the run one trigger per frame. For each frame of DIR/truth.csv, in order, it
 //   1. shows the frame: every output buffer refilled with it, then `--settle` more buffers, so
 //      that whatever vivid captures from then on is this frame;
-//   2. asks the host for a trigger (@@TRIGGER-WAIT <frame>; the host sends QMP system_powerdown,
-//      which pulses the PL061 line syclopd's trigger watches);
-//   3. waits until syclopd's group for that trigger is on the bus: a Status that is not Starting
-//      or NoFrame (those come from the cycle deadline, not from an edge), then its Quality.
+//   2. with `--mark KIND`, puts the fault stage's phase marker for the frame on the bus
+//      (can_raw.hpp: KIND is frame, noise, damaged or storm);
+//   3. asks the host for a trigger (@@TRIGGER-WAIT <frame>; the host sends QMP system_powerdown,
+//      which pulses the PL061 line syclopd's trigger watches) -- or, with `--mark storm`, for a
+//      storm (@@TRIGGER-STORM <hz> <s>: edges at `--storm-hz` for `--storm-s` seconds);
+//   4. waits until syclopd's group for that trigger is on the bus: a Status that is not Starting
+//      or NoFrame (those come from the cycle deadline, not from an edge), then its Quality; after
+//      a storm, until no such group has come for `--quiet-s` seconds.
 // It reads the bus only to pace itself; the recorder (can_probe record) and the host judge it.
 // The loop (vivid's HDMI input on the capture node, its controls) is set before syclopd opens
 // the capture node: `--ready FILE` is created once the output streams, and syclopd may start.
 //
 // Usage: vivid_feed --frames DIR [--ready FILE] [--iface vcan0] [--base 0x680] [--settle 2]
-//                   [--timeout-s 30]
+//                   [--timeout-s 30] [--mark KIND] [--storm-hz 200] [--storm-s 2] [--quiet-s 3]
 //   --timeout-s bounds syclopd's appearance on the bus and each frame's group.
 // Exit 0 when every frame got its group (valid or not); 1 with the reason on stderr otherwise.
 #include <fcntl.h>
@@ -30,10 +34,6 @@
 
 namespace syclop::board {
 namespace {
-
-// Status.Reason codes that a group sent without a trigger carries (board/can/README.md).
-constexpr int kReasonStarting = 1;
-constexpr int kReasonNoFrame = 2;
 
 // The output node, streaming, and the frame it is being fed.
 struct Feed {
@@ -58,28 +58,56 @@ bool refill(Feed& feed) {
   }
 }
 
+enum class Pumped { kDone, kTimeout, kError };
+
 // Keeps the output fed until `done(frame)` is true for a frame read from `can` (or, with no
-// socket, until `feed` has played `buffers` buffers); false on a timeout or an error.
+// socket, until `feed` has played `buffers` buffers) or the deadline; kError after printing why.
 template <typename Done>
-bool pump(Feed& feed, int can, long buffers, std::int64_t deadline, Done done, const char* what) {
+Pumped pumpUntil(Feed& feed, int can, long buffers, std::int64_t deadline, Done done) {
   for (;;) {
-    if (can < 0 && feed.buffersDone >= buffers) return true;
+    if (can < 0 && feed.buffersDone >= buffers) return Pumped::kDone;
     const std::int64_t left = deadline - monotonicNs();
-    if (left <= 0) return fail("timed out waiting for %s", what);
+    if (left <= 0) return Pumped::kTimeout;
     pollfd fds[2] = {{feed.output.fd.get(), POLLOUT, 0}, {can, POLLIN, 0}};
     if (::poll(fds, can >= 0 ? 2 : 1, static_cast<int>(left / 1'000'000) + 1) < 0 && errno != EINTR)
-      return fail("poll: %s", std::strerror(errno));
-    if ((fds[0].revents & POLLOUT) && !refill(feed)) return false;
+      return fail("poll: %s", std::strerror(errno)), Pumped::kError;
+    if ((fds[0].revents & POLLOUT) && !refill(feed)) return Pumped::kError;
     if (can >= 0 && (fds[1].revents & POLLIN)) {
       can_frame f{};
-      if (receive(can, 0, f) == Received::kError) return false;
-      if (done(f)) return true;
+      const Received r = receive(can, 0, f);
+      if (r == Received::kBusDown) return fail("the bus went down while feeding"), Pumped::kError;
+      if (r == Received::kError) return Pumped::kError;
+      if (r == Received::kFrame && done(f)) return Pumped::kDone;
     }
   }
 }
 
-bool run(const std::string& dir, const std::string& ready, const std::string& iface,
-         unsigned baseId, long settle, long timeoutS) {
+// pumpUntil, where the deadline passing is a failure (waiting for `what`).
+template <typename Done>
+bool pump(Feed& feed, int can, long buffers, std::int64_t deadline, Done done, const char* what) {
+  const Pumped p = pumpUntil(feed, can, buffers, deadline, done);
+  return p == Pumped::kDone || (p == Pumped::kTimeout && fail("timed out waiting for %s", what));
+}
+
+struct FeedOptions {
+  std::string dir;
+  std::string ready;
+  std::string iface;
+  unsigned baseId = 0x680;
+  long settle = 2;
+  long timeoutS = 30;
+  bool mark = false;  // put a phase marker on the bus before each trigger
+  MarkerKind kind = MarkerKind::kFrame;
+  long stormHz = 200;
+  long stormS = 2;
+  long quietS = 3;
+};
+
+bool run(const FeedOptions& o) {
+  const std::string& dir = o.dir;
+  const std::string& ready = o.ready;
+  const unsigned baseId = o.baseId;
+  const long timeoutS = o.timeoutS;
   Result<std::vector<TruthPose>> truth = loadTruth(dir);
   if (!truth) return fail("%s", truth.error().message.c_str());
   if (truth->empty()) return fail("%s/truth.csv lists no frames", dir.c_str());
@@ -123,7 +151,7 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
     if (!f.valid()) return fail("cannot create %s: %s", ready.c_str(), std::strerror(errno));
   }
 
-  UniqueFd can = openRaw(iface);
+  UniqueFd can = openRaw(o.iface);
   if (!can.valid()) return false;
   can_filter filter{baseId, CAN_SFF_MASK & ~0x7u};  // base .. base + 7
   ::setsockopt(can.get(), SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter);
@@ -134,7 +162,7 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
     return false;
   marker("EVENT syclopd-on-bus");
 
-  const long showBuffers = long(out.buffers.size()) + settle;
+  const long showBuffers = long(out.buffers.size()) + o.settle;
   int valid = 0;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     feed.showing = frames[k].data();
@@ -143,20 +171,30 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
             feed, -1, showBuffers, monotonicNs() + timeoutS * second,
             [](const can_frame&) { return false; }, "vivid to play the frame"))
       return false;
-    marker("TRIGGER-WAIT %d", (*truth)[k].frame);
-    int reason = -1;
-    auto groupDone = [&](const can_frame& f) {
-      if (f.len != 8) return false;
-      if (f.can_id == baseId) {
-        const int r = f.data[2] >> 1;
-        reason = r == kReasonStarting || r == kReasonNoFrame ? -1 : r;
-      }
-      return reason >= 0 && f.can_id == baseId + 6;  // Quality closes the group
-    };
-    const std::string what = "syclopd's group for frame " + std::to_string((*truth)[k].frame);
+    const int frame = (*truth)[k].frame;
+    if (o.mark && !sendMarker(can.get(), o.kind, frame)) return false;
+    GroupWatcher group(baseId);
+    auto groupDone = [&](const can_frame& f) { return group.closes(f); };
+    const std::string what = "syclopd's group for frame " + std::to_string(frame);
+    if (o.kind == MarkerKind::kStorm) {
+      marker("TRIGGER-STORM %ld %ld", o.stormHz, o.stormS);
+      // The storm's groups: the first within the timeout, then until the bus is quiet.
+      if (!pump(feed, can.get(), 0, monotonicNs() + timeoutS * second, groupDone, what.c_str()))
+        return false;
+      int groups = 1;
+      Pumped p;
+      while ((p = pumpUntil(feed, can.get(), 0, monotonicNs() + o.quietS * second, groupDone)) ==
+             Pumped::kDone)
+        ++groups;
+      if (p == Pumped::kError) return false;
+      std::printf("feed: frame %d: %d groups under the storm\n", frame, groups);
+      continue;
+    }
+    marker("TRIGGER-WAIT %d", frame);
     if (!pump(feed, can.get(), 0, monotonicNs() + timeoutS * second, groupDone, what.c_str()))
       return false;
-    std::printf("feed: frame %d: group with reason %d\n", (*truth)[k].frame, reason);
+    const int reason = group.reason();
+    std::printf("feed: frame %d: group with reason %d\n", frame, reason);
     if (reason == 0 && valid++ == 0) marker("EVENT first-valid-pose");
   }
   std::printf("feed: %zu frames played, %d valid groups\n", frames.size(), valid);
@@ -167,17 +205,30 @@ bool run(const std::string& dir, const std::string& ready, const std::string& if
 }  // namespace syclop::board
 
 int main(int argc, char** argv) {
+  using syclop::board::fail;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   syclop::board::Options opt(argc, argv, 1);
-  const std::string dir = opt.text("--frames", "");
-  const std::string iface = opt.text("--iface", "vcan0");
-  const std::string ready = opt.text("--ready", "");
+  syclop::board::FeedOptions o;
+  o.dir = opt.text("--frames", "");
+  o.iface = opt.text("--iface", "vcan0");
+  o.ready = opt.text("--ready", "");
   const long base = opt.number("--base", 0x680);
-  const long settle = opt.number("--settle", 2);
-  const long timeoutS = opt.number("--timeout-s", 30);
-  if (!opt.ok({"--frames", "--ready", "--iface", "--base", "--settle", "--timeout-s"})) return 2;
-  if (dir.empty()) return syclop::board::fail("--frames DIR is required"), 2;
-  if (base < 0 || base > 0x7F9 || settle < 0 || timeoutS <= 0)
-    return syclop::board::fail("--base must be 0 .. 0x7F9, --settle >= 0, --timeout-s > 0"), 2;
-  return syclop::board::run(dir, ready, iface, unsigned(base), settle, timeoutS) ? 0 : 1;
+  o.settle = opt.number("--settle", 2);
+  o.timeoutS = opt.number("--timeout-s", 30);
+  const std::string mark = opt.text("--mark", "");
+  o.stormHz = opt.number("--storm-hz", 200);
+  o.stormS = opt.number("--storm-s", 2);
+  o.quietS = opt.number("--quiet-s", 3);
+  if (!opt.ok({"--frames", "--ready", "--iface", "--base", "--settle", "--timeout-s", "--mark",
+               "--storm-hz", "--storm-s", "--quiet-s"}))
+    return 2;
+  if (o.dir.empty()) return fail("--frames DIR is required"), 2;
+  if (base < 0 || base > 0x7F9 || o.settle < 0 || o.timeoutS <= 0 || o.stormHz <= 0 ||
+      o.stormS <= 0 || o.quietS <= 0)
+    return fail("--base must be 0 .. 0x7F9, --settle >= 0, the times and rates > 0"), 2;
+  o.baseId = unsigned(base);
+  o.mark = !mark.empty();
+  if (o.mark && !syclop::board::markerKindByName(mark, o.kind))
+    return fail("--mark '%s' is not one of frame, noise, damaged, storm", mark.c_str()), 2;
+  return syclop::board::run(o) ? 0 : 1;
 }
