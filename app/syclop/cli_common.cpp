@@ -96,17 +96,44 @@ int fail(const Error& e) {
   return kExitDataError;
 }
 
+namespace {
+
+// Option `name` ("--subposes") of the deepest command given on the line, or nullptr.
+const CLI::Option* givenOption(CLI::App& app, const std::string& name) {
+  for (CLI::App* sub : app.get_subcommands())
+    if (const CLI::Option* o = givenOption(*sub, name)) return o;
+  return app.get_option_no_throw(name);
+}
+
+// CLI11 says "Could not convert: --subposes = 99999999999" for a number its type cannot hold;
+// the option's own description has the range, so the line gives it.
+std::string describeConversionError(CLI::App& app, const CLI::ConversionError& e) {
+  const std::string what = e.what();
+  const std::string prefix = "Could not convert: ";
+  const std::size_t eq = what.find(" = ");
+  if (what.rfind(prefix, 0) != 0 || eq == std::string::npos) return what;
+  const std::string name = what.substr(prefix.size(), eq - prefix.size());
+  const CLI::Option* option = givenOption(app, name);
+  if (option == nullptr || option->get_description().empty()) return what;
+  return name + " " + what.substr(eq + 3) + ": not a value of this option (" +
+         option->get_description() + ")";
+}
+
+}  // namespace
+
 std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version are "errors" with exit code 0: CLI11 prints what was asked.
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << "syclop: " << e.what() << " (--help lists the options)\n";
+    const auto* conversion = dynamic_cast<const CLI::ConversionError*>(&e);
+    std::cerr << "syclop: " << (conversion ? describeConversionError(app, *conversion) : e.what())
+              << " (--help lists the options)\n";
     // A value outside its range or not of its type is bad input like any other; the rest
     // (an unknown option, a missing one) is the command line's shape.
-    const bool badValue = dynamic_cast<const CLI::ValidationError*>(&e) != nullptr ||
-                          dynamic_cast<const CLI::ConversionError*>(&e) != nullptr;
+    const bool badValue =
+        dynamic_cast<const CLI::ValidationError*>(&e) != nullptr || conversion != nullptr;
     return badValue ? kExitDataError : kExitUsageError;
   }
   return std::nullopt;

@@ -117,7 +117,9 @@ TEST(CliPolicy, OtherNumbersOutOfRangeAreRefused) {
           {"--pose 0,0,0,0,0,nan", "--pose '0,0,0,0,0,nan': 'nan' is not a finite number"},
           {"--pose 0,0,0,0,0,1e6", "--pose RZ '1000000' is not a number in -36000..36000 degrees"},
           {"--threads 100000" + pose, "--threads: must be 1..256"},
-          {"--subposes 99999999999" + pose, "--subposes = 99999999999"},
+          {"--subposes 99999999999" + pose,
+           "--subposes 99999999999: not a value of this option (Poses averaged over the exposure "
+           "for motion blur, 1..32)"},
           {"--gain nan" + pose, "--gain: must be 0.01..10"},
           {"--seed 1e30" + pose, "--seed: '1e30' is not a whole number in 0..18446744073709551615"},
           {"--seed -1" + pose, "--seed: '-1' is not a whole number in 0..18446744073709551615"},
