@@ -37,9 +37,6 @@ constexpr NumberRange kGridRange{10, 10000, "mm"};
 constexpr NumberRange kOrientStepRange{0.01, 360, "degrees"};
 constexpr NumberRange kHeightRange{0, 10000, "mm"};
 constexpr NumberRange kAreaRange{-kMaxCoordinateMm, kMaxCoordinateMm, "mm"};
-// The base is held in memory while it is built and mapped whole on the robot (a Raspberry Pi
-// with 1 GB or more); paper-lab's is 2 MB.
-constexpr double kMaxBaseBytes = 1e9;
 
 struct FloorArea {
   double xmin, xmax, ymin, ymax;
@@ -71,20 +68,6 @@ std::optional<Error> checkLandmarkArea(const std::vector<Landmark>& landmarks,
   return std::nullopt;
 }
 
-// Refuses a base larger than kMaxBaseBytes before it is allocated. Within the ranges of --area
-// and --grid the grid's counts cannot overflow (at most 200000 windows a side).
-std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where) {
-  const double entries = double(grid.entryCount());
-  const double bytes = entries * double(sizeof(BaseEntry16));
-  if (bytes <= kMaxBaseBytes) return std::nullopt;
-  char text[240];
-  std::snprintf(text, sizeof text,
-                ": a base of %.0f entries (%.1f GB), more than the %.0f GB allowed; use a larger "
-                "--grid or --orient-step, or a smaller --area",
-                entries, bytes / 1e9, kMaxBaseBytes / 1e9);
-  return Error{where + text};
-}
-
 int runBaseBuild(const BaseArgs& a) {
   // The orientations must tile the full turn (the ranges are checked by the command line).
   const double orientations = 360.0 / a.orientStep;
@@ -105,8 +88,11 @@ int runBaseBuild(const BaseArgs& a) {
     grid = gridForArea(area->xmin, area->xmax, area->ymin, area->ymax, a.grid, a.height,
                        int(std::lround(orientations)));
   }
+  // Within the ranges of --area and --grid the grid's counts cannot overflow (at most 200000
+  // windows a side).
   if (auto tooLarge =
-          checkBaseSize(grid, a.area.empty() ? a.map + " (its landmarks' extent)" : "--area"))
+          checkBaseSize(grid, a.area.empty() ? a.map + " (its landmarks' extent)" : "--area",
+                        "use a larger --grid or --orient-step, or a smaller --area"))
     return fail(*tooLarge);
   const std::vector<BaseEntry16> entries = buildBaseParallel(
       SensorModel<double>(*sensor), *landmarks, grid, a.threads, isatty(STDERR_FILENO));

@@ -109,6 +109,9 @@ Result<std::vector<SurveyFrame>> firstPoses(const SensorParams<double>& sensor,
                                             std::vector<bool>* placed) {
   const SensorModel<double> model(sensor);
   const BaseGrid grid = gridForLandmarks(landmarks);
+  if (auto tooLarge = checkBaseSize(grid, "the map's landmarks' extent",
+                                    "survey a smaller room, or one part at a time"))
+    return *tooLarge;
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
   const std::vector<BaseEntry16> entries =
       buildBaseParallel(model, landmarks, grid, threads, false);

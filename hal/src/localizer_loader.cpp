@@ -51,12 +51,28 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
     view = s->mapped->view();
   } else {
     const BaseGrid grid = gridForLandmarks(s->landmarks);
+    if (auto tooLarge = checkBaseSize(grid, mapDir + " (its landmarks' extent, no base file)",
+                                      "build a base file with syclop base build and a larger "
+                                      "--grid or --orient-step"))
+      return *tooLarge;
     const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
     s->built = buildBaseParallel(model, s->landmarks, grid, threads, false);
     view = {grid, int(s->landmarks.size()), s->built};
   }
   s->localizer = std::make_unique<Localizer>(model, s->landmarks, view, config);
   return s;
+}
+
+std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where,
+                                   const std::string& remedy) {
+  const double entries = double(grid.entryCount());
+  const double bytes = entries * double(sizeof(BaseEntry16));
+  if (bytes <= kMaxBaseBytes) return std::nullopt;
+  char text[160];
+  std::snprintf(text, sizeof text,
+                ": a base of %.0f entries (%.1f GB), more than the %.0f GB allowed; ", entries,
+                bytes / 1e9, kMaxBaseBytes / 1e9);
+  return Error{where + text + remedy};
 }
 
 std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,

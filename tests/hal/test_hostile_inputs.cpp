@@ -14,6 +14,7 @@
 #include "syclop/formats/sensor_file.hpp"
 #include "syclop/formats/text_file.hpp"
 #include "syclop/formats/truth_file.hpp"
+#include "syclop/hal/localizer_loader.hpp"
 
 namespace syclop {
 namespace {
@@ -132,6 +133,21 @@ TEST(HostileInputs, LandmarkBeyondTheCoordinateRange) {
             "l.csv:2: landmark 1: coordinate 10000000 out of range (|x|, |y|, |z| <= 100000 mm)");
   EXPECT_EQ(errorOf(parseLandmarks("id,x,y,z\n1,0,1e300,500\n", "l.csv")),
             "l.csv:2: landmark 1: coordinate 1e+300 out of range (|x|, |y|, |z| <= 100000 mm)");
+}
+
+// Property: landmarks within the coordinate range but 200 m apart, with no base file, are
+// refused before the in-memory base (7.2 GB here, which syclopd once started to build) is
+// allocated.
+TEST(HostileInputs, InMemoryBaseOfAVastMapIsRefusedBeforeBuilding) {
+  const Folder map("vast-map");
+  map.write("landmarks.csv",
+            "id,x,y,z,square_w,square_h\n1,0,0,500,130,60\n2,99000,0,500,130,60\n"
+            "3,0,99000,500,130,60\n4,-99000,-99000,500,130,60\n");
+  const std::string message = errorOf(loadLocalizer(
+      std::string(SYCLOP_SOURCE_DIR) + "/board/sensors/syclop-paper.toml", map.path(), ""));
+  EXPECT_EQ(message.rfind(map.path() + " (its landmarks' extent, no base file): a base of ", 0), 0u)
+      << message;
+  EXPECT_NE(message.find("more than the 1 GB allowed"), std::string::npos) << message;
 }
 
 // Property: columns and rows beyond the documented range, among them a 64-bit value that

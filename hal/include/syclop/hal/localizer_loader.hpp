@@ -26,6 +26,15 @@ struct LoadedLocalizer {
 // (kEntryPoints).
 Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir);
 
+// The base is held in memory while it is built and mapped whole on the robot (a Raspberry Pi
+// with 1 GB or more); paper-lab's is 2 MB.
+inline constexpr double kMaxBaseBytes = 1e9;
+
+// Refuses a base of more than kMaxBaseBytes before anything is allocated for it: the error
+// names `where` the grid came from and ends with `remedy`.
+std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where,
+                                   const std::string& remedy);
+
 // Builds every entry of a base on `threads` threads; with `progress`, shows a percentage on
 // stderr while it runs.
 std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
@@ -33,7 +42,7 @@ std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
                                            const BaseGrid& grid, int threads, bool progress);
 
 // Loads the map's landmarks and the base for `sensor`; an empty `basePath` builds the default
-// base in memory instead.
+// base in memory instead (refused, like a base file, above kMaxBaseBytes).
 Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double>& sensor,
                                                        const std::string& mapDir,
                                                        const std::string& basePath,
