@@ -9,7 +9,7 @@ pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
 pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod>=2.1)
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera>=0.3)
 
-add_library(syclop_drivers src/v4l2_camera.cpp src/socketcan_sink.cpp src/udp_output.cpp
+add_library(syclop_drivers src/v4l2_camera.cpp src/socketcan_sink.cpp src/udp_output.cpp src/ip_address.cpp
                            src/fd_util.cpp src/pixel_format.cpp)
 add_library(syclop::drivers ALIAS syclop_drivers)
 target_include_directories(syclop_drivers PUBLIC include PRIVATE src)

@@ -8,7 +8,7 @@
 #include <set>
 #include <sstream>
 
-#include "syclop/drivers/udp_output.hpp"
+#include "syclop/drivers/ip_address.hpp"
 #include "syclop/formats/text_file.hpp"
 #include "syclop/formats/text_parse.hpp"
 #include "syclop/formats/toml_text.hpp"

@@ -11,44 +11,14 @@
 #include <cstring>
 
 #include "fd_util.hpp"
+#include "syclop/drivers/ip_address.hpp"
 
 namespace syclop {
-
-namespace {
-
-// The address for `text`, or false when it is not a numeric IPv4 or IPv6 address.
-bool parseAddress(const std::string& text, std::uint16_t port, sockaddr_storage* address,
-                  socklen_t* length) {
-  *address = {};
-  sockaddr_in* v4 = reinterpret_cast<sockaddr_in*>(address);
-  if (::inet_pton(AF_INET, text.c_str(), &v4->sin_addr) == 1) {
-    v4->sin_family = AF_INET;
-    v4->sin_port = htons(port);
-    *length = sizeof(sockaddr_in);
-    return true;
-  }
-  sockaddr_in6* v6 = reinterpret_cast<sockaddr_in6*>(address);
-  if (::inet_pton(AF_INET6, text.c_str(), &v6->sin6_addr) == 1) {
-    v6->sin6_family = AF_INET6;
-    v6->sin6_port = htons(port);
-    *length = sizeof(sockaddr_in6);
-    return true;
-  }
-  return false;
-}
-
-}  // namespace
-
-bool isNumericAddress(const std::string& address) {
-  sockaddr_storage storage;
-  socklen_t length = 0;
-  return parseAddress(address, 1, &storage, &length);
-}
 
 Result<std::unique_ptr<UdpOutput>> UdpOutput::create(const UdpOutputOptions& options, Log& log) {
   sockaddr_storage address;
   socklen_t length = 0;
-  if (!parseAddress(options.address, options.port, &address, &length))
+  if (!parseIpAddress(options.address, options.port, &address, &length))
     return Error{"output.udp.address '" + options.address +
                  "': must be a numeric IPv4 or IPv6 address"};
   if (options.port == 0) return Error{"output.udp.port 0: must be 1 .. 65535"};

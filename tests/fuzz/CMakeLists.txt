@@ -48,6 +48,7 @@ set(SYCLOP_FUZZ_CODE
     ${formats}/toml_text.cpp
     ${formats}/truth_file.cpp
     ${PROJECT_SOURCE_DIR}/app/syclopd/daemon_config.cpp
+    ${PROJECT_SOURCE_DIR}/drivers/src/ip_address.cpp
     ${PROJECT_SOURCE_DIR}/algo/simulator/src/bvh.cpp)
 
 if(SYCLOP_BUILD_FUZZ)
@@ -58,12 +59,11 @@ if(SYCLOP_BUILD_FUZZ)
   # algo for the types and validations the parsers use; its code carries no counters.
   target_include_directories(
     syclop_fuzz_code PUBLIC ${PROJECT_SOURCE_DIR}/hal/include ${PROJECT_SOURCE_DIR}/hal/formats/include
-                            ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/app/syclopd)
-  # The drivers (uninstrumented) for what the daemon's configuration checks with them: the UDP
-  # output's address syntax.
+                            ${PROJECT_SOURCE_DIR}/hal/can/include ${PROJECT_SOURCE_DIR}/app/syclopd
+                            ${PROJECT_SOURCE_DIR}/drivers/include)
   target_link_libraries(
-    syclop_fuzz_code PUBLIC syclop::algo syclop::drivers tomlplusplus::tomlplusplus
-                            tinyobjloader::tinyobjloader PNG::PNG ZLIB::ZLIB)
+    syclop_fuzz_code PUBLIC syclop::algo tomlplusplus::tomlplusplus tinyobjloader::tinyobjloader
+                            PNG::PNG ZLIB::ZLIB)
   target_compile_options(syclop_fuzz_code PUBLIC -fsanitize=fuzzer-no-link,address,undefined)
 endif()
 

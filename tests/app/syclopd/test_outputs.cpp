@@ -16,6 +16,7 @@
 
 #include "loop_fakes.hpp"
 #include "pose_outputs.hpp"
+#include "syclop/drivers/ip_address.hpp"
 #include "syclop/drivers/udp_output.hpp"
 #include "syclop/hal/can_output.hpp"
 #include "syclop/hal/log.hpp"

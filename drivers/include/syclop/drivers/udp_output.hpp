@@ -22,9 +22,6 @@ struct UdpOutputOptions {
   std::uint16_t port = 0;  // 1 .. 65535
 };
 
-// True when `address` is a numeric IPv4 ("192.168.1.20") or IPv6 ("fd00::20") address.
-bool isNumericAddress(const std::string& address);
-
 struct UdpOutputCounters {
   std::uint64_t sent = 0;     // datagrams the kernel took
   std::uint64_t dropped = 0;  // datagrams not sent (socket buffer full, network down, ...)
