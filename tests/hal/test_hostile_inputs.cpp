@@ -87,6 +87,21 @@ TEST(HostileInputs, MapVertexBeyondTheCoordinateRange) {
             "m/scene.obj:5: vertex coordinate 1e39 out of range (|x|, |y|, |z| <= 100000 mm)");
 }
 
+// Property: a lone carriage return inside a vertex line, which tinyobjloader takes as a line
+// break (so its "v" has no coordinates and is no vertex) where the scan does not, leaves a face
+// referring past the vertices as read: refused, not handed to the BVH (found by fuzz_map_obj).
+TEST(HostileInputs, LoneCarriageReturnInAVertexLine) {
+  const std::string input = contentsOf(kCorpus + "map_obj/crash_lone_carriage_return.obj_mtl");
+  const std::size_t split = input.find('\0');
+  ASSERT_NE(split, std::string::npos);
+  const auto mtl = [&](const std::string&) -> Result<std::string> {
+    return input.substr(split + 1);
+  };
+  EXPECT_EQ(errorOf(parseSceneObj(input.substr(0, split), "m/scene.obj", mtl)),
+            "m/scene.obj: a face refers to vertex 3 of 2 as read (a carriage return inside a "
+            "line?)");
+}
+
 // Property: a comment after a newmtl name, which tinyobjloader takes as part of the name, is
 // refused instead of crashing the lookup of the material (found by fuzz_map_obj); without it the
 // same scene loads.

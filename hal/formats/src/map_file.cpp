@@ -200,9 +200,20 @@ Result<Scene> parseSceneObj(const std::string& objText, const std::string& objPa
     materialIndex[m] = std::uint32_t(scene.materials.size());
     scene.materials.push_back({materials[m].name, albedo->second});
   }
+  // What tinyobjloader made of the text is checked again, not trusted to match the scan above:
+  // it also breaks lines at a lone carriage return, where the scan does not, so the two can
+  // count vertices differently.
   scene.vertices.reserve(attrib.vertices.size() / 3);
-  for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3)
-    scene.vertices.emplace_back(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]);
+  for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3) {
+    const Vec3<double> v(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]);
+    if (!v.allFinite() || v.cwiseAbs().maxCoeff() > kMaxMapCoordinateMm)
+      return Error{
+          objPath + ": vertex " + std::to_string(i / 3 + 1) +
+          " is not three coordinates within |x|, |y|, |z| <= " + formatNumber(kMaxMapCoordinateMm) +
+          " mm as read (a carriage return inside a "
+          "line?)"};
+    scene.vertices.push_back(v);
+  }
   for (const tinyobj::shape_t& s : shapes) {
     const tinyobj::mesh_t& mesh = s.mesh;
     size_t base = 0;
@@ -211,7 +222,14 @@ Result<Scene> parseSceneObj(const std::string& objText, const std::string& objPa
       const int mid = mesh.material_ids[f];
       if (nfv == 3 && mid >= 0 && size_t(mid) < materials.size()) {
         SceneTriangle tri;
-        for (int k = 0; k < 3; ++k) tri.v[k] = std::uint32_t(mesh.indices[base + k].vertex_index);
+        for (int k = 0; k < 3; ++k) {
+          const int index = mesh.indices[base + k].vertex_index;
+          if (index < 0 || std::size_t(index) >= scene.vertices.size())
+            return Error{objPath + ": a face refers to vertex " + std::to_string(index + 1) +
+                         " of " + std::to_string(scene.vertices.size()) +
+                         " as read (a carriage return inside a line?)"};
+          tri.v[k] = std::uint32_t(index);
+        }
         tri.material = materialIndex[size_t(mid)];
         scene.triangles.push_back(tri);
       }
