@@ -74,16 +74,22 @@ TEST(HostileInputs, DevZeroIsRefusedByEveryReader) {
             folder.path() + "/scene.mtl: not a regular file (a material file must be one)");
 }
 
-// Property: a vertex finite in double but beyond float (1e39), which once made the BVH build
-// write out of bounds, is refused with its line.
-TEST(HostileInputs, MapVertexBeyondTheCoordinateRange) {
-  const std::string input = contentsOf(kCorpus + "map_obj/vertex_1e39.obj_mtl");
+// The error parseSceneObj gives for a map_obj seed (fuzz_map_obj's input: the OBJ text, a NUL,
+// the MTL text), read as m/scene.obj.
+std::string sceneSeedError(const std::string& seed) {
+  const std::string input = contentsOf(kCorpus + "map_obj/" + seed);
   const std::size_t split = input.find('\0');
-  ASSERT_NE(split, std::string::npos);
+  if (split == std::string::npos) return "(no NUL between OBJ and MTL in " + seed + ")";
   const auto mtl = [&](const std::string&) -> Result<std::string> {
     return input.substr(split + 1);
   };
-  EXPECT_EQ(errorOf(parseSceneObj(input.substr(0, split), "m/scene.obj", mtl)),
+  return errorOf(parseSceneObj(input.substr(0, split), "m/scene.obj", mtl));
+}
+
+// Property: a vertex finite in double but beyond float (1e39), which once made the BVH build
+// write out of bounds, is refused with its line.
+TEST(HostileInputs, MapVertexBeyondTheCoordinateRange) {
+  EXPECT_EQ(sceneSeedError("vertex_1e39.obj_mtl"),
             "m/scene.obj:5: vertex coordinate 1e39 out of range (|x|, |y|, |z| <= 100000 mm)");
 }
 
@@ -91,13 +97,7 @@ TEST(HostileInputs, MapVertexBeyondTheCoordinateRange) {
 // break (so its "v" has no coordinates and is no vertex) where the scan does not, leaves a face
 // referring past the vertices as read: refused, not handed to the BVH (found by fuzz_map_obj).
 TEST(HostileInputs, LoneCarriageReturnInAVertexLine) {
-  const std::string input = contentsOf(kCorpus + "map_obj/crash_lone_carriage_return.obj_mtl");
-  const std::size_t split = input.find('\0');
-  ASSERT_NE(split, std::string::npos);
-  const auto mtl = [&](const std::string&) -> Result<std::string> {
-    return input.substr(split + 1);
-  };
-  EXPECT_EQ(errorOf(parseSceneObj(input.substr(0, split), "m/scene.obj", mtl)),
+  EXPECT_EQ(sceneSeedError("crash_lone_carriage_return.obj_mtl"),
             "m/scene.obj: a face refers to vertex 3 of 2 as read (a carriage return inside a "
             "line?)");
 }
