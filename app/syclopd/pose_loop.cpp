@@ -244,7 +244,9 @@ void PoseLoop::noteStatus(PoseStatus status) {
 void PoseLoop::tickWatchdog(MonoNs now) {
   // Every step: a step can last a whole cycle deadline, so any rate limit on top of it adds to
   // the longest gap systemd sees (a limit of half the interval with steps just under it let two
-  // kicks come almost a whole interval apart). One datagram per frame costs microseconds.
+  // kicks come almost a whole interval apart). sd_notify sends one datagram per kick and, on the
+  // emulated board's fault stage, allocated nothing on the loop thread; its time is not
+  // benchmarked.
   parts_.watchdog.kick();
   if (now - lastStatusNs_ >= options_.timing.statusPeriodNs) {
     char line[200];
