@@ -8,7 +8,7 @@
 #   4. every libFuzzer target (clang) over its corpus and a few thousand new inputs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-toolchain/deps.sh host drivers backports cross cross-backports board fuzz
+toolchain/deps.sh host drivers backports cross cross-backports cross-libcamera cross-libcamera-dev board fuzz
 jobs=$(nproc)
 stage() { echo "== tests/run.sh: $* ($(date +%T))"; }
 

@@ -10,7 +10,11 @@ set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 # /usr/lib/aarch64-linux-gnu, which this makes the first place find_library and find_package look.
 # The host's own libraries are under /usr/lib/x86_64-linux-gnu and are never searched.
 set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
-set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig")
+# libcamera's arm64 -dev files are unpacked into a folder of their own by toolchain/deps.sh
+# (packages-cross-libcamera-dev.txt: the package is not Multi-Arch); without them the cross build
+# has no libcamera driver.
+set(ENV{PKG_CONFIG_LIBDIR}
+    "/opt/syclop/arm64-libcamera-dev/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig")
 
 # ctest (and gtest_discover_tests, at build time) run arm64 programs through this, with the
 # arm64 loader and libraries of Debian multiarch (/lib/aarch64-linux-gnu), as on the board. Not
