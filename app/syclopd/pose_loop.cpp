@@ -320,6 +320,7 @@ void PoseLoop::formatStatus(char* out, std::size_t size) const {
 }
 
 void PoseLoop::report() {
+  checkpoint_("report", counters_.steps);
   char line[200];
   formatStatus(line, sizeof line);
   parts_.log.write(LogLevel::kInfo, line);

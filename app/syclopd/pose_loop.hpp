@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "alloc_checkpoint.hpp"
 #include "exposure_controller.hpp"
 #include "latency_histogram.hpp"
 #include "syclop/hal/clock.hpp"
@@ -127,6 +128,7 @@ class PoseLoop {
   }
 
   LoopParts parts_;
+  AllocCheckpoint checkpoint_;  // an allocation tracer hears of each report (its count so far)
   LoopOptions options_;
   LoopCounters counters_;
   std::array<LatencyHistogram, kLoopStages> histograms_;

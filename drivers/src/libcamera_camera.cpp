@@ -1,10 +1,15 @@
 // libcamera capture. States: kStreaming -(disconnect, stall)-> kBackoff -(camera back)->
 // kStreaming. Requests complete on libcamera's thread and reach the loop through a fixed
-// single-producer ring plus an eventfd; buffers are mapped once per configuration.
+// single-producer ring plus an eventfd; buffers are mapped once per configuration. The loop
+// gives requests back through a second ring to the driver's requeue thread, which re-queues
+// them: libcamera allocates in Request::reuse() (its set of pending buffers) and in
+// Camera::queueRequest() (the message that carries the request to the pipeline's thread), and
+// the loop thread must not (measured on the emulated board: 6 allocations per frame before).
 #include "syclop/drivers/libcamera_camera.hpp"
 
 #include <libcamera/libcamera.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/eventfd.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -15,6 +20,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -118,6 +124,23 @@ struct LibcameraCamera::Impl {
   std::atomic<unsigned> head{0};
   std::atomic<unsigned> tail{0};
   std::atomic<bool> disconnected{false};
+  // Requests given back by the loop (producer) for the requeue thread (consumer), each with the
+  // exposure setting it carries, if any. `cameraMutex` is held by the requeue thread while it
+  // queues and by the loop while it sets the camera up or tears it down: never in between.
+  struct Give {
+    int index = -1;
+    bool carry = false;
+    ExposureSetting setting;
+  };
+  std::array<Give, kRing> gives{};
+  std::atomic<unsigned> giveHead{0};
+  std::atomic<unsigned> giveTail{0};
+  UniqueFd giveWake;  // eventfd: loop -> requeue thread
+  std::mutex cameraMutex;
+  std::atomic<bool> requeueFailed{false};
+  std::atomic<bool> quit{false};
+  pthread_t requeuer{};
+  bool requeuerStarted = false;
   bool streaming = false;
   int out = -1;
   MonoNs lastFrameNs = 0;
@@ -128,7 +151,59 @@ struct LibcameraCamera::Impl {
   char error[200] = {};
 
   Impl(const LibcameraOptions& o, Clock& c, Log& l) : options(o), clock(c), log(l) {}
+  ~Impl() {
+    if (!requeuerStarted) return;
+    quit.store(true, std::memory_order_release);
+    signal(giveWake.get());
+    pthread_join(requeuer, nullptr);
+  }
 
+  // The requeue thread, with a small stack: the loop locks its memory (mlockall), and a default
+  // 8 MiB stack would all be resident for a thread that only queues requests.
+  bool startRequeuer() {
+    pthread_attr_t attr;
+    if (pthread_attr_init(&attr) != 0) return false;
+    pthread_attr_setstacksize(&attr, 256 * 1024);
+    requeuerStarted =
+        pthread_create(
+            &requeuer, &attr,
+            [](void* self) -> void* {
+              static_cast<Impl*>(self)->requeueLoop();
+              return nullptr;
+            },
+            this) == 0;
+    pthread_attr_destroy(&attr);
+    return requeuerStarted;
+  }
+
+  static void signal(int fd) {
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t w = ::write(fd, &one, sizeof one);
+  }
+
+  // The requeue thread: reuse and queue each request the loop gave back.
+  void requeueLoop() {
+    while (!quit.load(std::memory_order_acquire)) {
+      pollfd p{giveWake.get(), POLLIN, 0};
+      if (::poll(&p, 1, -1) < 0 && errno != EINTR) return;
+      std::uint64_t n = 0;
+      [[maybe_unused]] const ssize_t rd = ::read(giveWake.get(), &n, sizeof n);
+      const std::lock_guard<std::mutex> lock(cameraMutex);
+      for (unsigned t = giveTail.load(std::memory_order_relaxed);
+           t != giveHead.load(std::memory_order_acquire); ++t) {
+        const Give g = gives[t % kRing];
+        giveTail.store(t + 1, std::memory_order_release);
+        if (!streaming || !camera) continue;
+        libcamera::Request* r = requests[std::size_t(g.index)].get();
+        r->reuse(libcamera::Request::ReuseBuffers);
+        if (g.carry) setControls(r, g.setting);
+        if (camera->queueRequest(r) < 0) {
+          requeueFailed.store(true, std::memory_order_release);
+          signal(wake.get());
+        }
+      }
+    }
+  }
   void fail(const char* what, int err) {
     char msg[140];
     formatError(msg, sizeof msg, what, err);
@@ -142,13 +217,11 @@ struct LibcameraCamera::Impl {
     const unsigned h = head.load(std::memory_order_relaxed);
     ring[h % kRing] = int(request->cookie());
     head.store(h + 1, std::memory_order_release);
-    const std::uint64_t one = 1;
-    [[maybe_unused]] const ssize_t w = ::write(wake.get(), &one, sizeof one);
+    signal(wake.get());
   }
   void onDisconnected() {
     disconnected.store(true, std::memory_order_release);
-    const std::uint64_t one = 1;
-    [[maybe_unused]] const ssize_t w = ::write(wake.get(), &one, sizeof one);
+    signal(wake.get());
   }
 
   // The configured format, or the first of kFormatCodes the stream offers; false if none.
@@ -176,19 +249,23 @@ struct LibcameraCamera::Impl {
     hasAeEnable = infos.find(libcamera::controls::AeEnable.id()) != infos.end();
   }
 
-  // The loop's new setting on a request about to be queued (see requestsToCarry).
-  void applyControls(libcamera::Request* request) {
-    if (requestsToCarry <= 0) return;
+  // Whether the next request queued carries the loop's setting (see requestsToCarry).
+  bool takeCarry() {
+    if (requestsToCarry <= 0) return false;
     --requestsToCarry;
+    return true;
+  }
+  // `wanted` on a request about to be queued.
+  void setControls(libcamera::Request* request, const ExposureSetting& wanted) const {
     libcamera::ControlList& list = request->controls();
     if (hasAeEnable) list.set(libcamera::controls::AeEnable, false);
     if (ranges.exposureUs.present) {
       const double us =
-          std::clamp(setting.exposureUs, ranges.exposureUs.min, ranges.exposureUs.max);
+          std::clamp(wanted.exposureUs, ranges.exposureUs.min, ranges.exposureUs.max);
       list.set(libcamera::controls::ExposureTime, std::int32_t(std::lround(us)));
     }
     if (ranges.gain.present) {
-      const double gain = std::clamp(setting.gain, ranges.gain.min, ranges.gain.max);
+      const double gain = std::clamp(wanted.gain, ranges.gain.min, ranges.gain.max);
       list.set(libcamera::controls::AnalogueGain, float(gain));
     }
   }
@@ -198,6 +275,7 @@ struct LibcameraCamera::Impl {
   // do what the configuration asks (it will not: refused at start-up).
   bool setUp(std::string* why, bool* absent = nullptr) {
     using namespace libcamera;
+    const std::lock_guard<std::mutex> lock(cameraMutex);
     if (absent) *absent = true;
     if (options.cameraId.empty()) {
       const std::vector<std::shared_ptr<Camera>> cams = manager->cameras();
@@ -291,7 +369,7 @@ struct LibcameraCamera::Impl {
     }
     if (haveSetting) requestsToCarry = int(requests.size());
     for (std::unique_ptr<Request>& r : requests) {
-      applyControls(r.get());
+      if (takeCarry()) setControls(r.get(), setting);
       if (camera->queueRequest(r.get()) < 0) {
         *why = "camera '" + id + "': queueRequest failed";
         return false;
@@ -299,6 +377,7 @@ struct LibcameraCamera::Impl {
     }
     streaming = true;
     disconnected = false;
+    requeueFailed = false;
     sequence.restart();
     lastFrameNs = clock.now();
     backoffNs = options.backoffMinNs;
@@ -306,6 +385,8 @@ struct LibcameraCamera::Impl {
   }
 
   void tearDown() {
+    const std::lock_guard<std::mutex> lock(cameraMutex);
+    giveTail.store(giveHead.load(std::memory_order_relaxed), std::memory_order_relaxed);
     if (camera) {
       if (streaming) camera->stop();  // cancels what is queued; the handler ignores those
       camera->requestCompleted.disconnect(this);
@@ -335,11 +416,23 @@ struct LibcameraCamera::Impl {
     backoffNs = std::min(backoffNs * 2, options.backoffMaxNs);
   }
 
+  // What is streaming, in the log: at start-up and each time the camera is back.
+  void logStreaming() {
+    log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers; exposure %s, gain %s",
+               id.c_str(), config->at(0).toString().c_str(), requests.size(),
+               ranges.exposureUs.present ? "settable" : "none",
+               ranges.gain.present ? "settable" : "none");
+  }
+
+  // A request back to the requeue thread, with the loop's setting when it is to carry it.
   void requeue(int index) {
-    libcamera::Request* r = requests[std::size_t(index)].get();
-    r->reuse(libcamera::Request::ReuseBuffers);
-    applyControls(r);
-    if (camera->queueRequest(r) < 0) reset(clock.now(), "queueRequest failed");
+    const unsigned h = giveHead.load(std::memory_order_relaxed);
+    Give& g = gives[h % kRing];
+    g.index = index;
+    g.carry = takeCarry();
+    g.setting = setting;
+    giveHead.store(h + 1, std::memory_order_release);
+    signal(giveWake.get());
   }
 };
 
@@ -357,7 +450,9 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const Libcamera
   impl->backoffNs = options.backoffMinNs;
   impl->luma.resize(std::size_t(options.width) * std::size_t(options.height));
   impl->wake = UniqueFd(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
-  if (!impl->wake.valid()) return Error{"camera: eventfd failed"};
+  impl->giveWake = UniqueFd(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!impl->wake.valid() || !impl->giveWake.valid()) return Error{"camera: eventfd failed"};
+  if (!impl->startRequeuer()) return Error{"camera: cannot start the requeue thread"};
   impl->manager = std::make_unique<libcamera::CameraManager>();
   if (impl->manager->start() < 0) return Error{"camera: libcamera CameraManager failed to start"};
   impl->id = options.cameraId;
@@ -370,10 +465,7 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::create(const Libcamera
     // as the V4L2 driver does for a missing device.
     impl->reset(clock.now(), why.c_str());
   } else {
-    log.printf(LogLevel::kNotice, "camera %s: streaming %s, %zu buffers; exposure %s, gain %s",
-               impl->id.c_str(), impl->config->at(0).toString().c_str(), impl->requests.size(),
-               impl->ranges.exposureUs.present ? "settable" : "none",
-               impl->ranges.gain.present ? "settable" : "none");
+    impl->logStreaming();
   }
   return std::unique_ptr<LibcameraCamera>(new LibcameraCamera(std::move(impl)));
 }
@@ -396,9 +488,14 @@ FrameStatus LibcameraCamera::acquire(MonoNs deadline, Frame* frame) {
         s.reset(now, why.c_str());
         return FrameStatus::kLost;
       }
+      s.logStreaming();
     }
     if (s.disconnected.load(std::memory_order_acquire)) {
       s.reset(now, "disconnected");
+      return FrameStatus::kLost;
+    }
+    if (s.requeueFailed.load(std::memory_order_acquire)) {
+      s.reset(now, "queueRequest failed");
       return FrameStatus::kLost;
     }
     if (s.out >= 0) release(Frame{{}, 0, 0, s.out});
