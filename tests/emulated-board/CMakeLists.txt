@@ -19,7 +19,7 @@ endforeach()
 target_link_libraries(can_probe PRIVATE syclop::hal)
 target_link_libraries(vivid_feed PRIVATE syclop::hal)
 # What libcamera's camera manager makes of the board's cameras; only where a libcamera for the
-# target is found (Debian's libcamera-dev is not Multi-Arch: the cross build usually has none).
+# target is found (toolchain/packages-cross-libcamera-dev.txt unpacks Debian's arm64 -dev files).
 find_package(PkgConfig QUIET)
 if(PKG_CONFIG_FOUND)
   pkg_check_modules(SYCLOP_BOARD_LIBCAMERA QUIET IMPORTED_TARGET libcamera>=0.3)
@@ -58,4 +58,7 @@ if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   # The same package through bus-off, camera unplug, a stopped feed, corrupt frames and a
   # trigger storm (guest/faults.sh); judged by check_faults.py.
   syclop_package_stage(emulated_board_faults faults 720)
+  # The same package with camera.source = "libcamera" on a USB camera (usbredir_camera on the
+  # host, QEMU's usb-redir on xHCI), unplugged and plugged back (guest/libcamera.sh).
+  syclop_package_stage(emulated_board_libcamera libcamera 720)
 endif()

@@ -13,6 +13,9 @@ Console protocol (guest lines, see guest/init and guest/lib.sh):
   @@TRIGGER-STORM <hz> <s>       a storm: rising edges on the trigger line at <hz> for <s> seconds,
                                  driven through QEMU's qtest socket straight into the PL061's
                                  input (system_powerdown cannot pulse faster than ~100 ms)
+  @@CAMERA <command>             a command for the host's USB camera (--camera-control: show
+                                 NAME, unplug, plug), answered before the next line is read, so
+                                 a trigger asked for after it sees the camera's new state
   @@EVENT <name>                 a moment of the run: its time from qemu's start is reported
   @@FILE <name> <line>           one line of a file sent to the host
   @@FILE-END <name> <bytes>      the file is complete (the host checks the size)
@@ -126,6 +129,40 @@ class Qtest:
         self.sock.close()
 
 
+class CameraControl:
+    """The control socket of probes/usbredir_camera: one command line, one answer line."""
+
+    TIMEOUT_S = 30
+
+    def __init__(self, path):
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.sock.settimeout(self.TIMEOUT_S)
+        try:
+            self.sock.connect(path)
+        except OSError as e:
+            raise BoardError(f"camera control {path}: {e}")
+        self.buf = b""
+
+    def command(self, line):
+        try:
+            self.sock.sendall(line.encode() + b"\n")
+            while b"\n" not in self.buf:
+                data = self.sock.recv(4096)
+                if not data:
+                    raise BoardError(f"camera control: closed while answering '{line}'")
+                self.buf += data
+        except socket.timeout:
+            raise BoardError(f"camera control: no answer to '{line}' in {self.TIMEOUT_S} s")
+        answer, self.buf = self.buf.split(b"\n", 1)
+        answer = answer.decode(errors="replace")
+        if not answer.startswith("ok"):
+            raise BoardError(f"camera control: '{line}': {answer}")
+        return answer
+
+    def close(self):
+        self.sock.close()
+
+
 def find_device(qmp, type_name):
     """The QOM path of the board's one device of `type_name` (QEMU numbers them as it builds)."""
     for entry in qmp.execute_args("qom-list", path="/machine/unattached"):
@@ -148,6 +185,7 @@ def main():
     ap.add_argument("--memory", default="512M")
     ap.add_argument("--qemu-arg", action="append", default=[],
                     help="one more qemu argument (repeatable), e.g. a device and its chardev")
+    ap.add_argument("--camera-control", help="the control socket of probes/usbredir_camera")
     args = ap.parse_args()
 
     os.makedirs(args.work, exist_ok=True)
@@ -183,6 +221,7 @@ def main():
     signal.signal(signal.SIGINT, on_term)
     qmp = None
     qtest = None
+    camera = None
     last_trigger = -MIN_TRIGGER_GAP_S
     files = {}
     done_rc = None
@@ -235,6 +274,13 @@ def main():
                         except ValueError:
                             pass
                         report["metrics"].setdefault(key, []).append(value)
+                    elif word == "CAMERA":
+                        if not args.camera_control:
+                            raise BoardError("@@CAMERA without --camera-control")
+                        if camera is None:
+                            camera = CameraControl(args.camera_control)
+                        print(f"board: camera {rest}: {camera.command(rest)}", flush=True)
+                        report["camera_commands"] = report.get("camera_commands", 0) + 1
                     elif word == "EVENT":
                         report["events_s"].setdefault(rest, round(time.monotonic() - start, 2))
                     elif word == "TRIGGER-WAIT":
@@ -283,6 +329,8 @@ def main():
             qmp.close()
         if qtest:
             qtest.close()
+        if camera:
+            camera.close()
         if qemu.poll() is None:
             qemu.terminate()
             try:

@@ -11,7 +11,9 @@ stage put on the bus (probes/can_raw.hpp), and every group judged by what syclop
   - after each fault valid poses resume within RESUME_FRAMES frames, and every recorded frame
     after that gets one.
 Usage: check_faults.py --dbc board/can/syclop.dbc --log can.log --truth DIR/truth.csv
-                       --syclopd-log syclopd.log [--json OUT]
+                       --syclopd-log syclopd.log [--json OUT] [--phases KIND,...]
+  --phases  the phase kinds the stage must have (default: all of the fault stage's; the
+            libcamera stage has frame, unplug and replug)
 Prints one line per phase, then a JSON summary as the last line; exit 0 on pass.
 Only the Python standard library is used.
 """
@@ -75,6 +77,13 @@ def main():
     ap.add_argument("--truth", required=True)
     ap.add_argument("--syclopd-log", required=True)
     ap.add_argument("--json", help="also write the summary here")
+    ap.add_argument("--max-resident-kb", type=int, default=MAX_RESIDENT_KB,
+                    help="syclopd's resident memory when its loop starts, at most")
+    ap.add_argument("--steady-from-report", action="store_true",
+                    help="judge the loop thread's allocations from its first report (SIGUSR1) to "
+                         "its end: the libcamera stage's camera reopen before it allocates")
+    ap.add_argument("--phases", default="frame,blank,noise,damaged,storm,bus-down,bus-up,unplug,"
+                    "replug", help="the phase kinds that must be there")
     args = ap.parse_args()
 
     dbc = load_dbc(args.dbc)
@@ -116,6 +125,8 @@ def main():
             failures.append(f"{where}: {len(valid)} valid poses with no scene to see "
                             f"(can.log:{valid[0]['line']})")
         allowed = ALLOWED.get(kind, {"Ok"})
+        if kind == "frame" and pending:  # recovering: the fault's own reasons, for a while
+            allowed = allowed.union(*(ALLOWED.get(p["fault"], set()) for p in pending))
         for g in groups:
             if g["Reason"] not in allowed:
                 failures.append(f"{where}: can.log:{g['line']}: reason {g['Reason']}, expected one "
@@ -153,29 +164,40 @@ def main():
         failures.append(f"{recovered} BusRecovered groups after the bus came back, 1 expected")
     if "bus-down" in per_kind and "CAN bus down" not in daemon_log:
         failures.append("syclopd's log does not say the bus went down")
-    for kind in ("frame", "blank", "noise", "damaged", "storm", "bus-down", "bus-up", "unplug",
-                 "replug"):
+    for kind in args.phases.split(","):
         if kind not in per_kind:
             failures.append(f"no {kind} phase in the log")
     # The loop thread's allocations (the LD_PRELOAD tracer's line at the loop's end) and the
     # resident memory syclopd logs when its loop starts and in each report.
-    traced = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps",
-                       daemon_log)
+    traced = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps "
+                       r"\(", daemon_log)
     loop_allocations = int(traced.group(1)) if traced else None
+    loop_steps = int(traced.group(2)) if traced else None
+    total_allocations = loop_allocations
+    if args.steady_from_report and traced:
+        so_far = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps "
+                           r"so far", daemon_log)
+        if so_far is None:
+            failures.append("syclopd's log has no report of the loop's allocations so far")
+        else:
+            loop_allocations -= int(so_far.group(1))
+            loop_steps -= int(so_far.group(2))
     if traced is None:
         failures.append("syclopd's log has no allocation count from the tracer")
     elif loop_allocations != 0:
         failures.append(f"the loop thread allocated {loop_allocations} times over "
-                        f"{traced.group(2)} steps")
+                        f"{loop_steps} steps")
     started = re.search(r"running: .*resident (\d+) kB", daemon_log)
     reports = re.findall(r"memory: resident (\d+) kB, peak (\d+) kB", daemon_log)
     resident = [int(started.group(1)) if started else None,
                 int(reports[-1][0]) if reports else None]
     if None in resident:
         failures.append("syclopd's log does not give its resident memory at start and end")
-    elif resident[0] > MAX_RESIDENT_KB or resident[1] - resident[0] > MAX_RESIDENT_GROWTH_KB:
+    elif (resident[0] > args.max_resident_kb or
+          resident[1] - resident[0] > MAX_RESIDENT_GROWTH_KB):
         failures.append(f"resident {resident[0]} kB at start, {resident[1]} kB at the end: above "
-                        f"{MAX_RESIDENT_KB} kB or grown by more than {MAX_RESIDENT_GROWTH_KB} kB")
+                        f"{args.max_resident_kb} kB or grown by more than "
+                        f"{MAX_RESIDENT_GROWTH_KB} kB")
     if planar and (max(planar) > REGRESSION_PLANAR_MM or worst_angle > REGRESSION_ANGLE_DEG):
         failures.append(f"worst valid pose {max(planar):.2f} mm, {worst_angle:.3f} deg from truth: "
                         f"above the regression limits {REGRESSION_PLANAR_MM} mm, "
@@ -191,6 +213,8 @@ def main():
         "resume_frames_max": max(resume.values()) if resume else None,
         "resume_frames": resume,
         "loop_allocations": loop_allocations,
+        "loop_steps": loop_steps,
+        "loop_allocations_total": total_allocations,
         "resident_kb_start_end": resident,
         "failures": failures,
     }

@@ -134,12 +134,15 @@ debLibDirs=("$stage/usr/lib/aarch64-linux-gnu" "$stage/lib/aarch64-linux-gnu")
 libDirs=(/lib/aarch64-linux-gnu /usr/lib/aarch64-linux-gnu /usr/aarch64-linux-gnu/lib)
 declare -A copied=()
 copyLibs() {
-  local elf=$1 lib dir found
+  local elf=$1 lib dir found runpath
+  # A RUNPATH (systemd's programs: /usr/lib/systemd) is searched first, inside the initramfs.
+  runpath=$(readelf -d "$elf" | sed -n 's/.*(RUNPATH).*\[\(.*\)\]/\1/p' | tr ':' ' ')
   for lib in $(readelf -d "$elf" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
     [ -n "${copied[$lib]:-}" ] && continue
     copied[$lib]=1
     found=""
-    for dir in "${debLibDirs[@]}"; do
+    for dir in $runpath "${debLibDirs[@]}"; do
+      case $dir in "$stage"/*) ;; *) dir=$stage$dir ;; esac
       if [ -e "$dir/$lib" ]; then found="$dir/$lib"; break; fi
     done
     if [ -n "$found" ]; then

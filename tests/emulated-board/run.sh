@@ -7,6 +7,9 @@
 #   STAGE           firmware (default): syclopd from the package, end to end on the Table 4
 #                   frames; faults: the same syclopd through bus-off, camera unplug, a stopped
 #                   feed, noise and damaged frames and a trigger storm (guest/faults.sh);
+#                   libcamera: the same syclopd with camera.source = "libcamera" on a USB camera
+#                   (probes/usbredir_camera on the host, through QEMU's usb-redir and xHCI),
+#                   unplugged and plugged back mid-run (guest/libcamera.sh);
 #                   probes: the kernel interfaces, proved with the probe programs
 #   --programs DIR  the cross-arm64 build's tests/emulated-board folder (default: the preset's)
 #   --package DEB   the arm64 package (default: the cross build's syclop_*_arm64.deb; make it
@@ -24,7 +27,7 @@ package=""
 work=""
 while [ $# -gt 0 ]; do
   case $1 in
-    probes | firmware | faults) stage=$1; shift ;;
+    probes | firmware | faults | libcamera) stage=$1; shift ;;
     --programs) programs=$2; shift 2 ;;
     --package) package=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
@@ -49,11 +52,14 @@ initramfsLimit=600
 boardLimit=240
 [ "$stage" = firmware ] && boardLimit=420  # 21 frames localized on an emulated CPU
 [ "$stage" = faults ] && boardLimit=600    # 23 frames, 6 unfed triggers and a storm
+[ "$stage" = libcamera ] && boardLimit=600 # 21 frames through USB, an unplug and a replug
 
 # Each stage names its programs, its guest script, the steps that must pass and the triggers it
 # takes. A new stage adds a block here and guest/STAGE.sh.
 files=(--file "$here/guest/init:/init" --file "$here/guest/lib.sh:/board/lib.sh")
 modules=(--module vivid --module vcan --module can-raw)
+debArgs=()
+qemuArgs=()
 case $stage in
   probes)
     stagePrograms=(v4l2_loopback_probe gpio_edge_probe can_probe)
@@ -61,7 +67,7 @@ case $stage in
     expectTriggers=3
     expectCanLines=16
     ;;
-  firmware | faults)
+  firmware | faults | libcamera)
     if [ -z "$package" ]; then
       package=$(ls -t "$root"/build/cross-arm64/syclop_*_arm64.deb 2>/dev/null | head -n 1 || true)
     fi
@@ -72,15 +78,40 @@ case $stage in
     files+=(--file "$package:/board/syclop.deb"
       --file "$root/board/config/emulated-board.toml:/board/emulated-board.toml")
     expectCanLines=0
+    tracer=$programs/../support/libsyclop_alloc_trace.so
     if [ "$stage" = firmware ]; then
       for f in "$frames"/truth.csv "$frames"/frame_*.pgm; do
         files+=(--file "$f:/board/frames/$(basename "$f")")
       done
       expectSteps=board,install,check,feed,stop,record
       expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1))
+    elif [ "$stage" = libcamera ]; then
+      [ -f "$tracer" ] || die "no $tracer: build the cross preset's syclop_alloc_trace"
+      files+=(--file "$tracer:/usr/lib/libsyclop_alloc_trace.so"
+        --file "$frames/truth.csv:/board/frames/truth.csv")
+      modules=(--module vcan --module can-raw --module xhci-pci --module uvcvideo)
+      # Debian's udevd (libcamera's hotplug events); its libraries that the cross build's
+      # multiarch lacks come as packages too.
+      for d in udev libacl1 libblkid1 libcap2 libkmod2 libselinux1 libpcre2-8-0 liblzma5 \
+        libzstd1; do
+        debArgs+=(--deb "$d")
+      done
+      expectSteps=board,install,udev,camera,started,unplugged,unplug-1,unplug-2,replugged
+      expectSteps+=,stop,record
+      expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1 + 2))
+      # The camera, a host program: built here (the cross build makes arm64 programs only).
+      command -v g++ >/dev/null && pkg-config --exists libusbredirparser-0.5 ||
+        die "no g++ or libusbredirparser-dev: run toolchain/deps.sh host board"
+      mkdir -p "$work/bin"
+      g++ -std=c++20 -O2 -Wall -Wextra $(pkg-config --cflags libusbredirparser-0.5) \
+        -o "$work/bin/usbredir_camera" "$here/probes/usbredir_camera.cpp" \
+        $(pkg-config --libs libusbredirparser-0.5) || die "building usbredir_camera failed"
+      qemuArgs=(--qemu-arg=-chardev --qemu-arg="socket,id=ucam,path=$work/camera.sock"
+        --qemu-arg=-device --qemu-arg=qemu-xhci --qemu-arg=-device
+        --qemu-arg=usb-redir,chardev=ucam --camera-control "$work/camera-control.sock"
+        --memory 1024M)  # the initramfs carries libcamera and udev
     else
       stagePrograms+=(notify_probe)
-      tracer=$programs/../support/libsyclop_alloc_trace.so
       [ -f "$tracer" ] || die "no $tracer: build the cross preset's syclop_alloc_trace"
       files+=(--file "$tracer:/usr/lib/libsyclop_alloc_trace.so")
       mkdir -p "$work"
@@ -114,15 +145,29 @@ if [ "$stage" != probes ]; then
 fi
 t0=$(date +%s.%N)
 timeout --foreground --kill-after=10 "$initramfsLimit" "$here/make-initramfs.sh" --cache "$cache" \
-  --out "$work" "${modules[@]}" "${progArgs[@]}" "${libArgs[@]}" "${files[@]}" ||
+  --out "$work" "${modules[@]}" "${progArgs[@]}" "${libArgs[@]}" "${debArgs[@]}" "${files[@]}" ||
   die "making the initramfs failed or took over $initramfsLimit s (exit $?)"
 t1=$(date +%s.%N)
 
 rc=0
+if [ "$stage" = libcamera ]; then
+  # The USB camera serves the recorded frames; board.py tells it which (guest @@CAMERA lines).
+  names=()
+  while IFS=, read -r id _; do names+=("$(printf '%s/frame_%02d.pgm' "$frames" "$id")"); done \
+    < <(tail -n +2 "$frames/truth.csv")
+  rm -f "$work/camera.sock" "$work/camera-control.sock"
+  "$work/bin/usbredir_camera" --socket "$work/camera.sock" \
+    --control "$work/camera-control.sock" --seconds $((boardLimit + 60)) "${names[@]}" \
+    >"$work/camera.log" 2>&1 &
+  camera=$!
+  trap 'kill "$camera" 2>/dev/null || true' EXIT
+  for _ in $(seq 50); do [ -S "$work/camera.sock" ] && break; sleep 0.1; done
+  [ -S "$work/camera.sock" ] || die "usbredir_camera did not listen (see $work/camera.log)"
+fi
 timeout --foreground --kill-after=10 $((boardLimit + 30)) "$python" "$here/board.py" \
   --kernel "$work/vmlinuz" --initrd "$work/initrd.cpio" --stage "$stage" --work "$work" \
-  --expect-steps "$expectSteps" --expect-triggers "$expectTriggers" --timeout "$boardLimit" ||
-  rc=$?
+  --expect-steps "$expectSteps" --expect-triggers "$expectTriggers" --timeout "$boardLimit" \
+  "${qemuArgs[@]}" || rc=$?
 [ -f "$work/report.json" ] || die "the board driver wrote no report (exit $rc)"
 
 # The firmware stage's poses: the CAN log judged on the host from the DBC, against truth.csv;
@@ -134,10 +179,17 @@ if [ "$stage" = firmware ] && [ -f "$work/can.log" ]; then
     >"$work/poses.txt" || rc=1
   cat "$work/poses.txt"
   poses=$(cat "$work/poses.json")
-elif [ "$stage" = faults ] && [ -f "$work/can.log" ] && [ -f "$work/syclopd.log" ]; then
+elif [ "$stage" != probes ] && [ -f "$work/can.log" ] && [ -f "$work/syclopd.log" ]; then
+  phases=()
+  # The libcamera stage: its own phases, and libcamera's libraries and threads in the resident
+  # memory (35.4 MB measured when the loop starts; the limit is about 2x).
+  # The allocations are judged from the report syclopd gives once the camera is back: reopening
+  # a libcamera camera allocates inside libcamera (configure, buffers, requests).
+  [ "$stage" = libcamera ] &&
+    phases=(--phases frame,unplug,replug --max-resident-kb 71000 --steady-from-report)
   "$python" "$here/check_faults.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
     --truth "$frames/truth.csv" --syclopd-log "$work/syclopd.log" --json "$work/poses.json" \
-    >"$work/poses.txt" || rc=1
+    "${phases[@]}" >"$work/poses.txt" || rc=1
   cat "$work/poses.txt"
   poses=$(cat "$work/poses.json")
 fi
@@ -178,6 +230,38 @@ if report["stage"] == "faults":
         "phases": {k: v["reasons"] for k, v in poses.get("phases", {}).items()},
         "total_ms_p50_p99": stage_latency("total"),
     })
+elif report["stage"] == "libcamera":
+    report["failures"] += poses.get("failures", ["the CAN log was not judged"])
+    path = report["files"].get("syclopd.log")
+    daemon_log = open(path, encoding="utf-8", errors="replace").read() if path else ""
+    pipeline = re.search(r'Pipeline handler "([^"]+)" matched', daemon_log)
+    streaming = re.search(r"camera (\S+): streaming ([^,\s]+)", daemon_log)
+    phases = poses.get("phases", {})
+    lost = sum(v["reasons"].get("CameraLost", 0) for v in phases.values())
+    summary.update({
+        "pipeline": pipeline.group(1) if pipeline else None,
+        "camera": streaming.group(1) if streaming else None,
+        "stream": streaming.group(2) if streaming else None,
+        "poses": poses.get("valid"),
+        "frames": phases.get("frame", {}).get("phases"),
+        "max_planar_mm": poses.get("max_planar_mm"),
+        "rms_planar_mm": poses.get("rms_planar_mm"),
+        "max_angle_deg": poses.get("max_angle_deg"),
+        "camera_lost": lost,
+        "recovered": bool(poses.get("resume_frames")) and not poses.get("failures"),
+        "resume_frames_max": poses.get("resume_frames_max"),
+        "loop_allocations_steady": poses.get("loop_allocations"),
+        "loop_steps_steady": poses.get("loop_steps"),
+        "loop_allocations_total": poses.get("loop_allocations_total"),
+        "resident_kb_start_end": poses.get("resident_kb_start_end"),
+        "localize_ms_p50_p99": stage_latency("localize"),
+        "total_ms_p50_p99": stage_latency("total"),
+        "boot_s": report.get("boot_s"),
+    })
+    if summary["pipeline"] != "uvcvideo":
+        report["failures"].append(f"libcamera's pipeline: {summary['pipeline']}, uvcvideo expected")
+    if lost == 0:
+        report["failures"].append("no CameraLost group while the camera was unplugged")
 elif report["stage"] == "firmware":
     events = report.get("events_s", {})
     report["failures"] += poses.get("failures", ["the CAN log was not judged"])

@@ -3,9 +3,9 @@
 # libcamera"): usbredir_camera serves a UVC camera from the host to QEMU's usb-redir device on its
 # xHCI controller; inside the board uvcvideo binds it, V4L2 captures the recorded frame byte for
 # byte and libcamera_probe captures it through libcamera's uvcvideo pipeline. Exit 0 on pass; the
-# last line is a JSON summary. Not yet a ctest test: it builds its three programs itself, because
-# the cross build has no libcamera (Debian's libcamera-dev is not Multi-Arch) and usbredir_camera
-# is a host program.
+# last line is a JSON summary. The first evidence that this path works (README, "A USB camera for
+# libcamera: what was tried"), kept as it was run: it builds its programs itself, from its own
+# unpacked libcamera. What ctest runs is the libcamera stage (run.sh libcamera), with syclopd.
 #
 # Usage: tests/emulated-board/usb-camera.sh [--work DIR]   (default build/board/run-usb-camera)
 # Needs toolchain/deps.sh cross board; downloads (cached in build/board/cache) libcamera-dev and

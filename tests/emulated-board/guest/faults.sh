@@ -87,15 +87,11 @@ feed damaged --mark damaged
 feed storm --mark storm --storm-hz 200 --storm-s 2
 feed after-storm --mark frame
 
-kill -USR1 "$daemon" 2>/dev/null || true  # a latency and memory report before the stop
-sleep 1
-kill -TERM "$daemon" 2>/dev/null || true
-step stop wait "$daemon" || rc=1
+report "$daemon"  # latencies and memory before the stop
+stopStep stop "$daemon" || rc=1
 sleep 0.5
-kill -TERM "$notifier" 2>/dev/null || true
-step watchdog wait "$notifier" || rc=1
-kill -TERM "$recorder" 2>/dev/null || true
-step record wait "$recorder" || rc=1
+stopStep watchdog "$notifier" || rc=1
+stopStep record "$recorder" || rc=1
 sendFile /tmp/can.log can.log
 sendFile /tmp/syclopd.log syclopd.log
 exit "$rc"

@@ -31,12 +31,9 @@ daemon=$!
 echo "@@EVENT syclopd-started"
 if wait "$feeder"; then echo "@@RESULT feed pass"; else echo "@@RESULT feed fail (exit $?)"; rc=1; fi
 
-# SIGTERM: syclopd sends its Stopping group and exits 0.
-kill -TERM "$daemon" 2>/dev/null || true
-step stop wait "$daemon" || rc=1
+stopStep stop "$daemon" || rc=1
 sleep 0.5
-kill -TERM "$recorder" 2>/dev/null || true
-step record wait "$recorder" || rc=1
+stopStep record "$recorder" || rc=1
 echo "@@METRIC syclopd_started_uptime_s=$start"
 sendFile /tmp/can.log can.log
 sendFile /tmp/syclopd.log syclopd.log

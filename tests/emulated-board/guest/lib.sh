@@ -19,3 +19,16 @@ sendFile() {
   sed "s/^/@@FILE $2 /" "$1"
   echo "@@FILE-END $2 $(wc -c <"$1")"
 }
+
+# report PID: syclopd's latency and memory report (SIGUSR1), given a second to be written.
+report() {
+  kill -USR1 "$1" 2>/dev/null || true
+  sleep 1
+}
+
+# stopStep NAME PID: SIGTERM to PID (syclopd sends its Stopping group and exits 0), waited for as
+# step NAME.
+stopStep() {
+  kill -TERM "$2" 2>/dev/null || true
+  step "$1" wait "$2"
+}

@@ -7,10 +7,18 @@
 // it announces the device, answers control packets with UvcDevice::control(), configuration and
 // alternate-setting requests directly, and bulk IN packets with the stream's payloads.
 //
-// Usage: usbredir_camera --socket PATH [--width 768] [--height 576] [--interval 2000000]
-//                        [--hold 0] [--seconds 0] FRAME.pgm...
+// Usage: usbredir_camera --socket PATH [--control PATH] [--width 768] [--height 576]
+//                        [--interval 2000000] [--hold 0] [--seconds 0] FRAME.pgm...
 //   --socket  a Unix socket the program listens on; QEMU connects with
 //             -chardev socket,id=ID,path=PATH
+//   --control a second Unix socket, for the board driver (board.py --camera-control): one
+//             command per line, each answered with one line "ok ..." or "error ...":
+//               show NAME  show the frame file NAME (its base name) from the next frame on;
+//                          answered once that frame has been sent whole (at once when the
+//                          camera is not streaming), so a frame the board captures after the
+//                          answer is that one
+//               unplug     the device disconnects from QEMU (a USB camera pulled out)
+//               plug       it connects again, as at the start
 // Exit 0 at the end of --seconds or when QEMU disconnects; 1 with the reason otherwise.
 #include <fcntl.h>
 #include <poll.h>
@@ -19,6 +27,7 @@
 #include <usbredirparser.h>
 
 #include <deque>
+#include <string>
 
 #include "probe_util.hpp"
 #include "uvc_device.hpp"
@@ -34,7 +43,8 @@ struct Pending {
 
 class RedirCamera {
  public:
-  RedirCamera(UvcDevice& device, int fd) : device_(device), fd_(fd) {}
+  RedirCamera(UvcDevice& device, int fd, std::vector<std::string> names, int controlListener)
+      : device_(device), fd_(fd), names_(std::move(names)), controlListener_(controlListener) {}
   RedirCamera(const RedirCamera&) = delete;
   RedirCamera& operator=(const RedirCamera&) = delete;
   ~RedirCamera() {
@@ -115,13 +125,20 @@ class RedirCamera {
       const std::int64_t now = monotonicNs();
       if (deadline > 0 && now >= deadline) return true;
       if (device_.streaming() && !pending_.empty() && now >= device_.nextFrameNs()) sendPayloads();
+      answerShow();
       std::int64_t wakeNs = deadline > 0 ? deadline : now + 1'000'000'000;
       if (device_.streaming() && !pending_.empty())
         wakeNs = std::min(wakeNs, device_.nextFrameNs());
-      pollfd p{fd_, short(POLLIN | (usbredirparser_has_data_to_write(parser_) ? POLLOUT : 0)), 0};
+      pollfd fds[2] = {
+          {fd_, short(POLLIN | (usbredirparser_has_data_to_write(parser_) ? POLLOUT : 0)), 0},
+          {control_.valid() ? control_.get() : controlListener_, POLLIN, 0}};
+      const nfds_t n = fds[1].fd >= 0 ? 2 : 1;
       const int timeoutMs = int(std::max<std::int64_t>(0, wakeNs - now) / 1'000'000) + 1;
-      if (::poll(&p, 1, timeoutMs) < 0 && errno != EINTR)
+      if (::poll(fds, n, timeoutMs) < 0 && errno != EINTR)
         return fail("poll: %s", std::strerror(errno));
+      if (n == 2 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR)) && !serveControl())
+        return false;
+      const pollfd& p = fds[0];
       if ((p.revents & (POLLIN | POLLHUP | POLLERR)) && usbredirparser_do_read(parser_) != 0) {
         if (closed_) {
           std::printf("usbredir_camera: QEMU disconnected after %ld frames\n",
@@ -136,6 +153,73 @@ class RedirCamera {
   }
 
  private:
+  // The control connection: accepted once, then read a line at a time.
+  bool serveControl() {
+    if (!control_.valid()) {
+      control_ = UniqueFd(::accept4(controlListener_, nullptr, nullptr, SOCK_CLOEXEC));
+      if (!control_.valid()) return fail("control accept: %s", std::strerror(errno));
+      return true;
+    }
+    char buf[256];
+    const ssize_t r = ::read(control_.get(), buf, sizeof buf);
+    if (r <= 0) {  // the driver went away: take the next one
+      control_ = UniqueFd();
+      controlLine_.clear();
+      return true;
+    }
+    controlLine_.append(buf, std::size_t(r));
+    for (std::size_t nl; (nl = controlLine_.find('\n')) != std::string::npos;) {
+      const std::string line = controlLine_.substr(0, nl);
+      controlLine_.erase(0, nl + 1);
+      command(line);
+    }
+    return true;
+  }
+
+  void reply(const std::string& text) {
+    std::printf("usbredir_camera: control: %s\n", text.c_str());
+    const std::string line = text + "\n";
+    [[maybe_unused]] const ssize_t w = ::write(control_.get(), line.data(), line.size());
+  }
+
+  void command(const std::string& line) {
+    if (line.rfind("show ", 0) == 0) {
+      const std::string name = line.substr(5);
+      for (std::size_t i = 0; i < names_.size(); ++i) {
+        if (names_[i] != name) continue;
+        device_.show(i);
+        showing_ = i;
+        showPending_ = true;
+        answerShow();
+        return;
+      }
+      reply("error no frame " + name);
+    } else if (line == "unplug") {
+      if (!connected_) return reply("error not plugged in");
+      usbredirparser_send_device_disconnect(parser_);
+      device_.reset();
+      pending_.clear();
+      connected_ = false;
+      reply("ok unplug");
+    } else if (line == "plug") {
+      if (connected_) return reply("error already plugged in");
+      announce();
+      reply("ok plug");
+    } else {
+      reply("error unknown command '" + line + "' (show NAME, unplug, plug)");
+    }
+  }
+
+  // A pending `show` is answered once its frame has been sent whole, or at once when nothing
+  // streams.
+  void answerShow() {
+    if (!showPending_) return;
+    const bool sent = device_.current() == showing_ && device_.currentSentWhole() >= 1;
+    if (!sent && device_.streaming()) return;
+    showPending_ = false;
+    reply("ok show " + names_[showing_] + (sent ? "" : " (not streaming)"));
+  }
+
   // The device as QEMU needs it before the guest enumerates it: its interfaces, its endpoints,
   // then the connect.
   void announce() {
@@ -169,6 +253,7 @@ class RedirCamera {
     dc.product_id = kProduct;
     dc.device_version_bcd = 0x0100;
     usbredirparser_send_device_connect(parser_, &dc);
+    connected_ = true;
     std::printf("usbredir_camera: device connected\n");
   }
 
@@ -251,6 +336,13 @@ class RedirCamera {
   std::vector<std::uint8_t> payload_;
   bool closed_ = false;
   bool firstTransfer_ = true;
+  bool connected_ = false;
+  std::vector<std::string> names_;  // the frame files' base names, in order
+  int controlListener_;             // -1 without --control
+  UniqueFd control_;
+  std::string controlLine_;
+  std::size_t showing_ = 0;
+  bool showPending_ = false;
 };
 
 }  // namespace
@@ -264,35 +356,49 @@ int main(int argc, char** argv) {
   Options opt(first, argv, 1);
   Camera cam;
   const std::string path = opt.text("--socket", "");
+  const std::string controlPath = opt.text("--control", "");
   cam.width = unsigned(opt.number("--width", 768));
   cam.height = unsigned(opt.number("--height", 576));
   cam.interval = std::uint32_t(opt.number("--interval", 2'000'000));
   const long hold = opt.number("--hold", 0);
   const long seconds = opt.number("--seconds", 0);
-  if (!opt.ok({"--socket", "--width", "--height", "--interval", "--hold", "--seconds"})) return 2;
+  if (!opt.ok({"--socket", "--control", "--width", "--height", "--interval", "--hold",
+               "--seconds"}))
+    return 2;
   if (path.empty() || first >= argc)
     return fail("usage: usbredir_camera --socket PATH [options] FRAME.pgm..."), 2;
   std::vector<std::vector<std::uint8_t>> frames;
+  std::vector<std::string> names;
   for (int i = first; i < argc; ++i) {
     std::vector<std::uint8_t> grey;
     if (!readPgm(argv[i], cam.width, cam.height, grey)) return 1;
     frames.push_back(std::move(grey));
+    const std::string file = argv[i];
+    names.push_back(file.substr(file.find_last_of('/') + 1));
   }
-  UniqueFd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  if (path.size() >= sizeof addr.sun_path) return fail("socket path too long"), 2;
-  std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
-  ::unlink(path.c_str());
-  if (!listener.valid() ||
-      ::bind(listener.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) ||
-      ::listen(listener.get(), 1))
-    return fail("cannot listen on %s: %s", path.c_str(), std::strerror(errno)), 1;
-  std::printf("usbredir_camera: listening on %s\n", path.c_str());
+  // listen(PATH): a listening Unix socket, or an invalid fd with the reason printed.
+  const auto listenOn = [](const std::string& where) {
+    UniqueFd listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    if (where.size() >= sizeof addr.sun_path) return fail("socket path too long"), UniqueFd();
+    std::memcpy(addr.sun_path, where.c_str(), where.size() + 1);
+    ::unlink(where.c_str());
+    if (!listener.valid() ||
+        ::bind(listener.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) ||
+        ::listen(listener.get(), 1))
+      return fail("cannot listen on %s: %s", where.c_str(), std::strerror(errno)), UniqueFd();
+    std::printf("usbredir_camera: listening on %s\n", where.c_str());
+    return listener;
+  };
+  UniqueFd control;
+  if (!controlPath.empty() && !(control = listenOn(controlPath)).valid()) return 1;
+  UniqueFd listener = listenOn(path);
+  if (!listener.valid()) return 1;
   UniqueFd conn(::accept4(listener.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK));
   if (!conn.valid()) return fail("accept: %s", std::strerror(errno)), 1;
   UvcDevice device(cam, frames, hold, "usbredir_camera");
-  RedirCamera camera(device, conn.get());
+  RedirCamera camera(device, conn.get(), names, control.valid() ? control.get() : -1);
   if (!camera.start()) return 1;
   const std::int64_t deadline = seconds > 0 ? monotonicNs() + seconds * 1'000'000'000LL : 0;
   return camera.run(deadline) ? 0 : 1;

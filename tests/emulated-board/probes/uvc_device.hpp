@@ -227,7 +227,16 @@ class UvcDevice {
   std::int64_t nextFrameNs() const { return nextFrameNs_; }
   long framesSent() const { return framesSent_; }
   // The device was reset or unplugged: no stream until the next commit.
-  void reset() { streaming_ = false; }
+  void reset() {
+    streaming_ = false;
+    offset_ = 0;
+  }
+  // Shows frame `index` (of the constructor's) from the next frame on, in place of the `hold`
+  // rotation; a frame already begun is finished as it was.
+  void show(std::size_t index) { shown_ = long(index % yuyv_.size()); }
+  // The frame being sent (or last sent), and how many frames of it were sent whole.
+  std::size_t current() const { return current_; }
+  long currentSentWhole() const { return currentSentWhole_; }
 
   // A control request on endpoint 0 (SET_ADDRESS excepted: the host controller answers it);
   // `out` holds the OUT stage's bytes.
@@ -335,9 +344,15 @@ class UvcDevice {
   // The next payload of the stream for a bulk IN transfer of `length` (> 2) bytes, in `out`;
   // true when it was the frame's last (the next waits for nextFrameNs()).
   bool payload(std::size_t length, std::vector<std::uint8_t>& out) {
-    const std::size_t index = hold_ > 0 ? std::size_t(framesSent_ / hold_) % yuyv_.size() : 0;
+    if (offset_ == 0) {  // a frame begins: which one
+      const std::size_t index = shown_ >= 0 ? std::size_t(shown_)
+                                : hold_ > 0  ? std::size_t(framesSent_ / hold_) % yuyv_.size()
+                                             : 0;
+      if (index != current_) currentSentWhole_ = 0;
+      current_ = index;
+    }
     const std::vector<std::uint8_t>& frame =
-        commit_.bFormatIndex == unsigned(Format::kNv12) ? nv12_[index] : yuyv_[index];
+        commit_.bFormatIndex == unsigned(Format::kNv12) ? nv12_[current_] : yuyv_[current_];
     const std::size_t n = std::min(length - 2, frame.size() - offset_);
     const bool last = offset_ + n == frame.size();
     out.resize(2 + n);
@@ -349,6 +364,7 @@ class UvcDevice {
     offset_ = 0;
     fid_ ^= UVC_STREAM_FID;
     ++framesSent_;
+    ++currentSentWhole_;
     if (framesSent_ % 10 == 0) std::printf("%s: %ld frames sent\n", name_, framesSent_);
     nextFrameNs_ += std::int64_t(cam_.interval) * 100;
     // A host that fell behind gets the next frame at once rather than a burst.
@@ -386,6 +402,9 @@ class UvcDevice {
   std::uint8_t fid_ = 0;
   std::int64_t nextFrameNs_ = 0;
   long framesSent_ = 0;
+  long shown_ = -1;  // show()'s frame; -1: the hold rotation
+  std::size_t current_ = 0;
+  long currentSentWhole_ = 0;
 };
 
 }  // namespace syclop::board
