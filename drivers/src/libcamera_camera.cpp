@@ -164,14 +164,7 @@ struct LibcameraCamera::Impl {
     pthread_attr_t attr;
     if (pthread_attr_init(&attr) != 0) return false;
     pthread_attr_setstacksize(&attr, 256 * 1024);
-    requeuerStarted =
-        pthread_create(
-            &requeuer, &attr,
-            [](void* self) -> void* {
-              static_cast<Impl*>(self)->requeueLoop();
-              return nullptr;
-            },
-            this) == 0;
+    requeuerStarted = pthread_create(&requeuer, &attr, &Impl::requeueThread, this) == 0;
     pthread_attr_destroy(&attr);
     return requeuerStarted;
   }
@@ -179,6 +172,11 @@ struct LibcameraCamera::Impl {
   static void signal(int fd) {
     const std::uint64_t one = 1;
     [[maybe_unused]] const ssize_t w = ::write(fd, &one, sizeof one);
+  }
+
+  static void* requeueThread(void* self) {
+    static_cast<Impl*>(self)->requeueLoop();
+    return nullptr;
   }
 
   // The requeue thread: reuse and queue each request the loop gave back.
@@ -260,8 +258,7 @@ struct LibcameraCamera::Impl {
     libcamera::ControlList& list = request->controls();
     if (hasAeEnable) list.set(libcamera::controls::AeEnable, false);
     if (ranges.exposureUs.present) {
-      const double us =
-          std::clamp(wanted.exposureUs, ranges.exposureUs.min, ranges.exposureUs.max);
+      const double us = std::clamp(wanted.exposureUs, ranges.exposureUs.min, ranges.exposureUs.max);
       list.set(libcamera::controls::ExposureTime, std::int32_t(std::lround(us)));
     }
     if (ranges.gain.present) {

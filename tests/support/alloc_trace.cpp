@@ -39,8 +39,7 @@ extern "C" __attribute__((visibility("default"))) void syclop_alloc_checkpoint(
   if (std::strcmp(name, "report") == 0) {  // the loop thread's count so far (SIGUSR1's report)
     if (!gLoopRunning) return;
     std::fprintf(stderr,
-                 "syclop_alloc_trace: loop thread: %ld allocations over %" PRIu64
-                 " steps so far\n",
+                 "syclop_alloc_trace: loop thread: %ld allocations over %" PRIu64 " steps so far\n",
                  allocations(loop), steps - gStepsAtStart);
     return;
   }

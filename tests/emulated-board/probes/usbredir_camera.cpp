@@ -362,8 +362,8 @@ int main(int argc, char** argv) {
   cam.interval = std::uint32_t(opt.number("--interval", 2'000'000));
   const long hold = opt.number("--hold", 0);
   const long seconds = opt.number("--seconds", 0);
-  if (!opt.ok({"--socket", "--control", "--width", "--height", "--interval", "--hold",
-               "--seconds"}))
+  if (!opt.ok(
+          {"--socket", "--control", "--width", "--height", "--interval", "--hold", "--seconds"}))
     return 2;
   if (path.empty() || first >= argc)
     return fail("usage: usbredir_camera --socket PATH [options] FRAME.pgm..."), 2;

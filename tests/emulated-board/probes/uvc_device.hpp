@@ -346,8 +346,8 @@ class UvcDevice {
   bool payload(std::size_t length, std::vector<std::uint8_t>& out) {
     if (offset_ == 0) {  // a frame begins: which one
       const std::size_t index = shown_ >= 0 ? std::size_t(shown_)
-                                : hold_ > 0  ? std::size_t(framesSent_ / hold_) % yuyv_.size()
-                                             : 0;
+                                : hold_ > 0 ? std::size_t(framesSent_ / hold_) % yuyv_.size()
+                                            : 0;
       if (index != current_) currentSentWhole_ = 0;
       current_ = index;
     }
