@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "coverage_command.hpp"
 #include "locate_json.hpp"
 #include "plot.hpp"
 #include "syclop/algo/calibration/survey.hpp"
@@ -195,23 +196,6 @@ std::string residualsCsv(const SurveyArgs& a, const std::vector<Landmark>& landm
                   o.pixel.y(), r.residualPx[k].x(), r.residualPx[k].y(), r.inlier[k] ? 1 : 0,
                   distance);
     out += buf;
-  }
-  return out;
-}
-
-// The walls as a floor plan: where the scene's triangles cross the plane z = height (mm).
-std::vector<std::pair<Vec2<double>, Vec2<double>>> sliceScene(const Scene& scene, double height) {
-  std::vector<std::pair<Vec2<double>, Vec2<double>>> out;
-  for (const SceneTriangle& t : scene.triangles) {
-    std::vector<Vec2<double>> crossings;
-    for (int e = 0; e < 3; ++e) {
-      const Vec3<double>& a = scene.vertices[t.v[size_t(e)]];
-      const Vec3<double>& b = scene.vertices[t.v[size_t((e + 1) % 3)]];
-      if ((a.z() - height) * (b.z() - height) >= 0 || a.z() == b.z()) continue;
-      const double f = (height - a.z()) / (b.z() - a.z());
-      crossings.push_back((a + f * (b - a)).head<2>());
-    }
-    if (crossings.size() == 2) out.emplace_back(crossings[0], crossings[1]);
   }
   return out;
 }
@@ -491,6 +475,8 @@ void addMapCommands(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str();
   check->add_option("frames", c->frames, "Frames (PGM or PNG)")->required();
   check->callback([c, run] { *run = [c] { return runCheck(*c); }; });
+
+  addCoverageCommand(*map, run);
 }
 
 }  // namespace syclop::cli

@@ -108,18 +108,37 @@ cairo_status_t appendTo(void* closure, const unsigned char* data, unsigned int l
 
 }  // namespace
 
+namespace {
+
+// A series of `kind` with the fields every kind has; the others keep their defaults.
+Plot::Series makeSeries(Plot::Series::Kind kind, std::vector<Vec2<double>> points, Colour colour,
+                        double widthPx, std::string label, bool dashed = false,
+                        Marker marker = Marker::kDot) {
+  Plot::Series s{};
+  s.kind = kind;
+  s.points = std::move(points);
+  s.colour = colour;
+  s.widthPx = widthPx;
+  s.label = std::move(label);
+  s.dashed = dashed;
+  s.marker = marker;
+  return s;
+}
+
+}  // namespace
+
 Plot::Plot(std::string title, std::string xLabel, std::string yLabel)
     : title_(std::move(title)), xLabel_(std::move(xLabel)), yLabel_(std::move(yLabel)) {}
 
 void Plot::addLine(std::vector<Vec2<double>> points, Colour colour, double widthPx,
                    std::string label, bool dashed) {
-  series_.push_back({Series::Kind::kLine, std::move(points), colour, widthPx, std::move(label),
-                     dashed, Marker::kDot});
+  series_.push_back(makeSeries(Series::Kind::kLine, std::move(points), colour, widthPx,
+                               std::move(label), dashed));
 }
 
 void Plot::addSegments(std::vector<std::pair<Vec2<double>, Vec2<double>>> segments, Colour colour,
                        double widthPx, std::string label) {
-  Series s{Series::Kind::kSegments, {}, colour, widthPx, std::move(label), false, Marker::kDot};
+  Series s = makeSeries(Series::Kind::kSegments, {}, colour, widthPx, std::move(label));
   for (const auto& [a, b] : segments) {
     s.points.push_back(a);
     s.points.push_back(b);
@@ -135,8 +154,39 @@ void Plot::addArrows(std::vector<std::pair<Vec2<double>, Vec2<double>>> arrows, 
 
 void Plot::addPoints(std::vector<Vec2<double>> points, Colour colour, Marker m, double sizePx,
                      std::string label) {
-  series_.push_back(
-      {Series::Kind::kPoints, std::move(points), colour, sizePx, std::move(label), false, m});
+  series_.push_back(makeSeries(Series::Kind::kPoints, std::move(points), colour, sizePx,
+                               std::move(label), false, m));
+}
+
+void Plot::addCells(std::vector<Vec2<double>> centres, double size, Colour colour,
+                    std::string label, std::vector<std::string> texts) {
+  Series s =
+      makeSeries(Series::Kind::kCells, {}, colour, 0, std::move(label), false, Marker::kSquare);
+  // The cells' corners, so that the axes take in whole cells.
+  for (const Vec2<double>& c : centres) {
+    s.points.push_back(c - Vec2<double>(size / 2, size / 2));
+    s.points.push_back(c + Vec2<double>(size / 2, size / 2));
+  }
+  s.cellSize = size;
+  s.texts = std::move(texts);
+  series_.push_back(std::move(s));
+}
+
+// The walls as a floor plan: where the scene's triangles cross the plane z = height (mm).
+std::vector<std::pair<Vec2<double>, Vec2<double>>> sliceScene(const Scene& scene, double height) {
+  std::vector<std::pair<Vec2<double>, Vec2<double>>> out;
+  for (const SceneTriangle& t : scene.triangles) {
+    std::vector<Vec2<double>> crossings;
+    for (int e = 0; e < 3; ++e) {
+      const Vec3<double>& a = scene.vertices[t.v[size_t(e)]];
+      const Vec3<double>& b = scene.vertices[t.v[size_t((e + 1) % 3)]];
+      if ((a.z() - height) * (b.z() - height) >= 0 || a.z() == b.z()) continue;
+      const double f = (height - a.z()) / (b.z() - a.z());
+      crossings.push_back((a + f * (b - a)).head<2>());
+    }
+    if (crossings.size() == 2) out.emplace_back(crossings[0], crossings[1]);
+  }
+  return out;
 }
 
 void Plot::addText(Vec2<double> at, std::string s, Colour colour) {
@@ -277,6 +327,22 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
         for (const Vec2<double>& p : s.points)
           if (p.allFinite()) marker(cr, s.marker, box.toX(p.x()), box.toY(p.y()), s.widthPx);
         break;
+      case Plot::Series::Kind::kCells: {
+        const double sidePx = std::abs(box.toX(s.cellSize) - box.toX(0));
+        for (size_t i = 0; i + 1 < s.points.size(); i += 2) {
+          const double x = box.toX(s.points[i].x());
+          const double y = box.toY(s.points[i + 1].y());
+          setColour(cr, s.colour);
+          cairo_rectangle(cr, x, y, sidePx, sidePx);
+          cairo_fill(cr);
+          if (i / 2 < s.texts.size() && sidePx >= 12) {
+            setColour(cr, kPlotBlack);
+            drawText(cr, x + sidePx / 2, y + sidePx / 2 + 0.18 * sidePx, s.texts[i / 2],
+                     std::min(11.0, 0.5 * sidePx), false, 0.5);
+          }
+        }
+        break;
+      }
     }
   }
   cairo_set_dash(cr, nullptr, 0, 0);
@@ -297,7 +363,10 @@ void drawPlot(cairo_t* cr, double width, double height, const std::string& title
     cairo_set_line_width(cr, std::max(1.5, s.widthPx));
     const double dash[] = {6, 4};
     cairo_set_dash(cr, dash, s.dashed ? 2 : 0, 0);
-    if (s.kind == Plot::Series::Kind::kPoints) {
+    if (s.kind == Plot::Series::Kind::kCells) {
+      cairo_rectangle(cr, x + 4, y - 2, 16, 16);
+      cairo_fill(cr);
+    } else if (s.kind == Plot::Series::Kind::kPoints) {
       marker(cr, s.marker, x + 12, y + 6, s.widthPx);
     } else if (s.kind == Plot::Series::Kind::kArrows) {
       cairo_set_line_width(cr, 1.5);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "syclop/algo/core/result.hpp"
+#include "syclop/algo/core/scene.hpp"
 #include "syclop/algo/core/types.hpp"
 
 namespace syclop::cli {
@@ -47,6 +48,11 @@ class Plot {
                  std::string label);
   void addPoints(std::vector<Vec2<double>> points, Colour colour, Marker marker, double sizePx,
                  std::string label);
+  // Filled squares of side `size` (data units) centred on `centres`, drawn where they come in
+  // the order of the series (add them first to have them under the rest); `texts`, if given,
+  // one per cell, written small in its middle.
+  void addCells(std::vector<Vec2<double>> centres, double size, Colour colour, std::string label,
+                std::vector<std::string> texts = {});
   // A text at a data position, drawn a few pixels right of it.
   void addText(Vec2<double> at, std::string text, Colour colour = kPlotBlack);
   // A line of small print under the chart.
@@ -56,13 +62,15 @@ class Plot {
   Status write(const std::string& stem, int widthPx = 1000, int heightPx = 700) const;
 
   struct Series {
-    enum class Kind { kLine, kSegments, kArrows, kPoints } kind;
+    enum class Kind { kLine, kSegments, kArrows, kPoints, kCells } kind;
     std::vector<Vec2<double>> points;  // kLine, kPoints; segment ends in pairs otherwise
     Colour colour;
     double widthPx;
     std::string label;
     bool dashed = false;
     Marker marker = Marker::kDot;
+    double cellSize = 0;             // kCells, data units
+    std::vector<std::string> texts;  // kCells, one per cell or none
   };
 
  private:
@@ -72,6 +80,9 @@ class Plot {
   std::vector<std::pair<Vec2<double>, std::string>> texts_;
   std::vector<Colour> textColours_;
 };
+
+// The walls as a floor plan: where the scene's triangles cross the plane z = height (mm).
+std::vector<std::pair<Vec2<double>, Vec2<double>>> sliceScene(const Scene& scene, double height);
 
 void setColour(cairo_t* cr, Colour c);
 // `s` at (x, y) pixels (its baseline), `alignX` 0 for left, 0.5 centred, 1 right-aligned.

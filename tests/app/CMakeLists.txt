@@ -22,6 +22,12 @@ syclop_add_test(test_cli_map SOURCES test_cli_map.cpp LABEL cli
 target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_map syclop)
 
+# `syclop map coverage` on the office floor, a split room and the tape-room (a few seconds).
+syclop_add_test(test_cli_coverage SOURCES test_cli_coverage.cpp LABEL cli
+                LIBS syclop::hal syclop::algo nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_coverage PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_coverage syclop)
+
 # The README's walkthrough end to end on the tape-room (renders 30 frames: about a minute).
 syclop_add_test(test_walkthrough SOURCES test_walkthrough.cpp LABEL cli LIBS syclop::hal)
 target_compile_definitions(test_walkthrough PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
