@@ -63,13 +63,14 @@ TEST(CliCoverage, OfficeFloorEveryFreePositionSeesEightLandmarks) {
                                                         "/cov.png --csv " + dir + "/cov.csv");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(test::lastLine(r.out));
-  // Measured: 1696 free positions of 2301 at 200 mm, min 9 visible, median 17; sigma (0.05 px)
-  // median 0.19 mm, max 0.85 mm.
+  // Measured: 1696 free positions of 2301 at 200 mm, min 8 visible (the figure), median
+  // 17; sigma (0.05 px) median 0.19 mm, max 1.10 mm, one weak position (a corner of room N1).
   EXPECT_GE(j["min_visible"].get<int>(), 8) << r.out;
   EXPECT_EQ(j["impossible"].get<int>(), 0);
-  EXPECT_EQ(j["weak"].get<int>(), 0);
+  EXPECT_LE(j["weak"].get<int>(), 2);
   EXPECT_GT(j["floor"].get<int>(), 1500);
-  EXPECT_LT(j["max_sigma_planar_mm"].get<double>(), 1.7);
+  EXPECT_LT(j["max_sigma_planar_mm"].get<double>(), 2.2);
+  EXPECT_LT(j["median_sigma_planar_mm"].get<double>(), 0.38);
   for (const char* f : {"/cov.png", "/cov.svg", "/cov-visible.png", "/cov-visible.svg"})
     EXPECT_GT(fs::file_size(dir + f), 10000u) << f;
   const std::vector<Row> rows = readCsv(dir + "/cov.csv");

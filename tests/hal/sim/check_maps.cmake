@@ -9,7 +9,7 @@ if(NOT rc EQUAL 0)
 endif()
 foreach(f paper-lab/scene.obj paper-lab/scene.mtl paper-lab/landmarks.csv
           calib-box/scene.obj calib-box/scene.mtl calib-box/landmarks.csv calib-box/pattern.toml
-          office-floor/floorplan.txt)
+          office-floor/scene.obj office-floor/scene.mtl office-floor/landmarks.csv)
   execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${out}/${f}
                           ${SOURCE_DIR}/board/maps/${f} RESULT_VARIABLE diff)
   if(NOT diff EQUAL 0)
