@@ -138,6 +138,9 @@ Result<FloorPlan> parsePlanLines(const std::string& text, const std::string& nam
           if (const auto it = idLine.find(l->id); it != idLine.end())
             return Error{where + "duplicate landmark id " + std::to_string(l->id) +
                          " (first on line " + std::to_string(it->second) + ")"};
+          if (plan.landmarks.size() == kMaxMapLandmarks)
+            return Error{where + "landmark " + std::to_string(l->id) + ": a map holds at most " +
+                         std::to_string(kMaxMapLandmarks) + " landmarks"};
           idLine[l->id] = line;
           plan.landmarks.push_back({*l, line});
         } else {

@@ -278,6 +278,9 @@ Result<std::vector<Landmark>> parseLandmarks(const std::string& text, const std:
     if (const auto it = seen.find(int(*id)); it != seen.end())
       return Error{where + "duplicate landmark id " + idText + " (first on line " +
                    std::to_string(it->second) + ")"};
+    if (out.size() == kMaxMapLandmarks)
+      return Error{where + "landmark " + idText + ": a map holds at most " +
+                   std::to_string(kMaxMapLandmarks) + " landmarks"};
     for (int k = 0; k < 3; ++k)
       if (std::abs(values[k]) > kMaxMapCoordinateMm)
         return Error{where + "landmark " + idText + ": coordinate " + formatNumber(values[k]) +

@@ -32,6 +32,16 @@ landmark 1 3000 1000 520     # east wall
 landmark 2 1500 2010 560     # north wall, measured 10 mm behind its face
 )";
 
+// The 4097th landmark of a plan is refused on its line, before any target is placed.
+TEST(FloorPlan, HoldsAtMost4096Landmarks) {
+  std::string plan = "wall 0 0 1000 0 2000\n";
+  for (std::size_t i = 1; i <= kMaxMapLandmarks + 1; ++i)
+    plan += "landmark " + std::to_string(i) + " 500 0 500\n";
+  const auto m = parseFloorPlan(plan, "p.txt");
+  ASSERT_FALSE(m);
+  EXPECT_EQ(m.error().message, "p.txt:4098: landmark 4097: a map holds at most 4096 landmarks");
+}
+
 // Property: the room's scene is the floor, five walls as boxes (4 sides + top), the three
 // targets as 4 quads each, and the enclosure (4 sides + ceiling), all as triangles; it lies in
 // the walls' extent grown by 1 m (and 1 m above the highest wall); each landmark is its target

@@ -93,6 +93,20 @@ TEST(MapFile, LandmarksWithAndWithoutTargetSize) {
   EXPECT_EQ((*sized)[1].squareHeightMm, 2000);
 }
 
+// A building's map holds up to 4096 landmarks (issue 13); the 4097th is refused on its line.
+TEST(MapFile, HoldsUpTo4096Landmarks) {
+  std::string csv = "id,x,y,z\n";
+  for (std::size_t i = 0; i < kMaxMapLandmarks; ++i)
+    csv += std::to_string(i) + "," + std::to_string(100 * (i % 64)) + "," +
+           std::to_string(100 * (i / 64)) + ",500\n";
+  const auto full = parseLandmarks(csv, "l.csv");
+  ASSERT_TRUE(full) << full.error().message;
+  EXPECT_EQ(full->size(), kMaxMapLandmarks);
+  const auto over = parseLandmarks(csv + "5000,1,2,3\n", "l.csv");
+  ASSERT_FALSE(over);
+  EXPECT_EQ(over.error().message, "l.csv:4098: landmark 5000: a map holds at most 4096 landmarks");
+}
+
 // Property: each broken map is refused with exactly this line.
 TEST(MapFile, RefusesBrokenMapsNamingFileAndLine) {
   struct Case {
