@@ -77,6 +77,8 @@ def main():
     ap.add_argument("--truth", required=True)
     ap.add_argument("--syclopd-log", required=True)
     ap.add_argument("--json", help="also write the summary here")
+    ap.add_argument("--regression-planar-mm", type=float, default=REGRESSION_PLANAR_MM,
+                    help="the worst valid pose's planar error, at most (about 2x the measured)")
     ap.add_argument("--max-resident-kb", type=int, default=MAX_RESIDENT_KB,
                     help="syclopd's resident memory when its loop starts, at most")
     ap.add_argument("--steady-from-report", action="store_true",
@@ -198,9 +200,10 @@ def main():
         failures.append(f"resident {resident[0]} kB at start, {resident[1]} kB at the end: above "
                         f"{args.max_resident_kb} kB or grown by more than "
                         f"{MAX_RESIDENT_GROWTH_KB} kB")
-    if planar and (max(planar) > REGRESSION_PLANAR_MM or worst_angle > REGRESSION_ANGLE_DEG):
+    if planar and (max(planar) > args.regression_planar_mm or
+                   worst_angle > REGRESSION_ANGLE_DEG):
         failures.append(f"worst valid pose {max(planar):.2f} mm, {worst_angle:.3f} deg from truth: "
-                        f"above the regression limits {REGRESSION_PLANAR_MM} mm, "
+                        f"above the regression limits {args.regression_planar_mm} mm, "
                         f"{REGRESSION_ANGLE_DEG} deg")
     rms = math.sqrt(sum(d * d for d in planar) / len(planar)) if planar else None
     summary = {

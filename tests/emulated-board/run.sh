@@ -184,9 +184,10 @@ elif [ "$stage" != probes ] && [ -f "$work/can.log" ] && [ -f "$work/syclopd.log
   # The libcamera stage: its own phases, and libcamera's libraries and threads in the resident
   # memory (35.4 MB measured when the loop starts; the limit is about 2x).
   # The allocations are judged from the report syclopd gives once the camera is back: reopening
-  # a libcamera camera allocates inside libcamera (configure, buffers, requests).
-  [ "$stage" = libcamera ] &&
-    phases=(--phases frame,unplug,replug --max-resident-kb 71000 --steady-from-report)
+  # a libcamera camera allocates inside libcamera (configure, buffers, requests). Its frames are
+  # the recorded ones unchanged: the firmware stage's accuracy (0.22 mm measured) is the limit.
+  [ "$stage" = libcamera ] && phases=(--phases frame,unplug,replug --max-resident-kb 71000
+    --steady-from-report --regression-planar-mm 0.45)
   "$python" "$here/check_faults.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
     --truth "$frames/truth.csv" --syclopd-log "$work/syclopd.log" --json "$work/poses.json" \
     "${phases[@]}" >"$work/poses.txt" || rc=1
