@@ -116,7 +116,15 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
   fs::create_directories(dir + "/measured");
   fs::create_directories(dir + "/frames");
 
-  // 1. Print the targets.
+  // 1. Check the plan: every position of the floor sees enough landmarks (measured on the
+  // tape-room: 208 free positions, at least 14 visible, sigma at most 0.94 mm for 0.05 px).
+  const auto covered = runTool(SYCLOP_CLI, "map coverage --sensor " + kSensor + " --map " + kRoom +
+                                               " -o " + dir + "/coverage.png");
+  ASSERT_EQ(covered.exitCode, 0) << covered.err;
+  EXPECT_NE(covered.out.find("\"impossible\":0,"), std::string::npos) << covered.out;
+  EXPECT_NE(covered.out.find("\"weak\":0}"), std::string::npos) << covered.out;
+
+  // Then print the targets.
   const auto printed =
       runTool(SYCLOP_CLI, "targets --map " + kRoom + " -o " + dir + "/targets.pdf");
   ASSERT_EQ(printed.exitCode, 0) << printed.err;
