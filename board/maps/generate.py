@@ -2,9 +2,11 @@
 """Generates the committed maps board/maps/paper-lab/, board/maps/calib-box/ and
 board/maps/office-floor/.
 
-Usage:   /usr/bin/python3 board/maps/generate.py [OUTPUT_DIR]
+Usage:   /usr/bin/python3 board/maps/generate.py [OUTPUT_DIR [MAP...]]
          (default OUTPUT_DIR: the folder of this script; the output is deterministic, so running
-         it on an unchanged script reproduces the committed files byte for byte)
+         it on an unchanged script reproduces the committed files byte for byte; MAP names
+         the maps to make, default all; office-floor is not committed (6 MB): the build makes
+         it with `generate.py BUILD_DIR office-floor`)
 
 Only the Python standard library is used. Everything a person may want to change is in the
 tables at the top: the blocks of paper-lab (BLOCKS), its landmark targets (LANDMARKS), the clutter
@@ -642,6 +644,13 @@ def office_floor(out_dir):
 
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
+    wanted = sys.argv[2:] or ["paper-lab", "calib-box", "office-floor"]
+    if "office-floor" in wanted:
+        mesh, landmarks, motifs = office_floor(os.path.join(out, "office-floor"))
+        print("office-floor: %d vertices, %d triangles, %d landmarks, %d motifs"
+              % (len(mesh.vertices), mesh.triangle_count(), landmarks, motifs))
+    if "paper-lab" not in wanted:
+        return
     mesh, report = paper_lab(os.path.join(out, "paper-lab"))
     print("paper-lab: %d vertices, %d triangles" % (len(mesh.vertices), mesh.triangle_count()))
     for line in report:
@@ -649,9 +658,6 @@ def main():
     mesh, zlo, zhi, z0, rows = calib_box(os.path.join(out, "calib-box"))
     print("calib-box: %d triangles; mirror sees z = %.1f .. %.1f; pattern z = %.0f .. %.0f"
           % (mesh.triangle_count(), zlo, zhi, z0, z0 + rows * BOX_SQUARE))
-    mesh, landmarks, motifs = office_floor(os.path.join(out, "office-floor"))
-    print("office-floor: %d vertices, %d triangles, %d landmarks, %d motifs"
-          % (len(mesh.vertices), mesh.triangle_count(), landmarks, motifs))
 
 
 if __name__ == "__main__":

@@ -23,10 +23,21 @@ target_compile_definitions(test_cli_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop
 add_dependencies(test_cli_map syclop)
 
 # `syclop map coverage` on the office floor, a split room and the tape-room (a few seconds).
+# The office floor (6 MB of OBJ) is made here by board/maps/generate.py, not committed.
+find_program(SYCLOP_PYTHON3 python3 REQUIRED)
+set(syclop_office ${CMAKE_CURRENT_BINARY_DIR}/maps/office-floor)
+add_custom_command(
+  OUTPUT ${syclop_office}/scene.obj ${syclop_office}/scene.mtl ${syclop_office}/landmarks.csv
+  COMMAND ${SYCLOP_PYTHON3} -B ${PROJECT_SOURCE_DIR}/board/maps/generate.py
+          ${CMAKE_CURRENT_BINARY_DIR}/maps office-floor
+  DEPENDS ${PROJECT_SOURCE_DIR}/board/maps/generate.py
+  COMMENT "Generating the office-floor map")
+add_custom_target(syclop_office_map DEPENDS ${syclop_office}/scene.obj)
 syclop_add_test(test_cli_coverage SOURCES test_cli_coverage.cpp LABEL cli
                 LIBS syclop::hal syclop::algo nlohmann_json::nlohmann_json)
-target_compile_definitions(test_cli_coverage PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
-add_dependencies(test_cli_coverage syclop)
+target_compile_definitions(test_cli_coverage PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>"
+                                                     SYCLOP_OFFICE_MAP="${syclop_office}")
+add_dependencies(test_cli_coverage syclop syclop_office_map)
 
 # The README's walkthrough end to end on the tape-room (renders 30 frames: about a minute).
 syclop_add_test(test_walkthrough SOURCES test_walkthrough.cpp LABEL cli LIBS syclop::hal)

@@ -58,9 +58,9 @@ std::vector<Row> readCsv(const std::string& path) {
 
 TEST(CliCoverage, OfficeFloorEveryFreePositionSeesEightLandmarks) {
   const std::string dir = tempDir("office");
-  const test::CommandResult r = runTool(SYCLOP_CLI, "map coverage --sensor " + kSensor +
-                                                        " --map board/maps/office-floor -o " + dir +
-                                                        "/cov.png --csv " + dir + "/cov.csv");
+  const test::CommandResult r =
+      runTool(SYCLOP_CLI, "map coverage --sensor " + kSensor + " --map " SYCLOP_OFFICE_MAP " -o " +
+                              dir + "/cov.png --csv " + dir + "/cov.csv");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(test::lastLine(r.out));
   // Measured: 1696 free positions of 2301 at 200 mm, min 8 visible (the figure), median
