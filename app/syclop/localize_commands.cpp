@@ -14,6 +14,7 @@
 
 #include "cli_common.hpp"
 #include "locate_json.hpp"
+#include "syclop/algo/simulator/landmark_sight.hpp"
 #include "syclop/formats/base_file.hpp"
 #include "syclop/formats/image_io.hpp"
 #include "syclop/formats/map_file.hpp"
@@ -30,12 +31,14 @@ struct BaseArgs {
   double grid = kDefaultGridMm;
   double orientStep = kDefaultOrientStepDeg;
   double height = kDefaultHeightMm;
+  double cell = kDefaultCellMm;
   int threads = int(std::max(1u, std::thread::hardware_concurrency()));
 };
 
 constexpr NumberRange kGridRange{10, 10000, "mm"};
 constexpr NumberRange kOrientStepRange{0.01, 360, "degrees"};
 constexpr NumberRange kHeightRange{0, 10000, "mm"};
+constexpr NumberRange kCellRange{10, 10000, "mm"};
 constexpr NumberRange kAreaRange{-kMaxCoordinateMm, kMaxCoordinateMm, "mm"};
 
 struct FloorArea {
@@ -76,7 +79,8 @@ int runBaseBuild(const BaseArgs& a) {
                       ": must divide 360 degrees (e.g. 0.5, 1, 2)"});
   auto sensor = loadSensorFile(a.sensor);
   if (!sensor) return fail(sensor.error());
-  auto landmarks = loadLocalizerLandmarks(a.map);
+  // The landmarks first: a map over the limits is refused before its scene is read.
+  auto landmarks = loadMapLandmarks(a.map);
   if (!landmarks) return fail(landmarks.error());
   BaseGrid grid;
   if (a.area.empty()) {
@@ -88,27 +92,29 @@ int runBaseBuild(const BaseArgs& a) {
     grid = gridForArea(area->xmin, area->xmax, area->ymin, area->ymax, a.grid, a.height,
                        int(std::lround(orientations)));
   }
-  // Within the ranges of --area and --grid the grid's counts cannot overflow (at most 200000
-  // windows a side).
+  const BaseGrid cells = cellsForGrid(grid, a.cell);
+  // Within the ranges of --area, --grid and --cell the grids' counts cannot overflow (at most
+  // 200000 windows a side).
   if (auto tooLarge =
-          checkBaseSize(grid, a.area.empty() ? a.map + " (its landmarks' extent)" : "--area",
-                        "use a larger --grid or --orient-step, or a smaller --area"))
+          checkBaseSize(grid, cells, a.area.empty() ? a.map + " (its landmarks' extent)" : "--area",
+                        "use a larger --grid or --cell, or a smaller --area"))
     return fail(*tooLarge);
-  const std::vector<BaseEntry16> entries = buildBaseParallel(
-      SensorModel<double>(*sensor), *landmarks, grid, a.threads, isatty(STDERR_FILENO));
-
-  BaseFileInfo info;
-  info.grid = grid;
-  info.landmarkCount = int(landmarks->size());
-  info.sensorDigest = sensorDigest(*sensor);
-  info.landmarkDigest = landmarkDigest(*landmarks);
-  const Status written = writeBaseFile(a.output, info, entries);
+  auto map = loadMap(a.map);
+  if (!map) return fail(map.error());
+  const SensorModel<double> model(*sensor);
+  const Bvh bvh(map->scene);
+  const ImageBase base = buildBaseParallel(model, map->landmarks, sceneSight(model, bvh), grid,
+                                           cells, a.threads, isatty(STDERR_FILENO));
+  const Status written =
+      writeBaseFile(a.output, sensorDigest(*sensor), landmarkDigest(map->landmarks), base.view());
   if (!written) return fail(written.error());
+  int fewest = kEntryPoints;
+  for (const BaseSlots16& s : base.slots) fewest = std::min(fewest, s.count());
   std::printf(
-      "%s: %d x %d positions (%.0f mm, from %.1f, %.1f), %d orientations, %zu entries, "
-      "sensor height %.1f mm\n",
-      a.output.c_str(), grid.nx, grid.ny, grid.step, grid.x0, grid.y0, grid.orientations,
-      entries.size(), grid.z);
+      "%s: %d x %d positions (%.0f mm, from %.1f, %.1f), %d orientations searched, %d x %d "
+      "visibility cells (%.0f mm), %zu landmarks, sensor height %.1f mm, %.2f MB\n",
+      a.output.c_str(), grid.nx, grid.ny, grid.step, grid.x0, grid.y0, grid.orientations, cells.nx,
+      cells.ny, cells.step, map->landmarks.size(), grid.z, baseBytes(grid, cells) / 1e6);
   return 0;
 }
 
@@ -150,7 +156,9 @@ void addLocalizeCommands(CLI::App& app, std::function<int()>* run) {
   base->require_subcommand(1);
   auto b = std::make_shared<BaseArgs>();
   CLI::App* build = base->add_subcommand(
-      "build", "Build the image base for a sensor and a map (exact model), to flash to the robot");
+      "build",
+      "Build the image base for a sensor and a map (exact model, the map's walls hiding "
+      "landmarks), to flash to the robot");
   build->add_option("--sensor", b->sensor, "Sensor file (TOML)")->required();
   build->add_option("--map", b->map, "Map folder (its landmarks are used)")->required();
   build->add_option("-o,--output", b->output, "Base file to write")->required();
@@ -161,6 +169,10 @@ void addLocalizeCommands(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str();
   addNumberOption(build, "--height", b->height, "Sensor (mirror apex) height above the floor",
                   kHeightRange)
+      ->capture_default_str();
+  addNumberOption(build, "--cell", b->cell,
+                  "Visibility cell: what each position of the floor sees is stored this finely",
+                  kCellRange)
       ->capture_default_str();
   build->add_option("--area", b->area,
                     "Floor area XMIN,XMAX,YMIN,YMAX in mm, each " + rangeText(kAreaRange) +

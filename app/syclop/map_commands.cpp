@@ -110,14 +110,15 @@ Result<std::vector<SurveyFrame>> firstPoses(const SensorParams<double>& sensor,
                                             std::vector<bool>* placed) {
   const SensorModel<double> model(sensor);
   const BaseGrid grid = gridForLandmarks(landmarks);
-  if (auto tooLarge = checkBaseSize(grid, "the map's landmarks' extent",
+  const BaseGrid cells = cellsForGrid(grid);
+  if (auto tooLarge = checkBaseSize(grid, cells, "the map's landmarks' extent",
                                     "survey a smaller room, or one part at a time"))
     return *tooLarge;
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
-  const std::vector<BaseEntry16> entries =
-      buildBaseParallel(model, landmarks, grid, threads, false);
-  const ImageBaseView view{grid, int(landmarks.size()), entries};
-  Localizer localizer(model, landmarks, view, wideGates());
+  // The landmarks as measured may be off by centimetres: the mirror alone decides what is seen.
+  const ImageBase base =
+      buildBaseParallel(model, landmarks, imageSight(model), grid, cells, threads, false);
+  Localizer localizer(model, landmarks, base.view(), wideGates());
   std::vector<SurveyFrame> out(frames.size());
   placed->assign(frames.size(), false);
   for (size_t f = 0; f < frames.size(); ++f) {
@@ -272,10 +273,9 @@ Status copySceneFiles(const std::string& from, const std::string& to) {
 int runSurvey(const SurveyArgs& a) {
   auto sensor = loadSensorFile(a.sensor);
   if (!sensor) return fail(sensor.error());
-  auto landmarks = loadLocalizerLandmarks(a.map);
-  if (!landmarks) return fail(landmarks.error());
   auto map = loadMap(a.map);
   if (!map) return fail(map.error());
+  const std::vector<Landmark>* landmarks = &map->landmarks;
   auto fixed = parseFixed(a.fixed, *landmarks, a.map);
   if (!fixed) return fail(fixed.error());
   auto frames = loadFrames(a.frames, *sensor);

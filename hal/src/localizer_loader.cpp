@@ -7,19 +7,11 @@
 #include <cstdio>
 #include <thread>
 
+#include "syclop/algo/simulator/landmark_sight.hpp"
 #include "syclop/formats/map_file.hpp"
 #include "syclop/formats/sensor_file.hpp"
 
 namespace syclop {
-
-Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir) {
-  auto landmarks = loadMapLandmarks(mapDir);
-  if (!landmarks) return landmarks.error();
-  if (landmarks->size() > size_t(kEntryPoints))
-    return Error{mapDir + ": " + std::to_string(landmarks->size()) + " landmarks, at most " +
-                 std::to_string(kEntryPoints) + " are supported"};
-  return landmarks;
-}
 
 Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const std::string& sensorPath,
                                                        const std::string& mapDir,
@@ -34,14 +26,14 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
                                                        const std::string& mapDir,
                                                        const std::string& basePath,
                                                        const LocalizerConfig& config) {
-  auto landmarks = loadLocalizerLandmarks(mapDir);
-  if (!landmarks) return landmarks.error();
   auto s = std::make_unique<LoadedLocalizer>();
   s->sensor = sensor;
-  s->landmarks = std::move(*landmarks);
   const SensorModel<double> model(s->sensor);
   ImageBaseView view;
   if (!basePath.empty()) {
+    auto landmarks = loadMapLandmarks(mapDir);
+    if (!landmarks) return landmarks.error();
+    s->landmarks = std::move(*landmarks);
     auto base = MappedBase::open(basePath, sensorDigest(s->sensor), landmarkDigest(s->landmarks));
     if (!base) return base.error();
     if (base->info().landmarkCount != int(s->landmarks.size()))
@@ -50,58 +42,70 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
     s->mapped.emplace(std::move(*base));
     view = s->mapped->view();
   } else {
-    const BaseGrid grid = gridForLandmarks(s->landmarks);
-    if (auto tooLarge = checkBaseSize(grid, mapDir + " (its landmarks' extent, no base file)",
-                                      "build a base file with syclop base build and a larger "
-                                      "--grid or --orient-step"))
+    // The size first: a map too large is refused before its scene is read.
+    auto landmarks = loadMapLandmarks(mapDir);
+    if (!landmarks) return landmarks.error();
+    const BaseGrid grid = gridForLandmarks(*landmarks);
+    const BaseGrid cells = cellsForGrid(grid);
+    if (auto tooLarge =
+            checkBaseSize(grid, cells, mapDir + " (its landmarks' extent, no base file)",
+                          "build a base file with syclop base build and a larger --grid"))
       return *tooLarge;
+    auto map = loadMap(mapDir);
+    if (!map) return map.error();
+    s->landmarks = std::move(map->landmarks);
     const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
-    s->built = buildBaseParallel(model, s->landmarks, grid, threads, false);
-    view = {grid, int(s->landmarks.size()), s->built};
+    const Bvh bvh(map->scene);
+    s->built =
+        buildBaseParallel(model, s->landmarks, sceneSight(model, bvh), grid, cells, threads, false);
+    view = s->built.view();
   }
   s->localizer = std::make_unique<Localizer>(model, s->landmarks, view, config);
   return s;
 }
 
-std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where,
-                                   const std::string& remedy) {
-  const double entries = double(grid.entryCount());
-  const double bytes = entries * double(sizeof(BaseEntry16));
+std::optional<Error> checkBaseSize(const BaseGrid& grid, const BaseGrid& cells,
+                                   const std::string& where, const std::string& remedy) {
+  const double bytes = baseBytes(grid, cells) + Localizer::memoryBytes(grid, LocalizerConfig{});
   if (bytes <= kMaxBaseBytes) return std::nullopt;
-  char text[160];
+  char text[240];
   std::snprintf(text, sizeof text,
-                ": a base of %.0f entries (%.1f GB), more than the %.0f GB allowed; ", entries,
-                bytes / 1e9, kMaxBaseBytes / 1e9);
+                ": a base of %.0f positions and %.0f cells and its localizer take %.1f GB, more "
+                "than the %.0f GB allowed; ",
+                double(grid.positionCount()), double(cells.positionCount()), bytes / 1e9,
+                kMaxBaseBytes / 1e9);
   return Error{where + text + remedy};
 }
 
-std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
-                                           const std::vector<Landmark>& landmarks,
-                                           const BaseGrid& grid, int threads, bool progress) {
-  std::vector<BaseEntry16> entries(grid.entryCount());
-  // Threads take one position (all its orientations) at a time.
+ImageBase buildBaseParallel(const SensorModel<double>& sensor,
+                            const std::vector<Landmark>& landmarks, const SightTest& sight,
+                            const BaseGrid& grid, const BaseGrid& cells, int threads,
+                            bool progress) {
+  ImageBase base = ImageBase::empty(grid, cells, int(landmarks.size()));
+  const std::size_t items = base.workCount();
+  // Threads take a few positions or cells at a time.
+  constexpr std::size_t kChunk = 16;
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
-  const std::size_t chunk = std::size_t(grid.orientations);
   const auto work = [&] {
     for (;;) {
-      const std::size_t begin = next.fetch_add(chunk);
-      if (begin >= entries.size()) return;
-      const std::size_t end = std::min(entries.size(), begin + chunk);
-      buildBaseEntries(sensor, landmarks, grid, begin, end, &entries[begin]);
+      const std::size_t begin = next.fetch_add(kChunk);
+      if (begin >= items) return;
+      const std::size_t end = std::min(items, begin + kChunk);
+      buildBaseItems(sensor, landmarks, sight, begin, end, &base);
       done += end - begin;
     }
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(work);
-  while (progress && done < entries.size()) {
-    std::fprintf(stderr, "\rbuilding image base: %5.1f %% (%zu / %zu entries)",
-                 100.0 * double(done) / double(entries.size()), std::size_t(done), entries.size());
+  while (progress && done < items) {
+    std::fprintf(stderr, "\rbuilding image base: %5.1f %% (%zu / %zu positions and cells)",
+                 100.0 * double(done) / double(items), std::size_t(done), items);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   for (std::thread& t : pool) t.join();
-  if (progress) std::fprintf(stderr, "\r%70s\r", "");
-  return entries;
+  if (progress) std::fprintf(stderr, "\r%78s\r", "");
+  return base;
 }
 
 }  // namespace syclop

@@ -99,7 +99,9 @@ TEST(CliPolicy, BaseBuildNumbersOutOfRangeAreRefused) {
           {"--area 0,nan,0,1", "--area '0,nan,0,1': 'nan' is not a finite number"},
           {"--area 5,1,0,1", "--area '5,1,0,1': empty area"},
           {"--area -1e6,1e6,-1e6,1e6 --grid 10",
-           "--area: a base of 28800000000000 entries (1843200.0 GB), more than the 1 GB allowed"},
+           "--area: a base of 40000000000 positions and 400320064 cells and its localizer take "
+           "11008.2 GB, more than the 1 GB allowed"},
+          {"--cell 5", "--cell: '5' is not a number in 10..10000 mm"},
       });
 }
 
@@ -242,11 +244,12 @@ TEST(CliPolicy, FullDiskLeavesThePreviousFileIntact) {
   const std::string mounted = dir + "/small";
   fs::create_directory(mounted);
   const std::string script = dir + "/run.sh";
-  // This base (720 orientations, 46 KB) does not fit beside the previous file in 32 KiB.
+  // This base (one position, 1600 visibility cells of 20 mm: 51 KB) does not fit beside the
+  // previous file in 32 KiB.
   std::ofstream(script) << "mount -t tmpfs -o size=32k tmpfs '" << mounted << "' || exit 77\n"
                         << "printf '%s' '" << kPrevious << "' > '" << mounted << "/lab.base'\n"
-                        << "'" << SYCLOP_CLI << "' " << kBaseBuildPaperLab << " --grid 10000 -o '"
-                        << mounted << "/lab.base'\n"
+                        << "'" << SYCLOP_CLI << "' " << kBaseBuildPaperLab
+                        << " --grid 10000 --cell 20 -o '" << mounted << "/lab.base'\n"
                         << "echo \"exit $?\"\n"
                         << "cat '" << mounted << "/lab.base'\n"
                         << "ls -A '" << mounted << "'\n";

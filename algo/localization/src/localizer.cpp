@@ -82,7 +82,18 @@ int insertSorted(std::span<T> list, int n, int cap, const T& item) {
   return std::min(n + 1, cap);
 }
 
+// Lattice positions along one side of a grid of n positions `step` apart.
+int latticeSide(int n, double step, const SearchGrid& fine) {
+  return int(std::lround((n - 1) * step / fine.stepMm)) + GridShape(fine).side();
+}
+
 }  // namespace
+
+double Localizer::memoryBytes(const BaseGrid& grid, const LocalizerConfig& config) {
+  return double(latticeSide(grid.nx, grid.step, config.fine)) *
+             double(latticeSide(grid.ny, grid.step, config.fine)) * double(sizeof(ModelView)) +
+         double(grid.positionCount()) * double(sizeof(ModelView));
+}
 
 const char* localizeStatusName(LocalizeStatus s) {
   switch (s) {
@@ -116,8 +127,9 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
       solver_(sensor, config.solver),
       bearingSolver_(sensor, bearingSolverOptions(config.solver)),
       kernel_(&HausdorffKernel::best()) {
-  nLandmarks_ = int(std::min<size_t>(landmarks.size(), kEntryPoints));
-  for (int i = 0; i < nLandmarks_; ++i) landmarks_[i] = landmarks[i];
+  landmarks_.assign(
+      landmarks.begin(),
+      landmarks.begin() + std::ptrdiff_t(std::min(landmarks.size(), kMaxMapLandmarks)));
   projectPinhole(sensor.params(), sensor.params().ct, &apexPx_);
   // Which way a turn of the sensor about its axis turns the image about the apex image: the
   // sign depends on the camera looking up at a mirror (image mirrored), so measure it.
@@ -140,8 +152,8 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   const double step = config_.fine.stepMm;
   latticeX0_ = base_.grid.x0 - fine.n * step;
   latticeY0_ = base_.grid.y0 - fine.n * step;
-  latticeNx_ = int(std::lround((base_.grid.nx - 1) * base_.grid.step / step)) + fine.side();
-  latticeNy_ = int(std::lround((base_.grid.ny - 1) * base_.grid.step / step)) + fine.side();
+  latticeNx_ = latticeSide(base_.grid.nx, base_.grid.step, config_.fine);
+  latticeNy_ = latticeSide(base_.grid.ny, base_.grid.step, config_.fine);
   lattice_.resize(std::size_t(latticeNx_) * latticeNy_);
   for (int i = 0; i < latticeNx_; ++i)
     for (int j = 0; j < latticeNy_; ++j) {
@@ -152,6 +164,31 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
       v.turnSlack = measureTurnSlack(v, x, y);
       maxTurnSlack_ = std::max(maxTurnSlack_, v.turnSlack);
     }
+  // The base's positions, from the images it stores.
+  baseViews_.resize(base_.entries.size());
+  for (std::size_t pos = 0; pos < baseViews_.size(); ++pos) {
+    ModelView& v = baseViews_[pos];
+    v = ModelView{};
+    v.slots = base_.slots[pos];
+    for (int k = 0; k < kEntryPoints; ++k) {
+      const Point16 q = base_.entries[pos].p[std::size_t(k)];
+      if (!isSeen(q) || v.slots.id[std::size_t(k)] >= landmarks_.size()) continue;
+      const Vec2<double> n =
+          (Vec2<double>(toPixels(q.x), toPixels(q.y)) - apexPx_).cwiseProduct(normal_);
+      v.radius[std::size_t(k)] = float(n.norm());
+      v.angle[std::size_t(k)] = float(std::atan2(n.y(), n.x()));
+      v.seen |= 1u << k;
+    }
+    const Pose<double> p = base_.grid.pose(pos);
+    v.turnSlack = measureTurnSlack(v, p.t.x(), p.t.y());
+    baseTurnSlack_ = std::max(baseTurnSlack_, v.turnSlack);
+  }
+  positionOrder_.resize(baseViews_.size());
+  baseTurns_.resize(std::size_t(std::max(base_.grid.orientations, 0)));
+  for (std::size_t k = 0; k < baseTurns_.size(); ++k) {
+    const double a = imageTurn_ * double(k) * base_.grid.orientationStep();
+    baseTurns_[k] = {float(std::cos(a)), float(std::sin(a))};
+  }
   const int candidates = fine.side() * fine.side();
   int yaws = fine.yaws();
   int views = 0;
@@ -162,12 +199,12 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   }
   candidates_.resize(std::size_t(std::max(candidates, views)));
   views_.resize(std::size_t(views));
-  entries_.resize(std::size_t(yaws));
+  entries_.resize(std::size_t(std::max(yaws, 64)));
 }
 
-bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
+bool Localizer::project(double x, double y, double cosRz, double sinRz, const Landmark& l,
                         Vec2<double>* px) const {
-  const Vec3<double> d = landmarks_[i].position - Vec3<double>(x, y, base_.grid.z);
+  const Vec3<double> d = l.position - Vec3<double>(x, y, base_.grid.z);
   const Vec3<double> cone(cosRz * d.x() + sinRz * d.y(), -sinRz * d.x() + cosRz * d.y(), d.z());
   return projectVirtualCone(sensor_, cone, px) == Visibility::kSeen;
 }
@@ -175,11 +212,12 @@ bool Localizer::project(double x, double y, double cosRz, double sinRz, int i,
 Localizer::ModelView Localizer::viewFrom(double x, double y, double rz) const {
   ModelView view;
   view.rz = float(rz);
+  view.slots = base_.cellSlots.empty() ? BaseSlots16{} : base_.cellSlots[base_.cells.nearest(x, y)];
   const double c = std::cos(rz);
   const double s = std::sin(rz);
-  for (int i = 0; i < nLandmarks_; ++i) {
+  for (int i = 0; i < kEntryPoints && view.slots.id[std::size_t(i)] < landmarks_.size(); ++i) {
     Vec2<double> px;
-    if (!project(x, y, c, s, i, &px)) continue;
+    if (!project(x, y, c, s, landmarkOf(view, i), &px)) continue;
     const Vec2<double> n = (px - apexPx_).cwiseProduct(normal_);
     view.radius[i] = float(n.norm());
     view.angle[i] = float(std::atan2(n.y(), n.x()));
@@ -199,7 +237,7 @@ float Localizer::measureTurnSlack(const ModelView& view, double x, double y) con
     for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
       const int i = std::countr_zero(m);
       Vec2<double> px;
-      if (!project(x, y, c, s, i, &px)) continue;
+      if (!project(x, y, c, s, landmarkOf(view, i), &px)) continue;
       const double turned = view.angle[i] + imageTurn_ * (a - view.rz);
       const Vec2<double> rigid = view.radius[i] * Vec2<double>(std::cos(turned), std::sin(turned));
       worst = std::max(worst, ((px - apexPx_).cwiseProduct(normal_) - rigid).norm());
@@ -223,17 +261,28 @@ float Localizer::measureTurnSlack(const ModelView& view, double x, double y) con
 // and counts bits in one instruction each instead of a libm call or a bit-twiddling sequence:
 // the fine search takes 40 % less. That level has no FMA, so the clone computes exactly what
 // the default code does.
-#if defined(__x86_64__)
-__attribute__((target_clones("arch=x86-64-v2", "default")))
-#endif
-std::uint64_t
-Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
-                       std::int32_t boundSq) const {
-  const std::uint64_t all = count >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+// Inlined into the two entry points below (one word for the fine search, which calls it
+// thousands of times per frame; up to kMaxTurnWords for the base scan), each compiled twice.
+template <int kWords>
+[[gnu::always_inline]] inline bool Localizer::turnsWithinWords(const ModelView& view,
+                                                               double firstRad, double stepRad,
+                                                               int count, std::int32_t boundSq,
+                                                               bool circular,
+                                                               std::uint64_t* out) const {
+  count = std::clamp(count, 0, 64 * kWords);
+  const int words = kWords == 1 ? 1 : (count + 63) / 64;
+  const auto lastWord = [&](int w) {  // the turns of word w that exist
+    const int bits = std::min(64, count - 64 * w);
+    return bits == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << bits) - 1;
+  };
+  std::fill(out, out + words, 0);
   const int seen = std::popcount(view.seen);
   const int k = config_.modelRank == kRankAll ? seen : config_.modelRank;
-  if (k < 1 || k > seen) return 0;
-  if (boundSq >= kMaxDistSq) return all;
+  if (k < 1 || k > seen || count == 0) return false;
+  if (boundSq >= kMaxDistSq) {
+    for (int w = 0; w < words; ++w) out[w] = lastWord(w);
+    return true;
+  }
   // In the view's units, with slack for the rigid turn and for the fixed point of the entries
   // and the extracted points.
   const float tau =
@@ -244,51 +293,140 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
   const float centre = float(firstRad + 0.5 * (count - 1) * stepRad);
   const float half = float(0.5 * (count - 1));
   constexpr int kPlanes = 5;  // counters up to 31 >= kEntryPoints
-  std::array<std::uint64_t, kPlanes> plane{};
+  // Only the words in use are cleared: the fine search calls this with one, thousands of times
+  // per frame.
+  std::array<std::array<std::uint64_t, kWords>, kPlanes> plane;
+  for (auto& pl : plane) std::fill(pl.begin(), pl.begin() + words, 0);
+  std::array<std::uint64_t, kWords> near;
+  // Sets turns lo..hi (clipped to the range) in `near`.
+  const auto mark = [&](int lo, int hi) {
+    lo = std::max(lo, 0);
+    hi = std::min(hi, count - 1);
+    if (kWords == 1) {
+      if (lo <= hi)
+        near[0] |= (hi - lo == 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << (hi - lo)) - 1) << lo;
+      return;
+    }
+    for (int w = lo >> 6; w <= (hi >> 6) && lo <= hi; ++w) {
+      const int a = std::max(lo, 64 * w) - 64 * w;
+      const int b = std::min(hi, 64 * w + 63) - 64 * w;
+      near[std::size_t(w)] |= (b - a == 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << (b - a)) - 1)
+                              << a;
+    }
+  };
   const Polar* const first = polar_.data();
   const Polar* const last = first + nPoints_;
   int missing = 0;  // landmarks with no point near at any turn
   for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
     const int i = std::countr_zero(m);
     const float ri = view.radius[i];
-    std::uint64_t near = 0;
+    std::fill(near.begin(), near.begin() + words, 0);
+    bool any = false;
     const Polar* q = std::lower_bound(first, last, ri - tau,
                                       [](const Polar& p, float r) { return p.radius < r; });
-    for (; q != last && q->radius <= ri + tau && near != all; ++q) {
+    for (; q != last && q->radius <= ri + tau; ++q) {
       const float dr = ri - q->radius;
       const float x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
       if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
-        near = all;
+        mark(0, count - 1);
+        any = true;
         break;
       }
       const float w = 2 * std::sqrt(x2 / (1 - x2)) * invStep;
       float d = imageTurn_ * (q->angle - view.angle[i]) - centre;
       d -= twoPi * std::nearbyint(d / twoPi);
       d = d * invStep + half;  // in turns from the first
-      const int lo = std::max(0, int(std::ceil(d - w)));
-      const int hi = std::min(count - 1, int(std::floor(d + w)));
-      if (lo <= hi)
-        near |= (hi - lo == 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << (hi - lo)) - 1) << lo;
+      const int lo = int(std::ceil(d - w));
+      const int hi = int(std::floor(d + w));
+      if (lo > hi) continue;
+      any = true;
+      mark(lo, hi);
+      if (circular) {  // the part beyond either end comes round from the other
+        if (lo < 0) mark(lo + count, count - 1);
+        if (hi > count - 1) mark(0, hi - count);
+      }
+      if (kWords == 1 && near[0] == lastWord(0)) break;  // every turn has a point near
     }
-    if (near == 0 && ++missing > seen - k) return 0;
+    if (!any && ++missing > seen - k) return false;
     // Add `near` to the per-turn counters: bit b of plane p is bit p of turn b's count.
-    for (std::uint64_t& pl : plane) {
-      const std::uint64_t carry = pl & near;
-      pl ^= near, near = carry;
+    for (int wd = 0; wd < words; ++wd) {
+      std::uint64_t n = near[std::size_t(wd)];
+      for (auto& pl : plane) {
+        const std::uint64_t carry = pl[std::size_t(wd)] & n;
+        pl[std::size_t(wd)] ^= n, n = carry;
+      }
     }
   }
   // Turns whose count >= k, comparing the bit planes with k from the top bit down.
-  std::uint64_t greater = 0;
-  std::uint64_t equal = all;
-  for (int p = kPlanes - 1; p >= 0; --p) {
-    if ((k >> p) & 1) {
-      equal &= plane[p];
-    } else {
-      greater |= equal & plane[p];
-      equal &= ~plane[p];
+  bool found = false;
+  for (int wd = 0; wd < words; ++wd) {
+    std::uint64_t greater = 0;
+    std::uint64_t equal = lastWord(wd);
+    for (int p = kPlanes - 1; p >= 0; --p) {
+      const std::uint64_t bits = plane[std::size_t(p)][std::size_t(wd)];
+      if ((k >> p) & 1) {
+        equal &= bits;
+      } else {
+        greater |= equal & bits;
+        equal &= ~bits;
+      }
+    }
+    out[wd] = (greater | equal) & lastWord(wd);
+    found |= out[wd] != 0;
+  }
+  return found;
+}
+
+#if defined(__x86_64__)
+__attribute__((target_clones("arch=x86-64-v2", "default")))
+#endif
+bool
+Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                       std::int32_t boundSq, bool circular, std::uint64_t* out) const {
+  return turnsWithinWords<kMaxTurnWords>(view, firstRad, stepRad, count, boundSq, circular, out);
+}
+
+#if defined(__x86_64__)
+__attribute__((target_clones("arch=x86-64-v2", "default")))
+#endif
+std::uint64_t
+Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                       std::int32_t boundSq) const {
+  std::uint64_t out = 0;
+  turnsWithinWords<1>(view, firstRad, stepRad, count, boundSq, false, &out);
+  return out;
+}
+
+int Localizer::writeRigidTurns(const ModelView& view, int firstTurn, std::uint64_t turns,
+                               BaseEntry16* out) const {
+  // The view's points as offsets from the apex image, in pixels along u and v per unit of the
+  // view, and the bounds of the image in fixed point.
+  std::array<float, kEntryPoints> cu{}, cv{};
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const int i = std::countr_zero(m);
+    cu[std::size_t(i)] = view.radius[std::size_t(i)] * std::cos(view.angle[std::size_t(i)]);
+    cv[std::size_t(i)] = view.radius[std::size_t(i)] * std::sin(view.angle[std::size_t(i)]);
+  }
+  const float su = float(kFixedOne / normal_.x());
+  const float sv = float(kFixedOne / normal_.y());
+  const float u0 = float(apexPx_.x() * kFixedOne) + 0.5f;
+  const float v0 = float(apexPx_.y() * kFixedOne) + 0.5f;
+  const float maxU = float((sensor_.params().width - 1) * kFixedOne);
+  const float maxV = float((sensor_.params().height - 1) * kFixedOne);
+  int n = 0;
+  for (; turns != 0; turns &= turns - 1, ++n) {
+    const auto [c, s] = baseTurns_[std::size_t(firstTurn + std::countr_zero(turns))];
+    BaseEntry16& e = out[n];
+    e = BaseEntry16{};
+    for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+      const std::size_t i = std::size_t(std::countr_zero(m));
+      const float u = u0 + su * (c * cu[i] - s * cv[i]);
+      const float v = v0 + sv * (s * cu[i] + c * cv[i]);
+      if (u >= 0.5f && v >= 0.5f && u <= maxU + 0.5f && v <= maxV + 0.5f)
+        e.p[i] = {std::int16_t(u), std::int16_t(v)};
     }
   }
-  return (greater | equal) & all;
+  return n;
 }
 
 int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double firstRad,
@@ -307,8 +445,8 @@ int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double f
       const int i = std::countr_zero(m);
       Vec2<double> px;
       // quantizePoint inlined (the search's inner loop): the range is checked here.
-      if (project(cand.x, cand.y, c, s, i, &px) && px.x() >= 0 && px.y() >= 0 && px.x() <= maxU &&
-          px.y() <= maxV)
+      if (project(cand.x, cand.y, c, s, landmarkOf(view, i), &px) && px.x() >= 0 && px.y() >= 0 &&
+          px.x() <= maxU && px.y() <= maxV)
         e.p[i] = {std::int16_t(px.x() * kFixedOne + 0.5), std::int16_t(px.y() * kFixedOne + 0.5)};
     }
   }
@@ -344,26 +482,93 @@ Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz
   return best;
 }
 
+// Turning a view rigidly about the apex image keeps each landmark's distance from it, and two
+// points are at least as far apart as their distances from the apex differ: so the K-th
+// smallest, over the view's landmarks, of the difference to the nearest extracted point's
+// bounds h_K(model -> image) from below at every turn (less the fixed point's rounding).
+std::int32_t Localizer::radialBoundSq(const ModelView& view, int k) const {
+  std::array<float, kEntryPoints> gap;
+  int n = 0;
+  const Polar* const first = polar_.data();
+  const Polar* const last = first + nPoints_;
+  for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
+    const float r = view.radius[std::size_t(std::countr_zero(m))];
+    const Polar* q =
+        std::lower_bound(first, last, r, [](const Polar& p, float v) { return p.radius < v; });
+    float g = INFINITY;
+    if (q != last) g = q->radius - r;
+    if (q != first) g = std::min(g, r - (q - 1)->radius);
+    gap[std::size_t(n++)] = g;
+  }
+  if (k < 1 || k > n) return kNoMatchSq;
+  std::nth_element(gap.begin(), gap.begin() + (k - 1), gap.begin() + n);
+  const float px = gap[std::size_t(k - 1)] / float(normalMax_) - 2.0f / kFixedOne;
+  if (!(px > 0)) return 0;
+  const float q = std::min(px * kFixedOne, 46340.0f);
+  return std::int32_t(q * q);
+}
+
+// The base scan, rotation-invariant: each position is stored once, at rz = 0; the filter of
+// turnsWithin tells at which of its turns the landmarks can score within the bound, and only
+// those are projected and scored. Per position, the best turn of each sector goes in the list.
 int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
+  constexpr int kMaxSectors = 64;
   const int cap = std::clamp(config_.windows, 1, kMaxWindows);
-  const int perPosition = base_.grid.orientations;
-  const int sectors = std::clamp(config_.orientationSectors, 1, perPosition);
+  const int turns = base_.grid.orientations;
+  const int sectors = std::clamp(config_.orientationSectors, 1, std::min(turns, kMaxSectors));
+  const double stepRad = base_.grid.orientationStep();
   const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
   ScanParams sp;
   sp.modelRank = config_.modelRank;
   sp.imageRank = std::min(config_.imageRank, image_.size());
+  std::array<Hypothesis, kMaxSectors> sectorBest;
+  std::array<std::uint64_t, kMaxTurnWords> mask;
+  // Best first: the positions by a bound on their score at any turn, so that the list fills
+  // with good windows early and the rest are passed over once their bound exceeds its worst.
+  const int k = config_.modelRank == kRankAll ? kEntryPoints : config_.modelRank;
+  for (std::size_t pos = 0; pos < baseViews_.size(); ++pos)
+    positionOrder_[pos] = {radialBoundSq(baseViews_[pos], k), std::int32_t(pos)};
+  std::sort(positionOrder_.begin(), positionOrder_.end());
   int n = 0;
-  for (std::size_t pos = 0; (pos + 1) * perPosition <= base_.entries.size(); ++pos)
+  for (const auto& [lowerSq, position] : positionOrder_) {
+    const std::size_t pos = std::size_t(position);
+    const ModelView& view = baseViews_[pos];
+    // Once the list is full, only turns that would get in are worth scoring.
+    const std::int32_t bound = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
+    if (bound < 0 || lowerSq > bound) break;
+    const Pose<double> at = base_.grid.pose(pos);
+    std::fill(sectorBest.begin(), sectorBest.begin() + sectors, Hypothesis{});
+    for (int first = 0; first < turns; first += kMaxTurns) {
+      const int count = std::min(kMaxTurns, turns - first);
+      if (!turnsWithin(view, first * stepRad, stepRad, count, bound, count == turns, mask.data()))
+        continue;
+      // Chunks of one word and one sector.
+      for (int t = 0; t < count;) {
+        const int k = first + t;
+        const int sector = int(std::int64_t(k) * sectors / turns);
+        const int sectorEnd = int((std::int64_t(sector + 1) * turns + sectors - 1) / sectors);
+        const int end = std::min({count, sectorEnd - first, (t / 64 + 1) * 64});
+        const int bits = end - t;
+        std::uint64_t chunk = mask[std::size_t(t / 64)] >> (t % 64);
+        if (bits < 64) chunk &= (std::uint64_t(1) << bits) - 1;
+        Hypothesis& best = sectorBest[std::size_t(sector)];
+        sp.maxScoreSq = std::min(bound, best.scoreSq == kNoMatchSq ? kMaxDistSq : best.scoreSq - 1);
+        if (chunk != 0 && sp.maxScoreSq >= 0) {
+          const int m = writeRigidTurns(view, k, chunk, entries_.data());
+          const ScanResult scan =
+              kernel_->scan({entries_.data(), std::size_t(m)}, image_.view(), sp);
+          if (scan.count > 0) {
+            std::uint64_t c = chunk;  // the entry-th set bit is the turn
+            for (int e = 0; e < scan.best[0].entry; ++e) c &= c - 1;
+            best = {at.t.x(), at.t.y(), (k + std::countr_zero(c)) * stepRad, scan.best[0].scoreSq};
+          }
+        }
+        t = end;
+      }
+    }
     for (int sector = 0; sector < sectors; ++sector) {
-      const std::size_t begin = pos * perPosition + std::size_t(sector * perPosition / sectors);
-      const std::size_t end = pos * perPosition + std::size_t((sector + 1) * perPosition / sectors);
-      const std::span<const BaseEntry16> entries = base_.entries.subspan(begin, end - begin);
-      // Once the list is full, only entries that would get in are worth scoring.
-      sp.maxScoreSq = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
-      const ScanResult scan = kernel_->scan(entries, image_.view(), sp);
-      if (scan.count == 0) continue;
-      const Pose<double> p = base_.grid.pose(begin + std::size_t(scan.best[0].entry));
-      const Hypothesis w{p.t.x(), p.t.y(), p.r.z(), scan.best[0].scoreSq};
+      const Hypothesis& w = sectorBest[std::size_t(sector)];
+      if (w.scoreSq == kNoMatchSq || (n == cap && w.scoreSq >= windows[cap - 1].scoreSq)) continue;
       // A minimum at a sector boundary shows in both sectors: keep the better one only.
       int same = 0;
       while (same < n && !(windows[same].x == w.x && windows[same].y == w.y &&
@@ -376,6 +581,28 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
       }
       n = insertSorted(std::span<Hypothesis>(windows), n, cap, w);
     }
+  }
+  // The fine search starts from each window's score: that of its projection (the best of the
+  // turns about the rigid one's best), not of the rigid turn, which may be lower by up to the
+  // turn slack.
+  sp.maxScoreSq = kMaxDistSq;
+  constexpr int kRescoreTurns = 3;
+  for (int w = 0; w < n; ++w) {
+    const ModelView& view = baseViews_[base_.grid.nearest(windows[w].x, windows[w].y)];
+    const Candidate cand{0, windows[w].x, windows[w].y};
+    const int m = writeTurns(cand, view, windows[w].rz - kRescoreTurns * stepRad, stepRad,
+                             (std::uint64_t(1) << (2 * kRescoreTurns + 1)) - 1, entries_.data());
+    const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(m)}, image_.view(), sp);
+    if (scan.count == 0) {
+      windows[w].scoreSq = kMaxDistSq;
+      continue;
+    }
+    windows[w].scoreSq = scan.best[0].scoreSq;
+    windows[w].rz += (scan.best[0].entry - kRescoreTurns) * stepRad;
+  }
+  for (int w = 1; w < n; ++w)  // insertion sort: stable, and no buffer from the heap
+    for (int v = w; v > 0 && windows[v - 1].scoreSq > windows[v].scoreSq; --v)
+      std::swap(windows[v - 1], windows[v]);
   return n;
 }
 
@@ -462,19 +689,23 @@ bool Localizer::solveFrom(const Pose<double>& start, LocalizeResult* result) con
     std::array<Point16, kEntryPoints> model;
     model.fill(kNotSeen);
     const PoseTransform<double> tf(pose);
-    for (int i = 0; i < nLandmarks_; ++i) {
+    // The landmarks the base expects near the pose.
+    const ModelView& near = viewNear(pose.t.x(), pose.t.y());
+    const int slots = near.slots.count();
+    for (int i = 0; i < slots; ++i) {
       Vec2<double> px;
-      if (projectExact(sensor_, tf, landmarks_[i].position, &px) == Visibility::kSeen)
+      if (projectExact(sensor_, tf, landmarkOf(near, i).position, &px) == Visibility::kSeen)
         quantizePoint(px.x(), px.y(), &model[i]);
     }
     std::array<ModelMatch, kEntryPoints> matches;
     matchModelPoints(PointSet16{model.data(), kEntryPoints}, image_.view(), matches);
     std::array<Correspondence, kEntryPoints> corr;
     int n = 0;
-    for (int i = 0; i < nLandmarks_; ++i) {
+    for (int i = 0; i < slots; ++i) {
       const ModelMatch& m = matches[i];
       if (m.image < 0 || !m.mutual || m.distSq > gateSq) continue;
-      corr[n++] = {Vec2<double>(points_[m.image].u, points_[m.image].v), landmarks_[i].position};
+      corr[n++] = {Vec2<double>(points_[m.image].u, points_[m.image].v),
+                   landmarkOf(near, i).position};
     }
     // Six matches (twelve residuals) let a round move towards the pose; a trusted one needs the
     // solver's minimum.
@@ -504,9 +735,10 @@ int Localizer::nearMisses(const Pose<double>& pose) const {
   const double inner = config_.matchGatePx * config_.matchGatePx;
   const double outer = 9 * inner;
   int misses = 0;
-  for (int i = 0; i < nLandmarks_; ++i) {
+  const ModelView& near = viewNear(pose.t.x(), pose.t.y());
+  for (int i = 0; i < near.slots.count(); ++i) {
     Vec2<double> px;
-    if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+    if (projectExact(sensor_, tf, landmarkOf(near, i).position, &px) != Visibility::kSeen) continue;
     double nearest = outer;
     for (int j = 0; j < nPoints_; ++j)
       nearest = std::min(nearest, (Vec2<double>(points_[j].u, points_[j].v) - px).squaredNorm());
@@ -596,8 +828,9 @@ int Localizer::bearingCandidates(std::span<BearingCandidate, kMaxBearingCandidat
     if (x < g.x0 - 1e-9 || y < g.y0 - 1e-9 || x > g.x0 + (g.nx - 1) * g.step + 1e-9 ||
         y > g.y0 + (g.ny - 1) * g.step + 1e-9)
       return false;
-    for (int l = 0; l < nLandmarks_; ++l)
-      if ((landmarks_[l].position.head<2>() - Vec2<double>(x, y)).squaredNorm() <
+    const ModelView& near = lattice_[size_t(cellAt(i, j))];
+    for (int l = 0; l < near.slots.count(); ++l)
+      if ((landmarkOf(near, l).position.head<2>() - Vec2<double>(x, y)).squaredNorm() <
           kBearingClearanceMm * kBearingClearanceMm)
         return false;
     return true;
@@ -693,18 +926,19 @@ bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* po
   }
   std::array<Correspondence, kEntryPoints> corr;
   int n = 0;
-  for (int i = 0; i < nLandmarks_; ++i) {
+  const int slots = view.slots.count();
+  for (int i = 0; i < slots; ++i) {
     const int j = pointOf[i];
     if (j < 0) continue;
     bool mutual = true;
-    for (int k = 0; k < nLandmarks_ && mutual; ++k)
+    for (int k = 0; k < slots && mutual; ++k)
       if (k != i && pointOf[k] == j && offBy[k] < offBy[i]) mutual = false;
     if (!mutual) continue;
     const float angle = polar_[j].angle;
     const float radius = polar_[j].radius;
     const Vec2<double> px(apexPx_.x() + radius * std::cos(angle) / normal_.x(),
                           apexPx_.y() + radius * std::sin(angle) / normal_.y());
-    corr[n++] = {px, landmarks_[i].position};
+    corr[n++] = {px, landmarkOf(view, i).position};
   }
   // Six pairs make twelve residuals for the six unknowns with room to spare; solveFrom asks
   // for the solver's minimum before it trusts anything.
@@ -717,10 +951,12 @@ bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* po
   // millimetres off, beyond solveFrom's start gate.
   if (sol.rejection != PoseRejection::kDiverged && sol.pose.t.allFinite()) {
     const PoseTransform<double> tf(sol.pose);
+    const ModelView& near = viewNear(sol.pose.t.x(), sol.pose.t.y());
     n = 0;
-    for (int i = 0; i < nLandmarks_; ++i) {
+    for (int i = 0; i < near.slots.count(); ++i) {
+      const Vec3<double>& position = landmarkOf(near, i).position;
       Vec2<double> px;
-      if (projectExact(sensor_, tf, landmarks_[i].position, &px) != Visibility::kSeen) continue;
+      if (projectExact(sensor_, tf, position, &px) != Visibility::kSeen) continue;
       int nearest = -1;
       double best = kBearingRoundGatePx * kBearingRoundGatePx;
       for (int j = 0; j < nPoints_; ++j) {
@@ -731,7 +967,7 @@ bool Localizer::solveFromBearings(const BearingCandidate& cand, Pose<double>* po
         }
       }
       if (nearest >= 0)
-        corr[n++] = {Vec2<double>(points_[nearest].u, points_[nearest].v), landmarks_[i].position};
+        corr[n++] = {Vec2<double>(points_[nearest].u, points_[nearest].v), position};
     }
     if (n >= kMinBearingPairs)
       sol = bearingSolver_.solve(std::span<const Correspondence>(corr.data(), n), sol.pose);
@@ -814,9 +1050,6 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // for the rest. Two trusted poses far apart that explain about as many landmarks are
   // ambiguous.
   t0 = Clock::now();
-  std::array<Hypothesis, kMaxWindows> windows, hyps;
-  const int nWindows = selectWindows(windows);
-  r.scanUs = microsSince(t0);
   for (int i = 0; i < nPoints_; ++i) {
     const float du = float(normal_.x()) * (points_[i].u - float(apexPx_.x()));
     const float dv = float(normal_.y()) * (points_[i].v - float(apexPx_.y()));
@@ -824,7 +1057,10 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   }
   std::sort(polar_.begin(), polar_.begin() + nPoints_,
             [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
-  r.searchUs = microsSince(t0);
+  std::array<Hypothesis, kMaxWindows> windows, hyps;
+  const int nWindows = selectWindows(windows);
+  r.scanUs = microsSince(t0);
+  r.searchUs = r.scanUs;
   LocalizeResult best = r;
   LocalizeResult runnerUp = r;
   best.valid = runnerUp.valid = false;

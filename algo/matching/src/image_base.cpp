@@ -9,15 +9,20 @@
 
 namespace syclop {
 
-Pose<double> BaseGrid::pose(std::size_t index) const {
-  const std::size_t k = index % orientations;
-  const std::size_t ij = index / orientations;
-  const std::size_t j = ij % ny;
-  const std::size_t i = ij / ny;
+Pose<double> BaseGrid::pose(std::size_t position) const {
+  const std::size_t j = position % std::size_t(ny);
+  const std::size_t i = position / std::size_t(ny);
   Pose<double> p;
   p.t << x0 + double(i) * step, y0 + double(j) * step, z;
-  p.r << 0, 0, double(k) * orientationStep();
   return p;
+}
+
+std::size_t BaseGrid::nearest(double x, double y) const {
+  const auto index = [&](double v, double origin, int n) {
+    const double k = std::round((v - origin) / step);
+    return std::size_t(std::clamp(std::isfinite(k) ? k : 0.0, 0.0, double(n - 1)));
+  };
+  return index(x, x0, nx) * std::size_t(ny) + index(y, y0, ny);
 }
 
 BaseGrid gridForArea(double xmin, double xmax, double ymin, double ymax, double step, double z,
@@ -50,21 +55,93 @@ BaseGrid gridForLandmarks(std::span<const Landmark> landmarks, double gridMm, do
                      int(std::lround(360.0 / orientStepDeg)));
 }
 
-void buildBaseEntries(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                      const BaseGrid& grid, std::size_t begin, std::size_t end, BaseEntry16* out) {
-  const std::size_t n = std::min<std::size_t>(landmarks.size(), kEntryPoints);
-  for (std::size_t e = begin; e < end; ++e) {
-    const PoseTransform<double> pose(grid.pose(e));
-    BaseEntry16& entry = out[e - begin];
-    entry = BaseEntry16{};
-    for (std::size_t l = 0; l < n; ++l) {
-      Vec2<double> px;
-      if (projectExact(sensor, pose, landmarks[l].position, &px) == Visibility::kSeen &&
-          px.x() >= 0 && px.y() >= 0 && px.x() <= sensor.params().width - 1 &&
-          px.y() <= sensor.params().height - 1)
-        quantizePoint(px.x(), px.y(), &entry.p[l]);
+BaseGrid cellsForGrid(const BaseGrid& grid, double cellMm) {
+  const double m = kCellMarginMm;
+  return gridForArea(grid.x0 - m, grid.x0 + (grid.nx - 1) * grid.step + m, grid.y0 - m,
+                     grid.y0 + (grid.ny - 1) * grid.step + m, cellMm, grid.z, 1);
+}
+
+SightTest imageSight(const SensorModel<double>& sensor) {
+  return [&sensor](const Pose<double>& pose, const Landmark& l, Vec2<double>* px) {
+    return projectExact(sensor, PoseTransform<double>(pose), l.position, px) == Visibility::kSeen &&
+           px->x() >= 0 && px->y() >= 0 && px->x() <= sensor.params().width - 1 &&
+           px->y() <= sensor.params().height - 1;
+  };
+}
+
+BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                        const SightTest& sight, const Pose<double>& pose, BaseEntry16* entry) {
+  // The kEntryPoints nearest seen, kept sorted by distance in a small array.
+  struct Seen {
+    double distSq;
+    std::uint16_t index;
+    Vec2<double> px;
+  };
+  std::array<Seen, kEntryPoints> nearest{};
+  int n = 0;
+  const double w = sensor.params().width - 1;
+  const double h = sensor.params().height - 1;
+  for (std::size_t l = 0; l < landmarks.size() && l < kNoLandmark; ++l) {
+    const double d2 = (landmarks[l].position - pose.t).head<2>().squaredNorm();
+    if (n == kEntryPoints && d2 >= nearest[n - 1].distSq) continue;
+    Vec2<double> px;
+    if (!sight(pose, landmarks[l], &px) ||
+        !(px.x() >= 0 && px.y() >= 0 && px.x() <= w && px.y() <= h))
+      continue;
+    int at = std::min(n, kEntryPoints - 1);
+    while (at > 0 && nearest[at - 1].distSq > d2) {
+      nearest[at] = nearest[at - 1];
+      --at;
+    }
+    nearest[at] = {d2, std::uint16_t(l), px};
+    n = std::min(n + 1, kEntryPoints);
+  }
+  std::sort(nearest.begin(), nearest.begin() + n,
+            [](const Seen& a, const Seen& b) { return a.index < b.index; });
+  BaseSlots16 slots;
+  if (entry != nullptr) *entry = BaseEntry16{};
+  for (int s = 0; s < n; ++s) {
+    slots.id[s] = nearest[s].index;
+    if (entry != nullptr) quantizePoint(nearest[s].px.x(), nearest[s].px.y(), &entry->p[s]);
+  }
+  return slots;
+}
+
+ImageBase ImageBase::empty(const BaseGrid& grid, const BaseGrid& cells, int landmarkCount) {
+  ImageBase b;
+  b.grid = grid;
+  b.cells = cells;
+  b.landmarkCount = landmarkCount;
+  b.entries.resize(grid.positionCount());
+  b.slots.resize(grid.positionCount());
+  b.cellSlots.resize(cells.positionCount());
+  return b;
+}
+
+void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                    const SightTest& sight, std::size_t begin, std::size_t end, ImageBase* base) {
+  const std::size_t positions = base->entries.size();
+  for (std::size_t item = begin; item < end; ++item) {
+    if (item < positions) {
+      base->slots[item] =
+          visibleFrom(sensor, landmarks, sight, base->grid.pose(item), &base->entries[item]);
+    } else {
+      const std::size_t cell = item - positions;
+      base->cellSlots[cell] = visibleFrom(sensor, landmarks, sight, base->cells.pose(cell));
     }
   }
+}
+
+ImageBase buildImageBase(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight) {
+  ImageBase b = ImageBase::empty(grid, cells, int(landmarks.size()));
+  buildBaseItems(sensor, landmarks, sight, 0, b.workCount(), &b);
+  return b;
+}
+
+double baseBytes(const BaseGrid& grid, const BaseGrid& cells) {
+  return double(grid.positionCount()) * double(sizeof(BaseEntry16) + sizeof(BaseSlots16)) +
+         double(cells.positionCount()) * double(sizeof(BaseSlots16));
 }
 
 namespace {

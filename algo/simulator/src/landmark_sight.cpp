@@ -58,4 +58,11 @@ Sight landmarkSight(const SensorModel<double>& sensor, const Bvh& bvh, const Pos
   return Sight::kVisible;
 }
 
+std::function<bool(const Pose<double>&, const Landmark&, Vec2<double>*)> sceneSight(
+    const SensorModel<double>& sensor, const Bvh& bvh, const SightOptions& options) {
+  return [&sensor, &bvh, options](const Pose<double>& pose, const Landmark& l, Vec2<double>* px) {
+    return landmarkSight(sensor, bvh, pose, l, options, px) == Sight::kVisible;
+  };
+}
+
 }  // namespace syclop

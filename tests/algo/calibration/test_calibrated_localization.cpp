@@ -30,11 +30,11 @@ struct Trajectory {
 // Localizes the frames with `sensor` and a base built for it.
 Trajectory localize(const SensorParams<double>& sensor, const std::vector<Landmark>& landmarks,
                     const std::vector<Image>& frames) {
+  const SensorModel<double> model(sensor);
   const BaseGrid grid = gridForLandmarks(landmarks);
-  std::vector<BaseEntry16> entries(grid.entryCount());
-  buildBaseEntries(SensorModel<double>(sensor), landmarks, grid, 0, entries.size(), entries.data());
-  Localizer loc(SensorModel<double>(sensor), landmarks, {grid, int(landmarks.size()), entries},
-                LocalizerConfig{});
+  const ImageBase base =
+      buildImageBase(model, landmarks, grid, cellsForGrid(grid), imageSight(model));
+  Localizer loc(model, landmarks, base.view(), LocalizerConfig{});
   Trajectory t;
   for (int k = 0; k < int(frames.size()); ++k) {
     const Pose<double> truth = test::trajectoryPose(k);

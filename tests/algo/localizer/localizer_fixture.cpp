@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "syclop/algo/simulator/landmark_sight.hpp"
 #include "syclop/formats/image_io.hpp"
 #include "syclop/formats/map_file.hpp"
 #include "syclop/formats/sensor_file.hpp"
@@ -17,17 +18,17 @@ const PaperLab& paperLab() {
   static const PaperLab lab = [] {
     PaperLab l;
     auto s = loadSensorFile(SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml");
-    auto lm = loadLandmarks(SYCLOP_SOURCE_DIR "/board/maps/paper-lab/landmarks.csv");
-    if (!s || !lm) {
+    auto map = loadMap(SYCLOP_SOURCE_DIR "/board/maps/paper-lab");
+    if (!s || !map) {
       ADD_FAILURE() << "cannot load the paper-lab set-up";
       return l;
     }
     l.sensor = *s;
-    l.landmarks = *lm;
-    l.grid = gridForLandmarks(l.landmarks);
-    l.entries.resize(l.grid.entryCount());
-    buildBaseEntries(SensorModel<double>(l.sensor), l.landmarks, l.grid, 0, l.entries.size(),
-                     l.entries.data());
+    l.landmarks = map->landmarks;
+    const SensorModel<double> model(l.sensor);
+    const BaseGrid grid = gridForLandmarks(l.landmarks);
+    const Bvh bvh(map->scene);
+    l.built = buildImageBase(model, l.landmarks, grid, cellsForGrid(grid), sceneSight(model, bvh));
     return l;
   }();
   return lab;

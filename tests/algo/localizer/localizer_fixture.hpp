@@ -19,9 +19,8 @@ struct RecordedFrame {
 struct PaperLab {
   SensorParams<double> sensor;
   std::vector<Landmark> landmarks;
-  BaseGrid grid;
-  std::vector<BaseEntry16> entries;
-  ImageBaseView base() const { return {grid, int(landmarks.size()), entries}; }
+  ImageBase built;  // with the scene's walls, as syclopd builds it without a base file
+  ImageBaseView base() const { return built.view(); }
 };
 
 // Loaded once per process (the base takes a fraction of a second to build).

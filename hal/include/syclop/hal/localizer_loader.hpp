@@ -18,31 +18,30 @@ struct LoadedLocalizer {
   SensorParams<double> sensor;
   std::vector<Landmark> landmarks;
   std::optional<MappedBase> mapped;  // the base file, or
-  std::vector<BaseEntry16> built;    // a base built in memory
+  ImageBase built;                   // a base built in memory
   std::unique_ptr<Localizer> localizer;
 };
 
-// The landmarks of a map folder, refused with one line when the localizer cannot take as many
-// (kEntryPoints).
-Result<std::vector<Landmark>> loadLocalizerLandmarks(const std::string& mapDir);
-
 // The base is held in memory while it is built and mapped whole on the robot (a Raspberry Pi
-// with 1 GB or more); paper-lab's is 2 MB.
+// with 1 GB or more); the office floor's is well under 1 MB.
 inline constexpr double kMaxBaseBytes = 1e9;
 
-// Refuses a base of more than kMaxBaseBytes before anything is allocated for it: the error
-// names `where` the grid came from and ends with `remedy`.
-std::optional<Error> checkBaseSize(const BaseGrid& grid, const std::string& where,
-                                   const std::string& remedy);
+// Refuses a base that, with the localizer's memory for it (Localizer::memoryBytes), takes more
+// than kMaxBaseBytes, before anything is allocated for it: the error names `where` the grid came
+// from and ends with `remedy`.
+std::optional<Error> checkBaseSize(const BaseGrid& grid, const BaseGrid& cells,
+                                   const std::string& where, const std::string& remedy);
 
-// Builds every entry of a base on `threads` threads; with `progress`, shows a percentage on
-// stderr while it runs.
-std::vector<BaseEntry16> buildBaseParallel(const SensorModel<double>& sensor,
-                                           const std::vector<Landmark>& landmarks,
-                                           const BaseGrid& grid, int threads, bool progress);
+// Builds a base on `threads` threads; with `progress`, shows a percentage on stderr while it
+// runs.
+ImageBase buildBaseParallel(const SensorModel<double>& sensor,
+                            const std::vector<Landmark>& landmarks, const SightTest& sight,
+                            const BaseGrid& grid, const BaseGrid& cells, int threads,
+                            bool progress);
 
 // Loads the map's landmarks and the base for `sensor`; an empty `basePath` builds the default
-// base in memory instead (refused, like a base file, above kMaxBaseBytes).
+// base in memory instead, with the map's scene for occlusion (refused, like a base file, above
+// kMaxBaseBytes).
 Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double>& sensor,
                                                        const std::string& mapDir,
                                                        const std::string& basePath,

@@ -48,10 +48,6 @@ constexpr double kMaxMapCoordinateMm = 100000;
 // Landmark ids are 0..kMaxLandmarkId.
 constexpr long kMaxLandmarkId = 1000000;
 
-// The most landmarks a map holds (a building's floor; issue 13): one more is refused on the line
-// that brings it, before anything is built from the map.
-constexpr std::size_t kMaxMapLandmarks = 4096;
-
 // The range of a target square's side, width or height (mm): what a printed target can be.
 constexpr double kMinSquareMm = 5;
 constexpr double kMaxSquareMm = 2000;

@@ -1,6 +1,7 @@
 // A localization map (a board/maps/<name>/ folder): the scene and the landmarks on it.
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "syclop/algo/core/scene.hpp"
@@ -16,6 +17,10 @@ struct Landmark {
   double squareWidthMm = 0;
   double squareHeightMm = 0;
 };
+
+// The most landmarks a map holds (a building's floor; issue 13). The map files refuse one more on
+// the line that brings it, before anything is built; the image base indexes them in 16 bits.
+inline constexpr std::size_t kMaxMapLandmarks = 4096;
 
 struct Map {
   Scene scene;

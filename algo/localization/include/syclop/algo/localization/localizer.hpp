@@ -131,10 +131,14 @@ struct LocalizeResult {
 
 class Localizer {
  public:
-  // All buffers are sized here; `base` must outlive the localizer. At most kEntryPoints
-  // landmarks, in the base's slot order.
+  // All buffers are sized here; `base` must outlive the localizer. `landmarks` is the map's
+  // list the base indexes (at most kMaxMapLandmarks).
   Localizer(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
             const ImageBaseView& base, const LocalizerConfig& config);
+
+  // The memory the localizer takes for a base on `grid` (bytes): its lattice of views, one per
+  // fine step over the grid's area and the fine search's reach, dominates.
+  static double memoryBytes(const BaseGrid& grid, const LocalizerConfig& config);
 
   // Localizes one 8-bit frame. `prior` (tracking): a recent trusted pose to start from; when
   // that fails the global search runs.
@@ -157,11 +161,13 @@ class Localizer {
   };
   // The landmarks seen from one position at one orientation, about the apex image, in pixels
   // scaled by normal_ (so that turning the sensor about its axis nearly turns them rigidly).
+  // Slot i is map landmark slots.id[i]: those the base finds visible near the position.
   struct ModelView {
     std::array<float, kEntryPoints> radius, angle;  // angle in radians
     float rz = 0;                                   // the orientation seen from, radians
     float turnSlack = 0;     // how far at most a rigid turn misplaces a landmark
-    std::uint32_t seen = 0;  // bit i: landmark i is seen
+    std::uint32_t seen = 0;  // bit i: slot i is seen
+    BaseSlots16 slots;
   };
   // A position to search: views[view], seen from x, y.
   struct Candidate {
@@ -187,17 +193,40 @@ class Localizer {
   // Extraction with `extractor`, then locateFromPoints.
   LocalizeResult locateWith(LandmarkExtractor* extractor, const ImageView& frame,
                             const Pose<double>* prior);
-  // Landmark i seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
+  // Landmark l seen from (x, y) at the base height, orientation (cos, sin) of rz, no tilt
   // (virtual model).
-  bool project(double x, double y, double cosRz, double sinRz, int i, Vec2<double>* px) const;
+  bool project(double x, double y, double cosRz, double sinRz, const Landmark& l,
+               Vec2<double>* px) const;
+  const Landmark& landmarkOf(const ModelView& view, int slot) const {
+    return landmarks_[view.slots.id[std::size_t(slot)]];
+  }
+  // The landmarks visible from the base's cell nearest to (x, y), seen from there at rz.
   ModelView viewFrom(double x, double y, double rz) const;
+  // The lattice's view nearest to (x, y): its slots are the landmarks to expect there.
+  const ModelView& viewNear(double x, double y) const {
+    return lattice_[std::size_t(latticeIndex(x, y))];
+  }
   // The largest misplacement of a landmark when `view` is turned rigidly instead of projected.
   float measureTurnSlack(const ModelView& view, double x, double y) const;
-  // Turns k < count of a view: the sensor turned by firstRad + k stepRad about its axis from
-  // the view's orientation. The turns at which h_K(model -> image) can be within boundSq (bit
-  // k).
+  // Turns k < count (<= kMaxTurns) of a view: the sensor turned by firstRad + k stepRad about
+  // its axis from the view's orientation. The turns at which h_K(model -> image) can be within
+  // boundSq: bit k % 64 of out[k / 64]. `circular`: the turns make the whole circle (the last
+  // is next to the first). Returns whether any is.
+  static constexpr int kMaxTurnWords = 12;
+  static constexpr int kMaxTurns = 64 * kMaxTurnWords;
+  bool turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
+                   std::int32_t boundSq, bool circular, std::uint64_t* out) const;
+  template <int kWords>
+  bool turnsWithinWords(const ModelView& view, double firstRad, double stepRad, int count,
+                        std::int32_t boundSq, bool circular, std::uint64_t* out) const;
+  // The same for at most 64 turns, not circular.
   std::uint64_t turnsWithin(const ModelView& view, double firstRad, double stepRad, int count,
                             std::int32_t boundSq) const;
+  // Writes entries for the turns in `turns` (bit b: turn firstTurn + b of the base's
+  // orientations) of a base view turned rigidly about the apex image, in order; returns how
+  // many. The base scan's approximation: within the view's turnSlack of a projection.
+  int writeRigidTurns(const ModelView& view, int firstTurn, std::uint64_t turns,
+                      BaseEntry16* out) const;
   // Writes the base entries (exact projections) of the turns in `turns` of a candidate, in
   // order; returns how many.
   int writeTurns(const Candidate& cand, const ModelView& view, double firstRad, double stepRad,
@@ -206,6 +235,9 @@ class Localizer {
   // about rz (kNoMatchSq when there is none).
   Hypothesis bestOf(int n, const ModelView* views, double rz, const SearchGrid& grid,
                     std::int32_t boundSq);
+  // A bound from below on h_K(view -> image) at any turn (squared, fixed point), from the
+  // landmarks' distances to the apex image alone.
+  std::int32_t radialBoundSq(const ModelView& view, int k) const;
   // The base entries that start the fine search, best first; returns how many.
   int selectWindows(std::span<Hypothesis, kMaxWindows> windows);
   Hypothesis fineSearch(const Hypothesis& window, std::int32_t boundSq);
@@ -223,9 +255,16 @@ class Localizer {
   int nearMisses(const Pose<double>& pose) const;
 
   SensorModel<double> sensor_;
-  std::array<Landmark, kEntryPoints> landmarks_{};
-  int nLandmarks_ = 0;
+  std::vector<Landmark> landmarks_;
   ImageBaseView base_;
+  // Start-up: the base's positions as views (from its images at rz = 0), for the global scan;
+  // the image turn of each of its orientations (cos, sin of imageTurn_ k step), and the
+  // largest turnSlack among them.
+  std::vector<ModelView> baseViews_;
+  std::vector<std::array<float, 2>> baseTurns_;
+  // Per frame: the base's positions by radialBoundSq, as the scan takes them.
+  std::vector<std::pair<std::int32_t, std::int32_t>> positionOrder_;
+  float baseTurnSlack_ = 0;
   LocalizerConfig config_;
   LandmarkExtractor extractor_;
   LandmarkExtractor dimExtractor_;

@@ -1,10 +1,13 @@
-// The image base (SPEC §7): projected landmarks for sensor poses on a floor grid times a set of
-// orientations, the table the global search scans. Building and indexing; the file is in hal.
+// The image base (SPEC §7, in the rotation-invariant form of issue 13): for sensor positions on a
+// floor grid, the landmarks visible there and their images at one orientation, the table the
+// global search turns and scans. Building and indexing; the file is in hal.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
+#include <vector>
 
 #include "syclop/algo/core/map.hpp"
 #include "syclop/algo/core/pose.hpp"
@@ -13,9 +16,10 @@
 
 namespace syclop {
 
-// Sensor poses of a base: x0 + i step, y0 + j step (i < nx, j < ny; mm, world frame), height z,
-// rz = k 360 / orientations degrees (k < orientations), rx = ry = 0. Entry order: i, then j,
-// then k (k fastest), so one position's orientations are contiguous.
+// Sensor positions of a base: x0 + i step, y0 + j step (i < nx, j < ny; mm, world frame), height
+// z, level. Position order: i, then j (j fastest). The base stores each position once, at
+// rz = 0 (a turn of the sensor about its axis turns the image about the apex image, almost
+// rigidly); the search tries `orientations` turns of it, rz = k 360 / orientations degrees.
 struct BaseGrid {
   double x0 = 0;
   double y0 = 0;
@@ -25,12 +29,12 @@ struct BaseGrid {
   int ny = 0;
   int orientations = 720;
 
-  std::size_t entryCount() const { return std::size_t(nx) * std::size_t(ny) * orientations; }
-  std::size_t index(int i, int j, int k) const {
-    return (std::size_t(i) * ny + std::size_t(j)) * orientations + std::size_t(k);
-  }
+  std::size_t positionCount() const { return std::size_t(nx) * std::size_t(ny); }
   double orientationStep() const { return 2 * kPi<double> / orientations; }  // radians
-  Pose<double> pose(std::size_t index) const;
+  // Position p at rz = 0.
+  Pose<double> pose(std::size_t position) const;
+  // The position nearest to (x, y), clamped to the grid.
+  std::size_t nearest(double x, double y) const;
 };
 
 // The windows of `step` mm that tile [xmin, xmax] x [ymin, ymax], a pose at each centre (the
@@ -39,26 +43,83 @@ BaseGrid gridForArea(double xmin, double xmax, double ymin, double ymax, double 
                      int orientations);
 
 // The defaults of `syclop base build`: the paper's 500 mm windows over the landmarks' extent in
-// x and y, 720 orientations (0.5 degrees), the sensor 511.5 mm above the floor.
+// x and y, 720 orientations (0.5 degrees), the sensor 511.5 mm above the floor; visibility
+// cells of 100 mm over that extent and the localizer's reach beyond it.
 inline constexpr double kDefaultGridMm = 500;
 inline constexpr double kDefaultOrientStepDeg = 0.5;
 inline constexpr double kDefaultHeightMm = 511.5;
+inline constexpr double kDefaultCellMm = 100;
+inline constexpr double kCellMarginMm = 400;
 BaseGrid gridForLandmarks(std::span<const Landmark> landmarks, double gridMm = kDefaultGridMm,
                           double orientStepDeg = kDefaultOrientStepDeg,
                           double heightMm = kDefaultHeightMm);
+// The visibility cells for a base grid: `cellMm` apart over the grid's positions and
+// kCellMarginMm beyond them (one orientation).
+BaseGrid cellsForGrid(const BaseGrid& grid, double cellMm = kDefaultCellMm);
 
-// A base in memory (typically a read-only mapping of the flashed file).
+// Which map landmarks one position uses: slot i is landmark id[i] (an index into the map's
+// landmark list), kNoLandmark for an unused slot. Used slots come first, by increasing index.
+inline constexpr std::uint16_t kNoLandmark = 0xFFFF;
+struct BaseSlots16 {
+  std::array<std::uint16_t, kEntryPoints> id;
+  BaseSlots16() { id.fill(kNoLandmark); }
+  int count() const {
+    int n = 0;
+    while (n < kEntryPoints && id[n] != kNoLandmark) ++n;
+    return n;
+  }
+};
+static_assert(sizeof(BaseSlots16) == 32);
+
+// A base in memory (typically a read-only mapping of the flashed file): per position, the
+// landmarks it sees (slots) and their images at rz = 0 (entries, slot for slot); per visibility
+// cell, the landmarks seen from its centre, for the localizer's own positions between those of
+// the grid (a doorway changes what is seen within a few centimetres).
 struct ImageBaseView {
   BaseGrid grid;
-  int landmarkCount = 0;  // slots used per entry, slot i = landmark i of the map
+  BaseGrid cells;
+  int landmarkCount = 0;  // of the map
   std::span<const BaseEntry16> entries;
+  std::span<const BaseSlots16> slots;
+  std::span<const BaseSlots16> cellSlots;
 };
 
-// Fills entries [begin, end) with the exact projections (SPEC §4) of the landmarks (at most
-// kEntryPoints), kNotSeen where the mirror does not show one. Pure: safe to run on disjoint
-// ranges from several threads.
-void buildBaseEntries(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                      const BaseGrid& grid, std::size_t begin, std::size_t end, BaseEntry16* out);
+// Whether the sensor at a pose can use a landmark, and its exact image when it can (the base
+// builder's question; the simulator answers it with the scene's walls, landmarkSight).
+using SightTest =
+    std::function<bool(const Pose<double>& pose, const Landmark& landmark, Vec2<double>* px)>;
+// Without a scene: the exact model shows it inside the image.
+SightTest imageSight(const SensorModel<double>& sensor);
+
+// The landmarks `sight` accepts from `pose`, the kEntryPoints nearest when there are more, in
+// slots; entry (if given) receives their images.
+BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                        const SightTest& sight, const Pose<double>& pose,
+                        BaseEntry16* entry = nullptr);
+
+// A base built in memory; view() borrows it.
+struct ImageBase {
+  BaseGrid grid;
+  BaseGrid cells;
+  int landmarkCount = 0;
+  std::vector<BaseEntry16> entries;
+  std::vector<BaseSlots16> slots;
+  std::vector<BaseSlots16> cellSlots;
+  ImageBaseView view() const { return {grid, cells, landmarkCount, entries, slots, cellSlots}; }
+  // Sized for grid and cells, every slot empty.
+  static ImageBase empty(const BaseGrid& grid, const BaseGrid& cells, int landmarkCount);
+  // Work items [0, workCount()): the grid's positions, then the cells.
+  std::size_t workCount() const { return entries.size() + cellSlots.size(); }
+};
+// Fills work items [begin, end) of `base`. Pure per item: safe on disjoint ranges from several
+// threads.
+void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                    const SightTest& sight, std::size_t begin, std::size_t end, ImageBase* base);
+// The whole base on one thread (tests; the tools build on several, hal's buildBaseParallel).
+ImageBase buildImageBase(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
+                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight);
+// Its size as the file stores it (bytes, header and CRC aside).
+double baseBytes(const BaseGrid& grid, const BaseGrid& cells);
 
 // Digests that tie a base to the sensor and the landmarks it was built for (FNV-1a 64 over the
 // parameters' bits): a base made for another sensor or map is refused.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 
 #include "syclop/algo/core/map.hpp"
 #include "syclop/algo/core/pose.hpp"
@@ -37,5 +38,10 @@ struct SightOptions {
 Sight landmarkSight(const SensorModel<double>& sensor, const Bvh& bvh, const Pose<double>& pose,
                     const Landmark& landmark, const SightOptions& options = {},
                     Vec2<double>* pixel = nullptr);
+
+// The base builder's sight test (image_base.hpp's SightTest): landmarkSight is kVisible. Both
+// arguments are borrowed and must outlive the function.
+std::function<bool(const Pose<double>&, const Landmark&, Vec2<double>*)> sceneSight(
+    const SensorModel<double>& sensor, const Bvh& bvh, const SightOptions& options = {});
 
 }  // namespace syclop
