@@ -60,23 +60,6 @@ struct Cell {
   const char* why = "";  // impossible: the reason
 };
 
-// A position is floor when the sensor's column stands free: nothing of the scene from just above
-// the floor to above the sensor, nor within the robot's clearance around it at three heights.
-bool isFloor(const Bvh& bvh, const Vec2<double>& at, double heightMm, double clearanceMm) {
-  RayHit hit;
-  const Vec3<float> base(float(at.x()), float(at.y()), 10.0f);
-  if (bvh.intersect(base, Vec3<float>(0, 0, float(heightMm + 100)), 0.0f, 1.0f, &hit)) return false;
-  for (const double z : {50.0, heightMm / 2, heightMm}) {
-    const Vec3<float> o(float(at.x()), float(at.y()), float(z));
-    for (int k = 0; k < 8; ++k) {
-      const double a = k * kPi<double> / 4;
-      const Vec3<float> d(float(clearanceMm * std::cos(a)), float(clearanceMm * std::sin(a)), 0);
-      if (bvh.intersect(o, d, 0.0f, 1.0f, &hit)) return false;
-    }
-  }
-  return true;
-}
-
 // What the solver's covariance predicts at `pose` from the visible landmarks' exact images,
 // each coordinate with `pixelSigma` of noise; the nearest kMaxCorrespondences at most.
 void predict(const PoseSolver& solver, const Pose<double>& pose,
@@ -303,7 +286,7 @@ int runCoverage(const CoverageArgs& a) {
     for (int j = 0; j < ny; ++j) {
       Cell& cell = cells[std::size_t(i) * std::size_t(ny) + std::size_t(j)];
       cell.at = Vec2<double>(ox + i * a.stepMm, oy + j * a.stepMm);
-      if (!isFloor(bvh, cell.at, a.heightMm, a.clearanceMm)) continue;
+      if (!isFreeFloor(bvh, cell.at, a.heightMm, a.clearanceMm)) continue;
       Pose<double> pose;
       pose.t = Vec3<double>(cell.at.x(), cell.at.y(), a.heightMm);
       seen.clear();

@@ -103,8 +103,9 @@ int runBaseBuild(const BaseArgs& a) {
   if (!map) return fail(map.error());
   const SensorModel<double> model(*sensor);
   const Bvh bvh(map->scene);
-  const ImageBase base = buildBaseParallel(model, map->landmarks, sceneSight(model, bvh), grid,
-                                           cells, a.threads, isatty(STDERR_FILENO));
+  const ImageBase base =
+      buildBaseParallel(model, map->landmarks, sceneSight(model, bvh), grid, cells, a.threads,
+                        isatty(STDERR_FILENO), floorTest(bvh, grid.z));
   const Status written =
       writeBaseFile(a.output, sensorDigest(*sensor), landmarkDigest(map->landmarks), base.view());
   if (!written) return fail(written.error());

@@ -33,9 +33,11 @@ the reference mark. pattern.toml describes the geometry for the calibration prog
 
 office-floor (issue 13, the building-scale reference): a 12 x 8 m floor: a corridor along x, three
 rooms south of it and two north, doorways 1 m wide, 100 mm walls 2.5 m high (OFFICE_WALLS, as
-measured faces). Landmark targets stand on every wall face that looks at the floor, about every
-OFFICE_SPACING mm, kept OFFICE_CLEAR mm from corners, jambs and other walls, at heights cycling
-over OFFICE_HEIGHTS; black motifs fill the rest of each face up to OFFICE_MOTIF_HEIGHT.
+measured faces). Landmark targets (squares OFFICE_SQUARE_W x OFFICE_SQUARE_H) stand on every wall
+face that looks at the floor, about every OFFICE_SPACING mm (OFFICE_CORRIDOR_SPACING in the
+corridor; +-OFFICE_JITTER at random), kept
+OFFICE_CLEAR mm from corners, jambs and other walls, at random heights in OFFICE_HEIGHT_RANGE;
+black motifs fill the rest of each face up to OFFICE_MOTIF_HEIGHT.
 """
 
 import math
@@ -206,8 +208,7 @@ def landmark_point(lm):
     return on_face(block_faces(block)[letter], u, z)
 
 
-def add_target(mesh, face, u, z, flip):
-    w, h = TARGET_SQUARE_W, TARGET_SQUARE_H
+def add_target(mesh, face, u, z, flip, w=TARGET_SQUARE_W, h=TARGET_SQUARE_H):
     for (du, dz, black) in ((-1, 1, True), (1, 1, False), (-1, -1, False), (1, -1, True)):
         black = black != flip
         us = sorted((u, u + du * w))
@@ -523,8 +524,11 @@ colour = "white"
 # office-floor
 
 OFFICE_X, OFFICE_Y, OFFICE_WALL_H, OFFICE_WALL_T = 12000, 8000, 2500, 100
-OFFICE_SPACING, OFFICE_CLEAR = 800, 300
-OFFICE_HEIGHTS = (500, 600, 540, 460, 580)
+OFFICE_SPACING, OFFICE_CORRIDOR_SPACING, OFFICE_CLEAR = 700, 300, 300
+OFFICE_JITTER, OFFICE_HEIGHT_RANGE = 100, (440, 620)
+# Larger squares than paper-lab's: a building's targets are seen from farther, and obliquely
+# down a corridor (an A3 sheet holds the 400 x 180 mm target).
+OFFICE_SQUARE_W, OFFICE_SQUARE_H = 200.0, 90.0
 OFFICE_SEED = 20261223
 # Motifs cover each face from the floor to OFFICE_MOTIF_HEIGHT (what the mirror sees of a wall
 # from the floor, with a margin), as densely as paper-lab's (its 6000 tries on ~2 m2 faces).
@@ -611,23 +615,29 @@ def office_floor(out_dir):
         usable = length - 2 * OFFICE_CLEAR
         reserved = []
         if usable >= 0:
-            count = int(usable // OFFICE_SPACING) + 1
+            # Denser along the corridor: its walls are seen obliquely from nearly everywhere.
+            spacing = OFFICE_CORRIDOR_SPACING if name.startswith("corridor") else OFFICE_SPACING
+            count = int(usable // spacing) + 1
             gap = usable / (count - 1) if count > 1 else 0
             for k in range(count):
-                u = round(OFFICE_CLEAR + (k * gap if count > 1 else usable / 2))
+                # Irregular, as people place them: a regular row aliases (the pose shifted by
+                # one spacing fits nearly as well).
+                jitter = rng.uniform(-OFFICE_JITTER, OFFICE_JITTER) if 0 < k < count - 1 else 0
+                u = round(OFFICE_CLEAR + (k * gap + jitter if count > 1 else usable / 2))
                 # Not where another wall meets this face (any face of a wall of another name).
                 x, y, _ = on_face(face, u, 0.0, 0.0)
                 wall = name.split(" (")[0]
                 if any(segment_distance(x, y, c, d) < OFFICE_CLEAR
                        for c, d, other in faces if other.split(" (")[0] != wall):
                     continue
-                z = OFFICE_HEIGHTS[(len(landmarks) + 1) % len(OFFICE_HEIGHTS)]
-                add_target(mesh, face, u, z, len(landmarks) % 2 == 1)
+                z = round(rng.uniform(*OFFICE_HEIGHT_RANGE))
+                add_target(mesh, face, u, z, len(landmarks) % 2 == 1, OFFICE_SQUARE_W,
+                           OFFICE_SQUARE_H)
                 landmarks.append(on_face(face, u, z))
-                reserved.append((u - TARGET_SQUARE_W - TARGET_CLEARANCE,
-                                 u + TARGET_SQUARE_W + TARGET_CLEARANCE,
-                                 z - TARGET_SQUARE_H - TARGET_CLEARANCE,
-                                 z + TARGET_SQUARE_H + TARGET_CLEARANCE))
+                reserved.append((u - OFFICE_SQUARE_W - TARGET_CLEARANCE,
+                                 u + OFFICE_SQUARE_W + TARGET_CLEARANCE,
+                                 z - OFFICE_SQUARE_H - TARGET_CLEARANCE,
+                                 z + OFFICE_SQUARE_H + TARGET_CLEARANCE))
         attempts = int(OFFICE_MOTIF_ATTEMPTS_PER_M2 * length * OFFICE_MOTIF_HEIGHT / 1e6)
         motifs += add_motifs(mesh, face, length, OFFICE_MOTIF_HEIGHT, reserved, rng, attempts)
     os.makedirs(out_dir, exist_ok=True)
@@ -638,7 +648,7 @@ def office_floor(out_dir):
         f.write("id,x,y,z,square_w,square_h\n")
         for i, p in enumerate(landmarks, 1):
             f.write("%d,%s,%s,%s,%s,%s\n" % (i, fmt(p[0]), fmt(p[1]), fmt(p[2]),
-                                             fmt(TARGET_SQUARE_W), fmt(TARGET_SQUARE_H)))
+                                             fmt(OFFICE_SQUARE_W), fmt(OFFICE_SQUARE_H)))
     return mesh, len(landmarks), motifs
 
 

@@ -56,8 +56,8 @@ Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const SensorParams<double
     s->landmarks = std::move(map->landmarks);
     const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
     const Bvh bvh(map->scene);
-    s->built =
-        buildBaseParallel(model, s->landmarks, sceneSight(model, bvh), grid, cells, threads, false);
+    s->built = buildBaseParallel(model, s->landmarks, sceneSight(model, bvh), grid, cells, threads,
+                                 false, floorTest(bvh, grid.z));
     view = s->built.view();
   }
   s->localizer = std::make_unique<Localizer>(model, s->landmarks, view, config);
@@ -79,8 +79,8 @@ std::optional<Error> checkBaseSize(const BaseGrid& grid, const BaseGrid& cells,
 
 ImageBase buildBaseParallel(const SensorModel<double>& sensor,
                             const std::vector<Landmark>& landmarks, const SightTest& sight,
-                            const BaseGrid& grid, const BaseGrid& cells, int threads,
-                            bool progress) {
+                            const BaseGrid& grid, const BaseGrid& cells, int threads, bool progress,
+                            const FloorTest& floor) {
   ImageBase base = ImageBase::empty(grid, cells, int(landmarks.size()));
   const std::size_t items = base.workCount();
   // Threads take a few positions or cells at a time.
@@ -92,7 +92,7 @@ ImageBase buildBaseParallel(const SensorModel<double>& sensor,
       const std::size_t begin = next.fetch_add(kChunk);
       if (begin >= items) return;
       const std::size_t end = std::min(items, begin + kChunk);
-      buildBaseItems(sensor, landmarks, sight, begin, end, &base);
+      buildBaseItems(sensor, landmarks, sight, floor, begin, end, &base);
       done += end - begin;
     }
   };

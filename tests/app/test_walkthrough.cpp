@@ -154,7 +154,7 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_EQ(surveyed.exitCode, 0) << surveyed.err << surveyed.out;
   const std::string summary = lastLine(surveyed.out);
-  EXPECT_EQ(field(summary, "landmarks"), 16) << summary;
+  EXPECT_EQ(field(summary, "landmarks"), 17) << summary;
   EXPECT_EQ(field(summary, "frames"), 20) << summary;
   auto truth = loadMapLandmarks(SYCLOP_SOURCE_DIR "/" + kRoom);
   auto result = loadMapLandmarks(dir + "/surveyed");
@@ -162,7 +162,7 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
   double worst = 0;
   for (size_t l = 0; l < truth->size(); ++l)
     worst = std::max(worst, ((*result)[l].position - (*truth)[l].position).norm());
-  std::printf("survey: %s (%.2f s for 20 frames x 16 landmarks), worst landmark %.3f mm\n",
+  std::printf("survey: %s (%.2f s for 20 frames x 17 landmarks), worst landmark %.3f mm\n",
               summary.c_str(), seconds, worst);
   EXPECT_LT(worst, 2.0);  // the target
   EXPECT_LT(worst, 1.1);  // 2x the measured 0.53 mm

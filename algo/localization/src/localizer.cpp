@@ -277,7 +277,7 @@ template <int kWords>
   };
   std::fill(out, out + words, 0);
   const int seen = std::popcount(view.seen);
-  const int k = config_.modelRank == kRankAll ? seen : config_.modelRank;
+  const int k = modelRankOf(view);
   if (k < 1 || k > seen || count == 0) return false;
   if (boundSq >= kMaxDistSq) {
     for (int w = 0; w < words; ++w) out[w] = lastWord(w);
@@ -471,6 +471,7 @@ Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz
     const std::uint64_t turns =
         turnsWithin(views[cand.view], firstRad, stepRad, shape.yaws(), bound);
     if (turns == 0) continue;
+    sp.modelRank = modelRankOf(views[cand.view]);
     const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries_.data());
     sp.maxScoreSq = bound;
     const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(count)}, image_.view(), sp);
@@ -525,9 +526,9 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
   std::array<std::uint64_t, kMaxTurnWords> mask;
   // Best first: the positions by a bound on their score at any turn, so that the list fills
   // with good windows early and the rest are passed over once their bound exceeds its worst.
-  const int k = config_.modelRank == kRankAll ? kEntryPoints : config_.modelRank;
   for (std::size_t pos = 0; pos < baseViews_.size(); ++pos)
-    positionOrder_[pos] = {radialBoundSq(baseViews_[pos], k), std::int32_t(pos)};
+    positionOrder_[pos] = {radialBoundSq(baseViews_[pos], modelRankOf(baseViews_[pos])),
+                           std::int32_t(pos)};
   std::sort(positionOrder_.begin(), positionOrder_.end());
   int n = 0;
   for (const auto& [lowerSq, position] : positionOrder_) {
@@ -537,6 +538,7 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
     const std::int32_t bound = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
     if (bound < 0 || lowerSq > bound) break;
     const Pose<double> at = base_.grid.pose(pos);
+    sp.modelRank = modelRankOf(view);
     std::fill(sectorBest.begin(), sectorBest.begin() + sectors, Hypothesis{});
     for (int first = 0; first < turns; first += kMaxTurns) {
       const int count = std::min(kMaxTurns, turns - first);
@@ -590,6 +592,7 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
   for (int w = 0; w < n; ++w) {
     const ModelView& view = baseViews_[base_.grid.nearest(windows[w].x, windows[w].y)];
     const Candidate cand{0, windows[w].x, windows[w].y};
+    sp.modelRank = modelRankOf(view);
     const int m = writeTurns(cand, view, windows[w].rz - kRescoreTurns * stepRad, stepRad,
                              (std::uint64_t(1) << (2 * kRescoreTurns + 1)) - 1, entries_.data());
     const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(m)}, image_.view(), sp);

@@ -62,7 +62,10 @@ BaseGrid cellsForGrid(const BaseGrid& grid, double cellMm) {
 }
 
 SightTest imageSight(const SensorModel<double>& sensor) {
-  return [&sensor](const Pose<double>& pose, const Landmark& l, Vec2<double>* px) {
+  return [&sensor](const Pose<double>& pose, const Landmark& l, Vec2<double>* px, double* size) {
+    // The image scale about the landmark: its square's span seen square-on, roughly, from
+    // the focal length over the distance (enough to rank landmarks by).
+    *size = 100.0 * sensor.params().au / std::max((l.position - pose.t).norm(), 1.0);
     return projectExact(sensor, PoseTransform<double>(pose), l.position, px) == Visibility::kSeen &&
            px->x() >= 0 && px->y() >= 0 && px->x() <= sensor.params().width - 1 &&
            px->y() <= sensor.params().height - 1;
@@ -70,39 +73,43 @@ SightTest imageSight(const SensorModel<double>& sensor) {
 }
 
 BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                        const SightTest& sight, const Pose<double>& pose, BaseEntry16* entry) {
-  // The kEntryPoints nearest seen, kept sorted by distance in a small array.
+                        const SightTest& sight, const Pose<double>& pose, double nearMm,
+                        BaseEntry16* entry) {
+  // The kEntryPoints largest in the image, those nearer than nearMm after all others, kept
+  // sorted in a small array.
   struct Seen {
-    double distSq;
+    double size;
     std::uint16_t index;
     Vec2<double> px;
   };
-  std::array<Seen, kEntryPoints> nearest{};
+  std::array<Seen, kEntryPoints> largest{};
   int n = 0;
   const double w = sensor.params().width - 1;
   const double h = sensor.params().height - 1;
   for (std::size_t l = 0; l < landmarks.size() && l < kNoLandmark; ++l) {
-    const double d2 = (landmarks[l].position - pose.t).head<2>().squaredNorm();
-    if (n == kEntryPoints && d2 >= nearest[n - 1].distSq) continue;
     Vec2<double> px;
-    if (!sight(pose, landmarks[l], &px) ||
+    double size = 0;
+    if (!sight(pose, landmarks[l], &px, &size) ||
         !(px.x() >= 0 && px.y() >= 0 && px.x() <= w && px.y() <= h))
       continue;
+    if ((landmarks[l].position - pose.t).head<2>().squaredNorm() < nearMm * nearMm)
+      size = -1 / std::max(size, 1e-9);  // below every far one, the larger still first
+    if (n == kEntryPoints && size <= largest[n - 1].size) continue;
     int at = std::min(n, kEntryPoints - 1);
-    while (at > 0 && nearest[at - 1].distSq > d2) {
-      nearest[at] = nearest[at - 1];
+    while (at > 0 && largest[at - 1].size < size) {
+      largest[at] = largest[at - 1];
       --at;
     }
-    nearest[at] = {d2, std::uint16_t(l), px};
+    largest[at] = {size, std::uint16_t(l), px};
     n = std::min(n + 1, kEntryPoints);
   }
-  std::sort(nearest.begin(), nearest.begin() + n,
+  std::sort(largest.begin(), largest.begin() + n,
             [](const Seen& a, const Seen& b) { return a.index < b.index; });
   BaseSlots16 slots;
   if (entry != nullptr) *entry = BaseEntry16{};
   for (int s = 0; s < n; ++s) {
-    slots.id[s] = nearest[s].index;
-    if (entry != nullptr) quantizePoint(nearest[s].px.x(), nearest[s].px.y(), &entry->p[s]);
+    slots.id[s] = largest[s].index;
+    if (entry != nullptr) quantizePoint(largest[s].px.x(), largest[s].px.y(), &entry->p[s]);
   }
   return slots;
 }
@@ -119,23 +126,28 @@ ImageBase ImageBase::empty(const BaseGrid& grid, const BaseGrid& cells, int land
 }
 
 void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                    const SightTest& sight, std::size_t begin, std::size_t end, ImageBase* base) {
+                    const SightTest& sight, const FloorTest& floor, std::size_t begin,
+                    std::size_t end, ImageBase* base) {
   const std::size_t positions = base->entries.size();
   for (std::size_t item = begin; item < end; ++item) {
+    const Pose<double> at =
+        item < positions ? base->grid.pose(item) : base->cells.pose(item - positions);
+    if (floor && !floor(at.t.head<2>())) continue;  // left empty
     if (item < positions) {
-      base->slots[item] =
-          visibleFrom(sensor, landmarks, sight, base->grid.pose(item), &base->entries[item]);
+      base->slots[item] = visibleFrom(sensor, landmarks, sight, base->grid.pose(item),
+                                      kCoarseNearSteps * base->grid.step, &base->entries[item]);
     } else {
       const std::size_t cell = item - positions;
-      base->cellSlots[cell] = visibleFrom(sensor, landmarks, sight, base->cells.pose(cell));
+      base->cellSlots[cell] = visibleFrom(sensor, landmarks, sight, base->cells.pose(cell), 0);
     }
   }
 }
 
 ImageBase buildImageBase(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight) {
+                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight,
+                         const FloorTest& floor) {
   ImageBase b = ImageBase::empty(grid, cells, int(landmarks.size()));
-  buildBaseItems(sensor, landmarks, sight, 0, b.workCount(), &b);
+  buildBaseItems(sensor, landmarks, sight, floor, 0, b.workCount(), &b);
   return b;
 }
 

@@ -287,6 +287,10 @@ bool Bvh::intersect(const Vec3<float>& origin, const Vec3<float>& dir, float tMi
   hit->t = best;
   hit->triangle = tris_[bestTri].index;
   hit->albedo = tris_[bestTri].albedo;
+  const Tri& t = tris_[bestTri];
+  hit->normal =
+      Vec3<float>(t.e1[1] * t.e2[2] - t.e1[2] * t.e2[1], t.e1[2] * t.e2[0] - t.e1[0] * t.e2[2],
+                  t.e1[0] * t.e2[1] - t.e1[1] * t.e2[0]);
   return true;
 }
 

@@ -28,7 +28,8 @@ const PaperLab& paperLab() {
     const SensorModel<double> model(l.sensor);
     const BaseGrid grid = gridForLandmarks(l.landmarks);
     const Bvh bvh(map->scene);
-    l.built = buildImageBase(model, l.landmarks, grid, cellsForGrid(grid), sceneSight(model, bvh));
+    l.built = buildImageBase(model, l.landmarks, grid, cellsForGrid(grid), sceneSight(model, bvh),
+                             floorTest(bvh, grid.z));
     return l;
   }();
   return lab;

@@ -67,11 +67,17 @@ TEST_F(LandmarkSight, FarAwayItsSquaresAreTooSmallUnlessTheyAreLarge) {
   far.position = Vec3<double>(12000, 0, 560);
   EXPECT_EQ(landmarkSight(sensor, none, pose, far), Sight::kTooSmall);
   far.squareWidthMm = 1000;
-  EXPECT_EQ(landmarkSight(sensor, none, pose, far), Sight::kVisible);
+  double span = 0;
+  EXPECT_EQ(landmarkSight(sensor, none, pose, far, {}, nullptr, &span), Sight::kVisible);
+  EXPECT_LT(span, 6);  // its squares' height, 60 mm: reported, not required
+  far.squareHeightMm = 120;
+  double taller = 0;
+  EXPECT_EQ(landmarkSight(sensor, none, pose, far, {}, nullptr, &taller), Sight::kVisible);
+  EXPECT_GT(taller, span);
   // The 6 px rule moves the limit: 1 px lets the 130 mm square be found there.
   SightOptions loose;
   loose.minSquarePx = 1;
-  far.squareWidthMm = 0;
+  far.squareWidthMm = far.squareHeightMm = 0;
   EXPECT_EQ(landmarkSight(sensor, none, pose, far, loose), Sight::kVisible);
 }
 
@@ -81,6 +87,21 @@ TEST_F(LandmarkSight, OutsideTheMirrorsViewItIsNotOnTheMirror) {
   above.position = Vec3<double>(100, 0, 5000);  // almost straight up
   EXPECT_EQ(landmarkSight(sensor, none, pose, above), Sight::kOffMirror);
   EXPECT_STREQ(sightName(Sight::kOffMirror), "not on the mirror");
+}
+
+// Property: a target is judged in its wall's plane: seen down the wall it is 8 times narrower
+// than the same target facing the sensor at that distance, and too small, while that one is not.
+TEST_F(LandmarkSight, SeenObliquelyDownItsWallItIsTooSmall) {
+  Landmark l = landmark;
+  l.squareWidthMm = 200;
+  l.squareHeightMm = 90;
+  l.position = Vec3<double>(4000, 499, 560);
+  Scene along;  // the wall y = 500, the target 1 mm in front of it
+  addWall(&along, 0, 500, 6000, 500);
+  EXPECT_EQ(landmarkSight(sensor, Bvh(along), pose, l), Sight::kTooSmall);
+  Scene facing;  // the wall x = 4001, facing the sensor
+  addWall(&facing, 4001, -1000, 4001, 2000);
+  EXPECT_EQ(landmarkSight(sensor, Bvh(facing), pose, l), Sight::kVisible);
 }
 
 }  // namespace

@@ -272,13 +272,13 @@ TEST(FloorPlan, LandmarkTargetsRenderAtTheirExactProjection) {
   std::printf("floor-plan targets vs exact projection: worst %.4f px\n", worst);
 }
 
-// Property: the committed tape-room (board/maps/tape-room/floorplan.txt) loads as 16 landmarks
+// Property: the committed tape-room (board/maps/tape-room/floorplan.txt) loads as 17 landmarks
 // on four walls, and from points of its central floor, at the sensor's height and a few
 // headings, at least 10 of them are seen (exact model), 80..245 px from the image centre and at
 // least 25 px from each other, so that none is confused with another.
 TEST(FloorPlan, TapeRoomLandmarksAreSeenFromTheCentralFloor) {
   const Map& map = test::committedMap("tape-room");
-  ASSERT_EQ(map.landmarks.size(), 16u);
+  ASSERT_EQ(map.landmarks.size(), 17u);
   const SensorModel<double> model(test::paperSensorFile());
   const double u0 = model.params().u0;
   const double v0 = model.params().v0;
@@ -305,7 +305,7 @@ TEST(FloorPlan, TapeRoomLandmarksAreSeenFromTheCentralFloor) {
       EXPECT_GE(seen.size(), 10u) << "from " << x << ", " << y << " heading " << rz;
       fewest = std::min(fewest, int(seen.size()));
     }
-  std::printf("tape-room: at least %d of 16 landmarks seen, at least %.1f px apart\n", fewest,
+  std::printf("tape-room: at least %d of 17 landmarks seen, at least %.1f px apart\n", fewest,
               sepMin);
   EXPECT_GE(sepMin, 25);
 }

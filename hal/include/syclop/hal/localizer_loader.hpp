@@ -36,8 +36,8 @@ std::optional<Error> checkBaseSize(const BaseGrid& grid, const BaseGrid& cells,
 // runs.
 ImageBase buildBaseParallel(const SensorModel<double>& sensor,
                             const std::vector<Landmark>& landmarks, const SightTest& sight,
-                            const BaseGrid& grid, const BaseGrid& cells, int threads,
-                            bool progress);
+                            const BaseGrid& grid, const BaseGrid& cells, int threads, bool progress,
+                            const FloorTest& floor = {});
 
 // Loads the map's landmarks and the base for `sensor`; an empty `basePath` builds the default
 // base in memory instead, with the map's scene for occlusion (refused, like a base file, above

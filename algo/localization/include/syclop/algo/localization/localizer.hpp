@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -68,7 +70,10 @@ struct LocalizerConfig {
   bool dimFallback = true;
   PoseSolverOptions solver = localizerSolverOptions();
   int minPoints = 6;  // extracted points needed to try at all
-  int modelRank = 8;  // K of the partial distance base -> image (landmarks)
+  int modelRank = 8;  // K of the partial distance base -> image (landmarks), at least
+  // and at least this share of the landmarks a position sees (8 of 12 in paper-lab, 10 of 16 in
+  // a building where many are in sight: half of 16 let wrong positions score as well)
+  double modelRankShare = 0.625;
   int imageRank = 8;  // K of image -> base (extracted points, clutter included)
   // The base scan keeps the best orientation of each position in each of this many sectors,
   // so that a wrong orientation scoring well cannot hide the right one of the same position.
@@ -235,6 +240,13 @@ class Localizer {
   // about rz (kNoMatchSq when there is none).
   Hypothesis bestOf(int n, const ModelView* views, double rz, const SearchGrid& grid,
                     std::int32_t boundSq);
+  // K of the partial distance from a view to the image: modelRank, or more where the view
+  // has many landmarks (modelRankShare of them), so that a view of 16 is not matched by half.
+  int modelRankOf(const ModelView& view) const {
+    if (config_.modelRank == kRankAll) return std::popcount(view.seen);
+    const int share = int(std::ceil(config_.modelRankShare * std::popcount(view.seen) - 1e-9));
+    return std::max(config_.modelRank, share);
+  }
   // A bound from below on h_K(view -> image) at any turn (squared, fixed point), from the
   // landmarks' distances to the apex image alone.
   std::int32_t radialBoundSq(const ModelView& view, int k) const;

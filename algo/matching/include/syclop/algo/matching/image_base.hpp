@@ -84,18 +84,29 @@ struct ImageBaseView {
   std::span<const BaseSlots16> cellSlots;
 };
 
-// Whether the sensor at a pose can use a landmark, and its exact image when it can (the base
-// builder's question; the simulator answers it with the scene's walls, landmarkSight).
-using SightTest =
-    std::function<bool(const Pose<double>& pose, const Landmark& landmark, Vec2<double>* px)>;
-// Without a scene: the exact model shows it inside the image.
+// Whether the sensor at a pose can use a landmark, its exact image, and how large its target is
+// in the image (px; larger is found more surely) when it can: the base builder's question (the
+// simulator answers it with the scene's walls, landmarkSight).
+using SightTest = std::function<bool(const Pose<double>& pose, const Landmark& landmark,
+                                     Vec2<double>* px, double* sizePx)>;
+// Without a scene: the exact model shows it inside the image; its size, that of a 100 mm square
+// facing the sensor.
 SightTest imageSight(const SensorModel<double>& sensor);
 
-// The landmarks `sight` accepts from `pose`, the kEntryPoints nearest when there are more, in
-// slots; entry (if given) receives their images.
+// The landmarks `sight` accepts from `pose`, the kEntryPoints largest in the image when there
+// are more, those nearer than nearMm only when the others are too few; in slots. Entry (if
+// given) receives their images.
 BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                        const SightTest& sight, const Pose<double>& pose,
+                        const SightTest& sight, const Pose<double>& pose, double nearMm,
                         BaseEntry16* entry = nullptr);
+// A grid position lists the landmarks nearer than this many grid steps last: the image of a
+// near one moves most between the position and the sensor up to half a step away, where the
+// global scan must still recognise it. The visibility cells list the largest.
+inline constexpr double kCoarseNearSteps = 2;
+
+// Whether the sensor can stand at a position (the robot clear of the walls): a position or cell
+// where it cannot lists no landmark, so that no search ends there. Empty: everywhere.
+using FloorTest = std::function<bool(const Vec2<double>& at)>;
 
 // A base built in memory; view() borrows it.
 struct ImageBase {
@@ -114,10 +125,12 @@ struct ImageBase {
 // Fills work items [begin, end) of `base`. Pure per item: safe on disjoint ranges from several
 // threads.
 void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                    const SightTest& sight, std::size_t begin, std::size_t end, ImageBase* base);
+                    const SightTest& sight, const FloorTest& floor, std::size_t begin,
+                    std::size_t end, ImageBase* base);
 // The whole base on one thread (tests; the tools build on several, hal's buildBaseParallel).
 ImageBase buildImageBase(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
-                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight);
+                         const BaseGrid& grid, const BaseGrid& cells, const SightTest& sight,
+                         const FloorTest& floor = {});
 // Its size as the file stores it (bytes, header and CRC aside).
 double baseBytes(const BaseGrid& grid, const BaseGrid& cells);
 

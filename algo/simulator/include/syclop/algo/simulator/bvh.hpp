@@ -10,9 +10,10 @@ namespace syclop {
 
 // What a ray meets first.
 struct RayHit {
-  float t = 0;                 // along the ray, in units of the direction's length
-  std::uint32_t triangle = 0;  // index into Scene::triangles
-  float albedo = 0;            // of the triangle's material, 0..1
+  float t = 0;                               // along the ray, in units of the direction's length
+  std::uint32_t triangle = 0;                // index into Scene::triangles
+  float albedo = 0;                          // of the triangle's material, 0..1
+  Vec3<float> normal = Vec3<float>::Zero();  // of the triangle (not unit, either side)
 };
 
 // Up to kPacketSize rays traced together. Coherent rays (the samples of one pixel) visit nearly
