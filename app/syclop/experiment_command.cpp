@@ -14,6 +14,7 @@
 #include "cli_common.hpp"
 #include "locate_json.hpp"
 #include "plot.hpp"
+#include "office_command.hpp"
 #include "robustness_command.hpp"
 #include "syclop/formats/atomic_file.hpp"
 #include "syclop/formats/image_io.hpp"
@@ -212,6 +213,7 @@ void addExperimentCommand(CLI::App& app, std::function<int()>* run) {
   t4->add_option("--base", a->base, "Image base file (default: built in memory)");
   t4->callback([a, run] { *run = [a] { return runTable4(*a); }; });
   addRobustnessCommand(*exp, run);
+  addOfficeCommand(*exp, run);
 }
 
 }  // namespace syclop::cli

@@ -62,3 +62,10 @@ syclop_add_test(test_cli_json SOURCES test_cli_json.cpp LABEL cli
                 LIBS syclop::hal nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_json PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
 add_dependencies(test_cli_json syclop)
+
+# `syclop experiment office` on the recorded office-floor frames (issue 13; a few seconds).
+syclop_add_test(test_cli_office SOURCES test_cli_office.cpp LABEL cli
+                LIBS syclop::hal nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_office PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>"
+                                                   SYCLOP_OFFICE_MAP="${syclop_office}")
+add_dependencies(test_cli_office syclop syclop_office_map)
