@@ -1,4 +1,5 @@
-// The localizer per frame on the recorded Table 4 frames: end to end (global and tracking) and
+// The localizer per frame on the recorded Table 4 frames and the office floor's: end to end
+// (global and tracking) and
 // by stage, p50 and p99, extraction also as a multiple of a plain copy of the frame measured in
 // the same run. Run on one core, e.g. `taskset -c 1 bench_localizer`.
 #include <benchmark/benchmark.h>
@@ -19,20 +20,27 @@ struct Data {
   std::vector<Pose<double>> truth;
 };
 
-const Data& data() {
-  static const Data d = [] {
-    Data x;
-    auto e = loadLocalizer(SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml",
-                           SYCLOP_SOURCE_DIR "/board/maps/paper-lab", "");
-    auto t = loadTruth(SYCLOP_SOURCE_DIR "/tests/data/frames/table4");
-    if (!e || !t) return x;
-    x.engine = std::move(*e);
-    for (const TruthPose& p : *t)
-      if (auto img = readImage(p.image))
-        x.frames.push_back(std::move(*img)), x.truth.push_back(p.pose);
-    return x;
-  }();
-  return d;
+Data load(const std::string& map, const std::string& frames) {
+  Data x;
+  auto e = loadLocalizer(SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml", map, "");
+  auto t = loadTruth(frames);
+  if (!e || !t) return x;
+  x.engine = std::move(*e);
+  for (const TruthPose& p : *t)
+    if (auto img = readImage(p.image))
+      x.frames.push_back(std::move(*img)), x.truth.push_back(p.pose);
+  return x;
+}
+
+// Set 0: paper-lab's Table 4 frames; 1: the office floor's drive; 2: its random poses.
+const Data& data(int set) {
+  static const Data paper = load(SYCLOP_SOURCE_DIR "/board/maps/paper-lab",
+                                 SYCLOP_SOURCE_DIR "/tests/data/frames/table4");
+  static const Data drive =
+      load(SYCLOP_OFFICE_MAP, SYCLOP_SOURCE_DIR "/tests/data/frames/office/drive");
+  static const Data random =
+      load(SYCLOP_OFFICE_MAP, SYCLOP_SOURCE_DIR "/tests/data/frames/office/random");
+  return set == 0 ? paper : set == 1 ? drive : random;
 }
 
 // The frames in the order they are located: 0, 1, ..., n - 1, n - 2, ..., 1, 0, 1, ... (back and
@@ -47,7 +55,11 @@ std::size_t sequenceFrame(std::size_t k, std::size_t n) {
 // by stage: p50 and p99 (microseconds), and extraction against a copy of the frame measured in
 // the same run. "search" is the base scan ("scan") and the fine search.
 void BM_Locate(benchmark::State& state) {
-  const Data& d = data();
+  const Data& d = data(int(state.range(1)));
+  if (d.frames.empty()) {
+    state.SkipWithError("frames or map missing (the office floor is made by the tests/app build)");
+    return;
+  }
   Localizer& loc = *d.engine->localizer;
   const bool tracking = state.range(0) != 0;
   const double copyUs = bench::copyFrameUs(d.frames.at(0));
@@ -83,7 +95,10 @@ void BM_Locate(benchmark::State& state) {
   extract.report(state, "extract");
 }
 
-BENCHMARK(BM_Locate)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+// {mode, set}: paper-lab global and tracking; the office drive tracking (with the global search
+// where tracking fails); the office random poses global.
+BENCHMARK(BM_Locate)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({0, 2})->Unit(
+    benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace syclop
