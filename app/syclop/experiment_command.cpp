@@ -13,8 +13,8 @@
 
 #include "cli_common.hpp"
 #include "locate_json.hpp"
-#include "plot.hpp"
 #include "office_command.hpp"
+#include "plot.hpp"
 #include "robustness_command.hpp"
 #include "syclop/formats/atomic_file.hpp"
 #include "syclop/formats/image_io.hpp"

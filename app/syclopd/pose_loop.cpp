@@ -192,6 +192,17 @@ void PoseLoop::localize(const Frame& frame, PoseReport* report) {
   if (status == PoseStatus::kOk) {
     report->pose = r.pose;
     report->covariance = r.covariance;
+    // A global fix while a track was followed: the robot was moved (or the track was wrong).
+    report->source = r.tracked  ? PoseSource::kTracked
+                     : usePrior ? PoseSource::kRelocalized
+                                : PoseSource::kGlobal;
+    if (report->source == PoseSource::kRelocalized) {
+      ++counters_.relocalized;
+      parts_.log.printf(
+          LogLevel::kNotice,
+          "re-localized globally: the pose is %.0f mm from the track's (frame %" PRIu64 ")",
+          (r.pose.t - prior_.pose.t).head<2>().norm(), frame.seq);
+    }
     prior_.pose = r.pose;
     prior_.captureNs = frame.captureNs;
     havePrior_ = true;
@@ -335,9 +346,10 @@ void PoseLoop::report() {
   const FrameSourceCounters fc = parts_.source.counters();
   parts_.log.printf(LogLevel::kInfo,
                     "frames %" PRIu64 " seen, %" PRIu64 " dropped, %" PRIu64 " stale, %" PRIu64
-                    " corrupt, %" PRIu64 " camera resets; %" PRIu64 " fallbacks",
+                    " corrupt, %" PRIu64 " camera resets; %" PRIu64 " fallbacks, %" PRIu64
+                    " re-localized",
                     counters_.framesSeen, counters_.dropped, counters_.staleFrames, fc.corrupt,
-                    fc.resets, counters_.fallbacks);
+                    fc.resets, counters_.fallbacks, counters_.relocalized);
   const ResidentMemory memory = readResidentMemory();
   parts_.log.printf(LogLevel::kInfo, "memory: resident %ld kB, peak %ld kB", memory.residentKiB,
                     memory.peakKiB);

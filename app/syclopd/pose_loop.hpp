@@ -74,6 +74,7 @@ struct LoopCounters {
   std::uint64_t dropped = 0;      // captured but never turned into a report
   std::uint64_t staleFrames = 0;  // triggered: captured before the edge, skipped by design
   std::uint64_t fallbacks = 0;    // tracking failed, global search tried
+  std::uint64_t relocalized = 0;  // valid from the global search while a track was followed
   std::uint64_t missedEdges = 0;  // trigger edges superseded while busy
   std::array<std::uint64_t, kPoseStatusCount> statuses{};  // reports per status
 };

@@ -48,6 +48,9 @@ can::PoseGroup canGroup(const PoseReport& report) {
   group.status.reason = canReason(report.status);
   group.status.frameSeq = std::uint32_t(report.frameSeq);
   group.status.latencyMs = report.latencyMs;
+  group.status.source = report.source == PoseSource::kTracked       ? can::Source::kTracked
+                        : report.source == PoseSource::kRelocalized ? can::Source::kRelocalized
+                                                                    : can::Source::kGlobal;
   group.quality.reprojRmsPx = report.reprojRmsPx;
   group.quality.inliers = std::uint32_t(std::max(report.inliers, 0));
   group.quality.droppedFrames =

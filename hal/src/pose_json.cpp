@@ -127,12 +127,14 @@ std::size_t formatPoseJson(const PoseReport& report, std::uint64_t reportSeq, st
     line.number("rx_deg", tiltDeg(report.pose.r.x()), kAngleDigits);
     line.number("ry_deg", tiltDeg(report.pose.r.y()), kAngleDigits);
     line.number("rz_deg", headingDeg(report.pose.r.z()), kAngleDigits);
+    line.word("source", poseSourceName(report.source));
     // In the units of the pose fields: mm^2, mm deg, deg^2.
     Mat<double, 6, 1> scale;
     scale << 1, 1, 1, radToDeg(1.0), radToDeg(1.0), radToDeg(1.0);
     line.matrix("covariance", scale.asDiagonal() * report.covariance * scale.asDiagonal());
   } else {
-    for (const char* name : {"x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg", "covariance"})
+    for (const char* name :
+         {"x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg", "source", "covariance"})
       line.null(name);
   }
   line.number("rms_px", report.reprojRmsPx, kOtherDigits);

@@ -33,6 +33,7 @@ constexpr const SignalSpec& kValid = sig(MessageKind::kStatus, "Valid");
 constexpr const SignalSpec& kReason = sig(MessageKind::kStatus, "Reason");
 constexpr const SignalSpec& kFrameSeq = sig(MessageKind::kStatus, "FrameSeq");
 constexpr const SignalSpec& kLatency = sig(MessageKind::kStatus, "Latency");
+constexpr const SignalSpec& kSource = sig(MessageKind::kStatus, "Source");
 constexpr const SignalSpec& kX = sig(MessageKind::kPoseXy, "X");
 constexpr const SignalSpec& kY = sig(MessageKind::kPoseXy, "Y");
 constexpr const SignalSpec& kZ = sig(MessageKind::kPoseZRz, "Z");
@@ -194,6 +195,7 @@ CanFrame encode(const StatusMsg& m, E2eHeader h, std::uint32_t baseId) {
   put(f, kReason, static_cast<double>(m.reason));
   put(f, kFrameSeq, m.frameSeq);
   put(f, kLatency, m.latencyMs);
+  put(f, kSource, static_cast<double>(m.source));
   return seal(f, k, h);
 }
 
@@ -260,6 +262,7 @@ std::array<CanFrame, kMessageCount> GroupEncoder::encode(const PoseGroup& group)
   StatusMsg status = group.status;
   status.valid = status.valid && status.reason == Reason::kOk;
   if (!status.valid && status.reason == Reason::kOk) status.reason = Reason::kInternalError;
+  if (!status.valid) status.source = Source::kGlobal;
   const bool valid = status.valid;
   const std::uint32_t seq = status.frameSeq;
   // Default-constructed messages are all "not available".
@@ -292,6 +295,7 @@ StatusMsg decodeStatus(const CanFrame& f) {
   m.reason = static_cast<Reason>(getRaw(f, kReason));
   m.frameSeq = static_cast<std::uint32_t>(getRaw(f, kFrameSeq));
   m.latencyMs = get(f, kLatency);
+  m.source = static_cast<Source>(getRaw(f, kSource));
   return m;
 }
 

@@ -30,8 +30,10 @@ endif()
 
 syclopd_test(syclopd_replay SOURCES test_replay.cpp ../../hal/can/dbc_reader.cpp
              LIBS syclopd_test_fakes nlohmann_json::nlohmann_json)
-target_compile_definitions(syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>")
-add_dependencies(syclopd_replay syclopd)
+target_compile_definitions(
+  syclopd_replay PRIVATE SYCLOPD="$<TARGET_FILE:syclopd>"
+                         SYCLOP_OFFICE_MAP="${CMAKE_BINARY_DIR}/tests/app/maps/office-floor")
+add_dependencies(syclopd_replay syclopd syclop_office_map)
 set_tests_properties(syclopd_replay PROPERTIES LABELS "integration;syclopd")
 
 # The assembled daemon's memory over a 10 000-frame replay, counted by the allocation tracer

@@ -254,6 +254,15 @@ TEST(SyclopdFaults, TrackingFailureFallsBackToGlobalSearch) {
   EXPECT_NEAR(g[4].group.quality.reprojRmsPx, 4.5, 0.006);
   EXPECT_EQ(rig.counters.fallbacks, 2u);  // frame 2 (tracking refused) and frame 4 (both refused)
   EXPECT_EQ(rig.localizer.calls, 8);
+  // The bus says how each pose was found: frame 2's global fix while a track was followed is
+  // Relocalized (what a kidnapped robot's first frame gives); an invalid group says Global.
+  using can::Source;
+  std::vector<Source> sources;
+  for (const ReceivedGroup& r : g) sources.push_back(r.group.status.source);
+  EXPECT_EQ(sources, (std::vector<Source>{Source::kGlobal, Source::kTracked, Source::kRelocalized,
+                                          Source::kTracked, Source::kGlobal, Source::kTracked,
+                                          Source::kGlobal}));
+  EXPECT_EQ(rig.counters.relocalized, 1u);
 }
 
 // Before the first frame, a missing frame is Starting for startupGraceNs, then NoFrame. Free-

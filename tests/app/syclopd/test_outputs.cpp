@@ -157,9 +157,9 @@ json parseLine(const PoseReport& report, std::uint64_t reportSeq = 0) {
 }
 
 const std::vector<std::string> kFields = {
-    "report_seq",  "frame_seq",  "valid",  "status",  "capture_ns",    "latency_ms",
-    "localize_ms", "x_mm",       "y_mm",   "z_mm",    "rx_deg",        "ry_deg",
-    "rz_deg",      "covariance", "rms_px", "inliers", "dropped_frames"};
+    "report_seq",  "frame_seq", "valid",      "status", "capture_ns", "latency_ms",
+    "localize_ms", "x_mm",      "y_mm",       "z_mm",   "rx_deg",     "ry_deg",
+    "rz_deg",      "source",    "covariance", "rms_px", "inliers",    "dropped_frames"};
 
 void expectFields(const json& j) {
   std::vector<std::string> keys;

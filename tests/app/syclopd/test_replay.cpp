@@ -98,6 +98,58 @@ std::vector<std::map<std::string, double>> decodeGroups(const std::string& log) 
   return groups;
 }
 
+// The office drive (board/config/replay-office.toml, with the map the build generates): every
+// frame valid through both doorways, within 2x of what the localizer measures on it (2.37 mm,
+// 0.045 degrees), and the bus saying how each pose was found (the first Global, then Tracked,
+// or Relocalized where tracking let go within the step).
+TEST(SyclopdReplay, OfficeDriveThroughBothDoorways) {
+  const std::string frames = SYCLOP_SOURCE_DIR "/tests/data/frames/office/drive";
+  Result<std::vector<TruthPose>> rows = loadTruth(frames);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  // The committed configuration with absolute paths and the generated map.
+  std::ifstream in(SYCLOP_SOURCE_DIR "/board/config/replay-office.toml");
+  std::string config((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"\"../maps/office-floor\"",
+                                                                     "\"" SYCLOP_OFFICE_MAP "\""},
+                                 {"\"../../", "\"" SYCLOP_SOURCE_DIR "/"},
+                                 {"\"../", "\"" SYCLOP_SOURCE_DIR "/board/"}}) {
+    const std::size_t at = config.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    config.replace(at, from.size(), to);
+  }
+  const std::string configPath = tempPath("office.toml");
+  std::ofstream(configPath) << config;
+  const std::string log = tempPath("office.log");
+  const std::string cmd =
+      std::string(SYCLOPD) + " --config " + configPath + " --can-log " + log + " 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::vector<std::map<std::string, double>> groups = decodeGroups(log);
+  std::filesystem::remove(log);
+  std::filesystem::remove(configPath);
+  int n = 0;
+  int tracked = 0;
+  double worstPlanar = 0;
+  double worstRz = 0;
+  for (const auto& g : groups) {
+    if (g.at("Reason") == 14) continue;  // Stopping
+    const std::size_t k = std::size_t(g.at("FrameSeq"));
+    ASSERT_LT(k, rows->size());
+    ASSERT_EQ(g.at("Valid"), 1) << "frame " << k + 1 << ": reason " << g.at("Reason");
+    const Pose<double>& t = (*rows)[k].pose;
+    worstPlanar = std::max(worstPlanar, std::hypot(g.at("X") - t.t.x(), g.at("Y") - t.t.y()));
+    worstRz = std::max(worstRz, std::abs(wrapDeg(g.at("Rz") - radToDeg(t.r.z()))));
+    EXPECT_EQ(g.at("Source"), n == 0 ? 0 : g.at("Source") == 2 ? 2 : 1) << "frame " << k + 1;
+    tracked += g.at("Source") == 1;
+    ++n;
+  }
+  std::printf("office drive through syclopd: %d groups, %d tracked, worst %.2f mm, %.3f deg\n", n,
+              tracked, worstPlanar, worstRz);
+  EXPECT_EQ(n, int(rows->size()));
+  EXPECT_GE(tracked, 28);
+  EXPECT_LE(worstPlanar, 4.8);
+  EXPECT_LE(worstRz, 0.1);
+}
+
 TEST(SyclopdReplay, EveryTable4PoseWithinAccuracy) {
   ASSERT_TRUE(std::filesystem::exists(kFrames + "/truth.csv")) << kFrames << ": no recorded frames";
   Result<std::vector<TruthPose>> rows = loadTruth(kFrames);

@@ -26,6 +26,11 @@ const Field kFields[] = {
     {MessageKind::kStatus, "Latency", Expect::kMagnitude,
      [](const PoseGroup& g) { return g.status.latencyMs; },
      [](PoseGroup& g, double v) { g.status.latencyMs = v; }},
+    {MessageKind::kStatus, "Source", Expect::kCount,
+     [](const PoseGroup& g) { return static_cast<double>(g.status.source); },
+     [](PoseGroup& g, double v) {
+       g.status.source = static_cast<can::Source>(static_cast<std::uint8_t>(std::min(v, 255.0)));
+     }},
     {MessageKind::kPoseXy, "X", Expect::kClamp, [](const PoseGroup& g) { return g.xy.xMm; },
      [](PoseGroup& g, double v) { g.xy.xMm = v; }},
     {MessageKind::kPoseXy, "Y", Expect::kClamp, [](const PoseGroup& g) { return g.xy.yMm; },

@@ -14,6 +14,12 @@
 
 namespace syclop {
 
+// How a valid pose was found: the global search with no track to follow, tracking from the last
+// pose, or the global search although a track was followed (the robot moved farther than
+// tracking follows: picked up and put down elsewhere). The CAN status carries it (Source).
+enum class PoseSource : std::uint8_t { kGlobal, kTracked, kRelocalized };
+const char* poseSourceName(PoseSource source);
+
 // What syclopd says about one camera frame, or about one cycle in which no frame came.
 struct PoseReport {
   static constexpr double kNotAvailable = std::numeric_limits<double>::quiet_NaN();
@@ -33,9 +39,10 @@ struct PoseReport {
   // Covariance of (x y z rx ry rz): mm^2, mm rad, rad^2.
   Mat<double, 6, 6> covariance = Mat<double, 6, 6>::Zero();
 
-  double reprojRmsPx = kNotAvailable;  // RMS reprojection error of the inliers; NaN w/o frame
-  int inliers = 0;                     // correspondences the solver kept
-  std::uint64_t droppedFrames = 0;     // frames captured but never reported, since start-up
+  double reprojRmsPx = kNotAvailable;       // RMS reprojection error of the inliers; NaN w/o frame
+  int inliers = 0;                          // correspondences the solver kept
+  PoseSource source = PoseSource::kGlobal;  // meaningful when valid
+  std::uint64_t droppedFrames = 0;          // frames captured but never reported, since start-up
 
   bool valid() const { return status == PoseStatus::kOk; }
   // 1-sigma of parameter i (sqrt of the covariance's diagonal): mm for 0..2, radians for 3..5;

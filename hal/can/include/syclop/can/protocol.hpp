@@ -121,17 +121,18 @@ inline constexpr std::array<SignalSpec, 3> kE2eSignals{kCrcSignal, kCounterSigna
 
 // Every data signal, grouped by message in ID order. Bits not covered by a signal are reserved:
 // sent as 0, covered by the CRC, ignored on reception.
-inline constexpr std::array<SignalSpec, 19> kDataSignals = [] {
+inline constexpr std::array<SignalSpec, 20> kDataSignals = [] {
   using enum MessageKind;
   using enum Conversion;
   constexpr auto kNone = kNoInvalid;
   // clang-format off
-  return std::array<SignalSpec, 19>{{
+  return std::array<SignalSpec, 20>{{
   // message    name           start bits signed factor rawMin    rawMax   invalid   conversion  unit
     {kStatus,   "Valid",         16,  1,  false, 1,     0,        1,       kNone,    kInteger,   ""},
     {kStatus,   "Reason",        17,  7,  false, 1,     0,        127,     kNone,    kInteger,   ""},
     {kStatus,   "FrameSeq",      24,  16, false, 1,     0,        65535,   kNone,    kModulo,    ""},
     {kStatus,   "Latency",       40,  16, false, 0.1,   0,        65534,   65535,    kMagnitude, "ms"},
+    {kStatus,   "Source",        56,  2,  false, 1,     0,        3,       kNone,    kInteger,   ""},
     {kPoseXy,   "X",             16,  24, true,  0.1,   -8388607, 8388607, -8388608, kSigned,    "mm"},
     {kPoseXy,   "Y",             40,  24, true,  0.1,   -8388607, 8388607, -8388608, kSigned,    "mm"},
     {kPoseZRz,  "Z",             16,  24, true,  0.1,   -8388607, 8388607, -8388608, kSigned,    "mm"},
@@ -217,11 +218,23 @@ const char* reasonName(Reason reason);
 // Fields default to it, so a field the firmware forgets to fill goes out as invalid, never as 0.
 inline constexpr double kNotAvailable = std::numeric_limits<double>::quiet_NaN();
 
+// How a valid pose was found (Status.Source): by the global search with no track to follow, by
+// tracking from the last pose, or by the global search although a track was being followed (the
+// track was lost: the robot moved farther than tracking follows, e.g. picked up and put down
+// elsewhere). A receiver fusing odometry resets on Relocalized. Global when not valid.
+enum class Source : std::uint8_t {
+  kGlobal = 0,
+  kTracked = 1,
+  kRelocalized = 2,
+};
+inline constexpr std::array<const char*, 3> kSourceNames{"Global", "Tracked", "Relocalized"};
+
 struct StatusMsg {
   bool valid = false;                 // the pose of this group may be used
   Reason reason = Reason::kStarting;  // kOk when valid
   std::uint32_t frameSeq = 0;        // camera frame counter; the low 16 bits are sent (FrameTag: 4)
   double latencyMs = kNotAvailable;  // capture of the frame -> group handed to the CAN driver
+  Source source = Source::kGlobal;   // how the pose was found; kGlobal when not valid
 };
 
 // Pose of the cone frame in the world, X_W = R(rx,ry,rz) X_C + (x,y,z) (SPEC §1): mm and degrees.
