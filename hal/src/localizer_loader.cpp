@@ -83,27 +83,31 @@ ImageBase buildBaseParallel(const SensorModel<double>& sensor,
                             const FloorTest& floor) {
   ImageBase base = ImageBase::empty(grid, cells, int(landmarks.size()));
   const std::size_t items = base.workCount();
-  // Threads take a few positions or cells at a time.
+  // Threads take a few positions or cells at a time; the positions first (the cells read what
+  // they see).
   constexpr std::size_t kChunk = 16;
-  std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
-  const auto work = [&] {
-    for (;;) {
-      const std::size_t begin = next.fetch_add(kChunk);
-      if (begin >= items) return;
-      const std::size_t end = std::min(items, begin + kChunk);
-      buildBaseItems(sensor, landmarks, sight, floor, begin, end, &base);
-      done += end - begin;
+  for (const auto [first, last] :
+       {std::pair{std::size_t(0), base.positionItems()}, std::pair{base.positionItems(), items}}) {
+    std::atomic<std::size_t> next{first};
+    const auto work = [&] {
+      for (;;) {
+        const std::size_t begin = next.fetch_add(kChunk);
+        if (begin >= last) return;
+        const std::size_t end = std::min(last, begin + kChunk);
+        buildBaseItems(sensor, landmarks, sight, floor, begin, end, &base);
+        done += end - begin;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(work);
+    while (progress && done < last) {
+      std::fprintf(stderr, "\rbuilding image base: %5.1f %% (%zu / %zu positions and cells)",
+                   100.0 * double(done) / double(items), std::size_t(done), items);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(work);
-  while (progress && done < items) {
-    std::fprintf(stderr, "\rbuilding image base: %5.1f %% (%zu / %zu positions and cells)",
-                 100.0 * double(done) / double(items), std::size_t(done), items);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (std::thread& t : pool) t.join();
   }
-  for (std::thread& t : pool) t.join();
   if (progress) std::fprintf(stderr, "\r%78s\r", "");
   return base;
 }

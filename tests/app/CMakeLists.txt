@@ -69,3 +69,8 @@ syclop_add_test(test_cli_office SOURCES test_cli_office.cpp LABEL cli
 target_compile_definitions(test_cli_office PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>"
                                                    SYCLOP_OFFICE_MAP="${syclop_office}")
 add_dependencies(test_cli_office syclop syclop_office_map)
+
+# A map at the 4096-landmark limit builds and loads; the 4097th is refused (a few seconds).
+syclop_add_test(test_cli_large_map SOURCES test_cli_large_map.cpp LABEL cli LIBS syclop::hal)
+target_compile_definitions(test_cli_large_map PRIVATE SYCLOP_CLI="$<TARGET_FILE:syclop>")
+add_dependencies(test_cli_large_map syclop)

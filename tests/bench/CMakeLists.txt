@@ -11,3 +11,6 @@ endforeach()
 target_compile_definitions(bench_localizer
                            PRIVATE SYCLOP_OFFICE_MAP="${CMAKE_BINARY_DIR}/tests/app/maps/office-floor")
 add_dependencies(bench_localizer syclop_office_map)
+target_compile_definitions(bench_scale
+                           PRIVATE SYCLOP_OFFICE_MAP="${CMAKE_BINARY_DIR}/tests/app/maps/office-floor")
+add_dependencies(bench_scale syclop_office_map)

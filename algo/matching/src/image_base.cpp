@@ -74,7 +74,8 @@ SightTest imageSight(const SensorModel<double>& sensor) {
 
 BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
                         const SightTest& sight, const Pose<double>& pose, double nearMm,
-                        BaseEntry16* entry) {
+                        BaseEntry16* entry, std::span<const std::uint16_t> candidates,
+                        std::vector<std::uint16_t>* seen) {
   // The kEntryPoints largest in the image, those nearer than nearMm after all others, kept
   // sorted in a small array.
   struct Seen {
@@ -86,12 +87,16 @@ BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landm
   int n = 0;
   const double w = sensor.params().width - 1;
   const double h = sensor.params().height - 1;
-  for (std::size_t l = 0; l < landmarks.size() && l < kNoLandmark; ++l) {
+  const std::size_t count = candidates.empty() ? landmarks.size() : candidates.size();
+  for (std::size_t c = 0; c < count; ++c) {
+    const std::size_t l = candidates.empty() ? c : candidates[c];
+    if (l >= landmarks.size() || l >= kNoLandmark) continue;
     Vec2<double> px;
     double size = 0;
     if (!sight(pose, landmarks[l], &px, &size) ||
         !(px.x() >= 0 && px.y() >= 0 && px.x() <= w && px.y() <= h))
       continue;
+    if (seen != nullptr) seen->push_back(std::uint16_t(l));
     if ((landmarks[l].position - pose.t).head<2>().squaredNorm() < nearMm * nearMm)
       size = -1 / std::max(size, 1e-9);  // below every far one, the larger still first
     if (n == kEntryPoints && size <= largest[n - 1].size) continue;
@@ -122,6 +127,7 @@ ImageBase ImageBase::empty(const BaseGrid& grid, const BaseGrid& cells, int land
   b.entries.resize(grid.positionCount());
   b.slots.resize(grid.positionCount());
   b.cellSlots.resize(cells.positionCount());
+  b.seenFrom.resize(grid.positionCount());
   return b;
 }
 
@@ -129,17 +135,33 @@ void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark>
                     const SightTest& sight, const FloorTest& floor, std::size_t begin,
                     std::size_t end, ImageBase* base) {
   const std::size_t positions = base->entries.size();
+  const BaseGrid& g = base->grid;
+  std::vector<std::uint16_t> candidates;
   for (std::size_t item = begin; item < end; ++item) {
-    const Pose<double> at =
-        item < positions ? base->grid.pose(item) : base->cells.pose(item - positions);
+    const Pose<double> at = item < positions ? g.pose(item) : base->cells.pose(item - positions);
     if (floor && !floor(at.t.head<2>())) continue;  // left empty
     if (item < positions) {
-      base->slots[item] = visibleFrom(sensor, landmarks, sight, base->grid.pose(item),
-                                      kCoarseNearSteps * base->grid.step, &base->entries[item]);
-    } else {
-      const std::size_t cell = item - positions;
-      base->cellSlots[cell] = visibleFrom(sensor, landmarks, sight, base->cells.pose(cell), 0);
+      base->seenFrom[item].clear();
+      base->slots[item] = visibleFrom(sensor, landmarks, sight, at, kCoarseNearSteps * g.step,
+                                      &base->entries[item], {}, &base->seenFrom[item]);
+      continue;
     }
+    // What the grid positions about the cell see.
+    candidates.clear();
+    const std::size_t near = g.nearest(at.t.x(), at.t.y());
+    const int ni = int(near / std::size_t(g.ny));
+    const int nj = int(near % std::size_t(g.ny));
+    for (int i = std::max(ni - 1, 0); i <= std::min(ni + 1, g.nx - 1); ++i)
+      for (int j = std::max(nj - 1, 0); j <= std::min(nj + 1, g.ny - 1); ++j) {
+        const auto& seen = base->seenFrom[std::size_t(i) * std::size_t(g.ny) + std::size_t(j)];
+        candidates.insert(candidates.end(), seen.begin(), seen.end());
+      }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    // An empty list would mean every landmark: nothing seen about the cell, nothing to list.
+    if (!candidates.empty())
+      base->cellSlots[item - positions] =
+          visibleFrom(sensor, landmarks, sight, at, 0, nullptr, candidates);
   }
 }
 

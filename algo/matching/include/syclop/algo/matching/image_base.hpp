@@ -93,12 +93,15 @@ using SightTest = std::function<bool(const Pose<double>& pose, const Landmark& l
 // facing the sensor.
 SightTest imageSight(const SensorModel<double>& sensor);
 
-// The landmarks `sight` accepts from `pose`, the kEntryPoints largest in the image when there
-// are more, those nearer than nearMm only when the others are too few; in slots. Entry (if
-// given) receives their images.
+// The landmarks `sight` accepts from `pose`, of `candidates` (map indices; empty: all), the
+// kEntryPoints largest in the image when there are more, those nearer than nearMm only when the
+// others are too few; in slots. Entry (if given) receives their images, seen (if given) every
+// landmark accepted.
 BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
                         const SightTest& sight, const Pose<double>& pose, double nearMm,
-                        BaseEntry16* entry = nullptr);
+                        BaseEntry16* entry = nullptr,
+                        std::span<const std::uint16_t> candidates = {},
+                        std::vector<std::uint16_t>* seen = nullptr);
 // A grid position lists the landmarks nearer than this many grid steps last: the image of a
 // near one moves most between the position and the sensor up to half a step away, where the
 // global scan must still recognise it. The visibility cells list the largest.
@@ -116,14 +119,20 @@ struct ImageBase {
   std::vector<BaseEntry16> entries;
   std::vector<BaseSlots16> slots;
   std::vector<BaseSlots16> cellSlots;
+  // While it is built: every landmark each grid position sees. A cell tries only those seen from
+  // the 3 x 3 positions about it (its neighbourhood of a grid step and a half), not the whole
+  // map: the build grows with the area, not with the area times the landmarks.
+  std::vector<std::vector<std::uint16_t>> seenFrom;
   ImageBaseView view() const { return {grid, cells, landmarkCount, entries, slots, cellSlots}; }
   // Sized for grid and cells, every slot empty.
   static ImageBase empty(const BaseGrid& grid, const BaseGrid& cells, int landmarkCount);
-  // Work items [0, workCount()): the grid's positions, then the cells.
+  // Work items [0, workCount()): the grid's positions, then the cells; every position must be
+  // built before any cell.
   std::size_t workCount() const { return entries.size() + cellSlots.size(); }
+  std::size_t positionItems() const { return entries.size(); }
 };
 // Fills work items [begin, end) of `base`. Pure per item: safe on disjoint ranges from several
-// threads.
+// threads, positions first (a cell reads the positions' seenFrom).
 void buildBaseItems(const SensorModel<double>& sensor, std::span<const Landmark> landmarks,
                     const SightTest& sight, const FloorTest& floor, std::size_t begin,
                     std::size_t end, ImageBase* base);
