@@ -42,12 +42,13 @@ Sight landmarkSight(const SensorModel<double>& sensor, const Bvh& bvh, const Pos
                     const Landmark& landmark, const SightOptions& options = {},
                     Vec2<double>* pixel = nullptr, double* squarePx = nullptr);
 
-// What the image base takes as visible: squares of half the extractor's 6 px. The base may
-// list a landmark too small to be found (the partial distance lets it miss), but one it leaves
-// out is never matched.
+// What the image base takes as visible: squares of a third of the extractor's 6 px along their
+// wall (the extractor still finds many of those seen that obliquely). The base may list a
+// landmark too small to be found (the partial distance lets it miss), but one it leaves out is
+// never matched: 3 px cost paper-lab's uniform-floor test one pose by its east blocks.
 inline SightOptions baseSightOptions() {
   SightOptions o;
-  o.minSquarePx = 3;
+  o.minSquarePx = 2;
   return o;
 }
 
