@@ -321,7 +321,6 @@ template <int kWords>
     const int i = std::countr_zero(m);
     const float ri = view.radius[i];
     std::fill(near.begin(), near.begin() + words, 0);
-    bool any = false;
     const Polar* q = std::lower_bound(first, last, ri - tau,
                                       [](const Polar& p, float r) { return p.radius < r; });
     for (; q != last && q->radius <= ri + tau; ++q) {
@@ -329,7 +328,6 @@ template <int kWords>
       const float x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
       if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
         mark(0, count - 1);
-        any = true;
         break;
       }
       const float w = 2 * std::sqrt(x2 / (1 - x2)) * invStep;
@@ -339,7 +337,6 @@ template <int kWords>
       const int lo = int(std::ceil(d - w));
       const int hi = int(std::floor(d + w));
       if (lo > hi) continue;
-      any = true;
       mark(lo, hi);
       if (circular) {  // the part beyond either end comes round from the other
         if (lo < 0) mark(lo + count, count - 1);
@@ -347,7 +344,11 @@ template <int kWords>
       }
       if (kWords == 1 && near[0] == lastWord(0)) break;  // every turn has a point near
     }
-    if (!any && ++missing > seen - k) return false;
+    // A landmark with no point near at any turn of the range (a range wholly outside it marks
+    // nothing): too many of them and no turn can reach the rank.
+    std::uint64_t any = 0;
+    for (int wd = 0; wd < words; ++wd) any |= near[std::size_t(wd)];
+    if (any == 0 && ++missing > seen - k) return false;
     // Add `near` to the per-turn counters: bit b of plane p is bit p of turn b's count.
     for (int wd = 0; wd < words; ++wd) {
       std::uint64_t n = near[std::size_t(wd)];
