@@ -181,7 +181,6 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
     }
     const Pose<double> p = base_.grid.pose(pos);
     v.turnSlack = measureTurnSlack(v, p.t.x(), p.t.y());
-    baseTurnSlack_ = std::max(baseTurnSlack_, v.turnSlack);
   }
   positionOrder_.resize(baseViews_.size());
   baseTurns_.resize(std::size_t(std::max(base_.grid.orientations, 0)));
@@ -611,10 +610,13 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
 }
 
 int Localizer::latticeIndex(double x, double y) const {
-  const double step = config_.fine.stepMm;
-  const int i = std::clamp(int(std::lround((x - latticeX0_) / step)), 0, latticeNx_ - 1);
-  const int j = std::clamp(int(std::lround((y - latticeY0_) / step)), 0, latticeNy_ - 1);
-  return i * latticeNy_ + j;
+  // Clamped before the conversion: a pose far off the lattice (or not finite) must not
+  // overflow the int.
+  const auto index = [&](double v, double origin, int n) {
+    const double k = std::round((v - origin) / config_.fine.stepMm);
+    return int(std::clamp(std::isfinite(k) ? k : 0.0, 0.0, double(n - 1)));
+  };
+  return index(x, latticeX0_, latticeNx_) * latticeNy_ + index(y, latticeY0_, latticeNy_);
 }
 
 // About a window's pose: the lattice positions within the fine grid, at its orientations. The

@@ -270,13 +270,11 @@ class Localizer {
   std::vector<Landmark> landmarks_;
   ImageBaseView base_;
   // Start-up: the base's positions as views (from its images at rz = 0), for the global scan;
-  // the image turn of each of its orientations (cos, sin of imageTurn_ k step), and the
-  // largest turnSlack among them.
+  // the image turn of each of its orientations (cos, sin of imageTurn_ k step).
   std::vector<ModelView> baseViews_;
   std::vector<std::array<float, 2>> baseTurns_;
   // Per frame: the base's positions by radialBoundSq, as the scan takes them.
   std::vector<std::pair<std::int32_t, std::int32_t>> positionOrder_;
-  float baseTurnSlack_ = 0;
   LocalizerConfig config_;
   LandmarkExtractor extractor_;
   LandmarkExtractor dimExtractor_;
