@@ -1,6 +1,7 @@
 // `syclop experiment office` on the recorded office-floor frames (issue 13): the drive tracked
-// through both doorways, the kidnap re-localized on its frame, the random poses never confidently
-// wrong. The figures are held about 2x from what they measure, so that a regression fails.
+// through both doorways, the kidnap re-localized on its frame, every random pose (tilted up to a
+// degree) valid, nothing confidently wrong. The figures are held about 2x from what they measure,
+// so that a regression fails.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -21,19 +22,20 @@ TEST(CliOffice, DriveTrackedKidnapRelocalizedNothingConfidentlyWrong) {
       test::runTool(SYCLOP_CLI, "experiment office --map " SYCLOP_OFFICE_MAP " --out " + dir);
   const nlohmann::json j = nlohmann::json::parse(test::lastLine(r.out));
   std::printf("%s", r.out.c_str());
-  // Measured 2026-12-23: 60 frames; drive 35/35 valid, 31 tracked (4 re-localized by the global
-  // search, within the 150 mm step), worst 2.37 mm, 0.045 degrees; the kidnap re-localized; 15
-  // of the 24 random poses valid (the 9 others tilted 0.6..1 degree: refused, "too few points";
-  // level renders of the same 24 poses are all valid), none wrong.
+  // Measured 2026-12-24: 60 frames, all valid; drive 35/35 valid, 31 tracked (4 re-localized by
+  // the global search, within the 150 mm step), worst 2.37 mm, 0.045 degrees; the kidnap
+  // re-localized; the 24 random poses valid (the 9 tilted 0.6..1 degree through the tilt
+  // sweep), none wrong.
   EXPECT_EQ(j["frames"].get<int>(), 60);
   EXPECT_EQ(j["wrong"].get<int>(), 0) << "a confident wrong pose";
   EXPECT_EQ(j["drive_valid"].get<int>(), 35);
   EXPECT_GE(j["drive_tracked"].get<int>(), 28);
   EXPECT_TRUE(j["kidnap_relocalized"].get<bool>());
-  EXPECT_GE(j["random_valid"].get<int>(), 13);
+  EXPECT_EQ(j["random_valid"].get<int>(), 24);
   EXPECT_LE(j["max_planar_mm"].get<double>(), 4.8);  // the issue's 5 mm; measured 2.37
   EXPECT_LE(j["max_rz_deg"].get<double>(), 0.1);
-  EXPECT_EQ(r.exitCode, j["valid"].get<int>() == 60 ? 0 : 1) << r.err;
+  EXPECT_EQ(j["valid"].get<int>(), 60);
+  EXPECT_EQ(r.exitCode, 0) << r.err;
   for (const char* f : {"/office.csv", "/office.png", "/office.svg"})
     EXPECT_GT(fs::file_size(dir + f), 1000u) << f;
 }

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/QR>
+
 #include "syclop/algo/sensor/camera.hpp"
 #include "syclop/algo/sensor/exact_model.hpp"
 #include "syclop/algo/sensor/virtual_model.hpp"
@@ -147,6 +149,7 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   const double scale = std::sqrt(au * av);
   normal_ = Vec2<double>(scale / au, scale / av);
   normalMax_ = normal_.maxCoeff();
+  measureTiltGain();
   // The lattice covers the base's positions and the fine search's reach about them.
   const GridShape fine(config_.fine);
   const double step = config_.fine.stepMm;
@@ -199,6 +202,141 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   candidates_.resize(std::size_t(std::max(candidates, views)));
   views_.resize(std::size_t(views));
   entries_.resize(std::size_t(std::max(yaws, 64)));
+}
+
+void Localizer::measureTiltGain() {
+  // Points 2 m away at elevations every quarter degree and 16 bearings, projected from a level
+  // sensor and from one tilted by a milliradian about x, then about y. Per elevation, each
+  // derivative is fitted over the bearings with c0 + c1 cos(angle) + c2 sin(angle); the
+  // elevation's mean image radius places it in the table, filled between by interpolation.
+  constexpr int kBearings = 16;
+  constexpr double kDelta = 1e-3;
+  struct Sample {
+    double radius;
+    TiltGain gain;
+  };
+  std::vector<Sample> samples;
+  const auto polarOf = [&](const Vec2<double>& px) {
+    const Vec2<double> n = (px - apexPx_).cwiseProduct(normal_);
+    return Vec2<double>(n.norm(), std::atan2(n.y(), n.x()));
+  };
+  for (double eDeg = -89; eDeg <= 89; eDeg += 0.25) {
+    const double e = degToRad(eDeg);
+    Mat<double, kBearings, 3> a;
+    Mat<double, kBearings, 4> dr, da;  // rx radial, ry radial; rx angular, ry angular
+    bool all = true;
+    double radius = 0;
+    for (int b = 0; b < kBearings && all; ++b) {
+      const double beta = 2 * kPi<double> * b / kBearings;
+      const Vec3<double> pw = 2000 * Vec3<double>(std::cos(beta) * std::cos(e),
+                                                  std::sin(beta) * std::cos(e), std::sin(e));
+      Pose<double> pose;
+      Vec2<double> px0, px1, px2;
+      all = projectExact(sensor_, PoseTransform<double>(pose), pw, &px0) == Visibility::kSeen;
+      pose.r.x() = kDelta;
+      all =
+          all && projectExact(sensor_, PoseTransform<double>(pose), pw, &px1) == Visibility::kSeen;
+      pose.r.x() = 0;
+      pose.r.y() = kDelta;
+      all =
+          all && projectExact(sensor_, PoseTransform<double>(pose), pw, &px2) == Visibility::kSeen;
+      if (!all) break;
+      const Vec2<double> p0 = polarOf(px0), p1 = polarOf(px1), p2 = polarOf(px2);
+      a.row(b) << 1, std::cos(p0.y()), std::sin(p0.y());
+      dr(b, 0) = (p1.x() - p0.x()) / kDelta;
+      dr(b, 1) = (p2.x() - p0.x()) / kDelta;
+      da(b, 0) = wrapAngle(p1.y() - p0.y()) / kDelta;
+      da(b, 1) = wrapAngle(p2.y() - p0.y()) / kDelta;
+      radius += p0.x() / kBearings;
+    }
+    if (!all) continue;
+    const auto qr = a.colPivHouseholderQr();
+    Sample s{radius, {}};
+    for (int axis = 0; axis < 2; ++axis) {
+      const Vec3<double> cr = qr.solve(dr.col(axis));
+      const Vec3<double> ca = qr.solve(da.col(axis));
+      s.gain.radial[std::size_t(2 * axis)] = float(cr[1]);
+      s.gain.radial[std::size_t(2 * axis + 1)] = float(cr[2]);
+      s.gain.angular[std::size_t(2 * axis)] = float(ca[1]);
+      s.gain.angular[std::size_t(2 * axis + 1)] = float(ca[2]);
+    }
+    samples.push_back(s);
+  }
+  std::sort(samples.begin(), samples.end(),
+            [](const Sample& p, const Sample& q) { return p.radius < q.radius; });
+  const double corner = std::hypot(sensor_.params().width, sensor_.params().height) * normalMax_;
+  tiltGain_.assign(std::size_t(std::ceil(corner)) + 1, TiltGain{});
+  for (std::size_t r = 0; r < tiltGain_.size() && !samples.empty(); ++r) {
+    const auto hi = std::lower_bound(samples.begin(), samples.end(), double(r),
+                                     [](const Sample& p, double v) { return p.radius < v; });
+    if (hi == samples.begin() || hi == samples.end()) {
+      tiltGain_[r] = hi == samples.end() ? samples.back().gain : samples.front().gain;
+      continue;
+    }
+    const Sample& lo = *(hi - 1);
+    const float w = float((double(r) - lo.radius) / (hi->radius - lo.radius));
+    for (int c = 0; c < 4; ++c) {
+      tiltGain_[r].radial[std::size_t(c)] =
+          (1 - w) * lo.gain.radial[std::size_t(c)] + w * hi->gain.radial[std::size_t(c)];
+      tiltGain_[r].angular[std::size_t(c)] =
+          (1 - w) * lo.gain.angular[std::size_t(c)] + w * hi->gain.angular[std::size_t(c)];
+    }
+  }
+  // A hexagonal grid of tilts within maxTiltDeg, level excluded (searched first), by distance
+  // from level.
+  tilts_.clear();
+  const double step = config_.tiltStepDeg;
+  const double maxTilt = config_.maxTiltDeg;
+  if (maxTilt > 0 && step > 0) {
+    const int n = int(std::ceil(maxTilt / step)) + 1;
+    for (int j = -n; j <= n; ++j)
+      for (int i = -2 * n; i <= 2 * n; ++i) {
+        const double x = (i + 0.5 * j) * step;
+        const double y = j * std::sqrt(3.0) / 2 * step;
+        const double norm = std::hypot(x, y);
+        if (norm > 1e-9 && norm <= maxTilt + 1e-9) tilts_.push_back({degToRad(x), degToRad(y)});
+      }
+    std::stable_sort(tilts_.begin(), tilts_.end(), [](const auto& p, const auto& q) {
+      return std::hypot(p[0], p[1]) < std::hypot(q[0], q[1]) - 1e-12;
+    });
+  }
+}
+
+void Localizer::levelPoints(double rx, double ry) {
+  searchImage_.clear();
+  const bool level = rx == 0 && ry == 0;
+  const float tx = float(rx);
+  const float ty = float(ry);
+  const int lastBin = int(tiltGain_.size()) - 1;
+  for (int i = 0; i < nPoints_; ++i) {
+    const float du = float(normal_.x()) * (points_[i].u - float(apexPx_.x()));
+    const float dv = float(normal_.y()) * (points_[i].v - float(apexPx_.y()));
+    float radius = std::hypot(du, dv);
+    float angle = std::atan2(dv, du);
+    if (level || lastBin < 0) {
+      searchImage_.push(points_[i].u, points_[i].v);
+    } else {
+      // The tilt's offsets at the level radius, which the first pass estimates.
+      const float c = std::cos(angle);
+      const float s = std::sin(angle);
+      const float seen = radius;
+      for (int pass = 0; pass < 2; ++pass) {
+        const TiltGain& g =
+            tiltGain_[std::size_t(std::clamp(int(std::lround(radius)), 0, lastBin))];
+        radius = seen - (tx * (g.radial[0] * c + g.radial[1] * s) +
+                         ty * (g.radial[2] * c + g.radial[3] * s));
+        if (pass == 1)
+          angle -= tx * (g.angular[0] * c + g.angular[1] * s) +
+                   ty * (g.angular[2] * c + g.angular[3] * s);
+      }
+      radius = std::max(radius, 0.0f);
+      searchImage_.push(apexPx_.x() + radius * std::cos(angle) / normal_.x(),
+                        apexPx_.y() + radius * std::sin(angle) / normal_.y());
+    }
+    polar_[i] = {radius, angle};
+  }
+  std::sort(polar_.begin(), polar_.begin() + nPoints_,
+            [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
 }
 
 bool Localizer::project(double x, double y, double cosRz, double sinRz, const Landmark& l,
@@ -462,7 +600,7 @@ Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz
   const double firstRad = rz - shape.nYaw * stepRad;
   ScanParams sp;
   sp.modelRank = config_.modelRank;
-  sp.imageRank = std::min(config_.imageRank, image_.size());
+  sp.imageRank = std::min(config_.imageRank, searchImage_.size());
   Hypothesis best;
   for (int c = 0; c < n; ++c) {
     const std::int32_t bound = std::min({boundSq, best.scoreSq - 1, kMaxDistSq});
@@ -474,7 +612,8 @@ Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz
     sp.modelRank = modelRankOf(views[cand.view]);
     const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries_.data());
     sp.maxScoreSq = bound;
-    const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(count)}, image_.view(), sp);
+    const ScanResult scan =
+        kernel_->scan({entries_.data(), std::size_t(count)}, searchImage_.view(), sp);
     if (scan.count == 0) continue;
     std::uint64_t t = turns;  // the entry-th set bit is the turn
     for (int e = 0; e < scan.best[0].entry; ++e) t &= t - 1;
@@ -521,7 +660,7 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
   const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
   ScanParams sp;
   sp.modelRank = config_.modelRank;
-  sp.imageRank = std::min(config_.imageRank, image_.size());
+  sp.imageRank = std::min(config_.imageRank, searchImage_.size());
   std::array<Hypothesis, kMaxSectors> sectorBest;
   std::array<std::uint64_t, kMaxTurnWords> mask;
   // Best first: the positions by a bound on their score at any turn, so that the list fills
@@ -558,7 +697,7 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
         if (chunk != 0 && sp.maxScoreSq >= 0) {
           const int m = writeRigidTurns(view, k, chunk, entries_.data());
           const ScanResult scan =
-              kernel_->scan({entries_.data(), std::size_t(m)}, image_.view(), sp);
+              kernel_->scan({entries_.data(), std::size_t(m)}, searchImage_.view(), sp);
           if (scan.count > 0) {
             std::uint64_t c = chunk;  // the entry-th set bit is the turn
             for (int e = 0; e < scan.best[0].entry; ++e) c &= c - 1;
@@ -595,7 +734,8 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
     sp.modelRank = modelRankOf(view);
     const int m = writeTurns(cand, view, windows[w].rz - kRescoreTurns * stepRad, stepRad,
                              (std::uint64_t(1) << (2 * kRescoreTurns + 1)) - 1, entries_.data());
-    const ScanResult scan = kernel_->scan({entries_.data(), std::size_t(m)}, image_.view(), sp);
+    const ScanResult scan =
+        kernel_->scan({entries_.data(), std::size_t(m)}, searchImage_.view(), sp);
     if (scan.count == 0) {
       windows[w].scoreSq = kMaxDistSq;
       continue;
@@ -1055,23 +1195,13 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // searches only for those within it, and only when none is trusted does a second pass search
   // for the rest. Two trusted poses far apart that explain about as many landmarks are
   // ambiguous.
-  t0 = Clock::now();
-  for (int i = 0; i < nPoints_; ++i) {
-    const float du = float(normal_.x()) * (points_[i].u - float(apexPx_.x()));
-    const float dv = float(normal_.y()) * (points_[i].v - float(apexPx_.y()));
-    polar_[i] = {std::hypot(du, dv), std::atan2(dv, du)};
-  }
-  std::sort(polar_.begin(), polar_.begin() + nPoints_,
-            [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
-  std::array<Hypothesis, kMaxWindows> windows, hyps;
-  const int nWindows = selectWindows(windows);
-  r.scanUs = microsSince(t0);
-  r.searchUs = r.scanUs;
   LocalizeResult best = r;
   LocalizeResult runnerUp = r;
   best.valid = runnerUp.valid = false;
   best.status = LocalizeStatus::kNoMatch;
   bool tried = false;
+  std::array<double, 2> searching{0, 0};  // the tilt the base search brings the points level for
+  std::array<double, 2> foundAt{0, 0};    // that of the search which found `best`
   // Solves from `start` and keeps the result if it explains more landmarks (then a lower RMS)
   // than the best so far.
   const auto consider = [&](const Pose<double>& start) {
@@ -1090,39 +1220,59 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
     if (better) {
       if (best.valid) runnerUp = best;
       best = trial;
+      foundAt = searching;
     } else if (trial.valid && !runnerUp.valid) {
       runnerUp = trial;
     }
     if (!tried && !best.valid) best = trial;  // keep the first failure's reason
     tried = true;
   };
-  std::int32_t triedSq = -1;  // the first pass's hypotheses score within this
-  for (const double ratio : {config_.ambiguityRatio, kUnlimited}) {
-    t0 = Clock::now();
-    const int nHyps = searchWindows({windows.data(), std::size_t(nWindows)}, ratio, hyps);
-    r.searchUs += microsSince(t0);
-    for (int h = 0; h < nHyps; ++h) {
-      if (hyps[h].scoreSq <= triedSq) continue;
-      if (best.valid && hyps[h].scoreSq > scaledSq(hyps[0].scoreSq, config_.ambiguityRatio)) break;
+  // The base search on the points brought level for a tilt rx, ry; its hypotheses solved from
+  // that tilt. Not `thorough` (a tilt of the sweep): only the hypotheses within the ambiguity
+  // ratio of the best are solved, not the second pass's, which found nothing more there.
+  const auto baseSearch = [&](double rx, double ry, bool thorough = true) {
+    auto t0 = Clock::now();
+    searching = {rx, ry};
+    levelPoints(rx, ry);
+    std::array<Hypothesis, kMaxWindows> windows, hyps;
+    const int nWindows = selectWindows(windows);
+    const double scanUs = microsSince(t0);
+    r.scanUs += scanUs;
+    r.searchUs += scanUs;
+    std::int32_t triedSq = -1;  // the first pass's hypotheses score within this
+    for (const double ratio : {config_.ambiguityRatio, kUnlimited}) {
       t0 = Clock::now();
-      const Hypothesis refined = refine(hyps[h]);
-      r.refineUs += microsSince(t0);
-      t0 = Clock::now();
-      Pose<double> start;
-      start.t << refined.x, refined.y, base_.grid.z;
-      start.r << 0, 0, refined.rz;
-      consider(start);
-      r.solveUs += microsSince(t0);
+      const int nHyps = searchWindows({windows.data(), std::size_t(nWindows)}, ratio, hyps);
+      r.searchUs += microsSince(t0);
+      for (int h = 0; h < nHyps; ++h) {
+        if (hyps[h].scoreSq <= triedSq) continue;
+        if (best.valid && hyps[h].scoreSq > scaledSq(hyps[0].scoreSq, config_.ambiguityRatio))
+          break;
+        t0 = Clock::now();
+        const Hypothesis refined = refine(hyps[h]);
+        r.refineUs += microsSince(t0);
+        t0 = Clock::now();
+        Pose<double> start;
+        start.t << refined.x, refined.y, base_.grid.z;
+        start.r << rx, ry, refined.rz;
+        consider(start);
+        r.solveUs += microsSince(t0);
+      }
+      // The unlimited pass can only add hypotheses scoring worse than ratio x the best, and a
+      // full list already had `verify` of them within it: those again, all tried.
+      if (!thorough || best.valid || nHyps == 0 ||
+          nHyps == std::clamp(config_.verify, 1, kMaxWindows))
+        break;
+      triedSq = scaledSq(hyps[0].scoreSq, ratio);
     }
-    // The unlimited pass can only add hypotheses scoring worse than ratio x the best, and a
-    // full list already had `verify` of them within it: those again, all tried.
-    if (best.valid || nHyps == 0 || nHyps == std::clamp(config_.verify, 1, kMaxWindows)) break;
-    triedSq = scaledSq(hyps[0].scoreSq, ratio);
-  }
-  // Nothing trusted: the sensor may be tilted or off the base's height, which moves every
-  // landmark's image radially by tens of pixels but hardly turns it. Search by bearings alone.
-  if (!best.valid && config_.bearingSearch) {
-    t0 = Clock::now();
+  };
+  // Nothing trusted: the sensor may be tilted beyond the sweep or off the base's height, which
+  // moves every landmark's image radially by tens of pixels but hardly turns it. Search by
+  // bearings alone.
+  const auto bearingSearch = [&] {
+    auto t0 = Clock::now();
+    searching = {0, 0};
+    levelPoints(0, 0);
     std::array<BearingCandidate, kMaxBearingCandidates> cands;
     const int nCands = bearingCandidates(cands);
     r.searchUs += microsSince(t0);
@@ -1132,7 +1282,34 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       if (solveFromBearings(cands[c], &start)) consider(start);
       r.solveUs += microsSince(t0);
     }
-  }
+  };
+  // The sweep's tilts from `first` on with norm up to `upTo` (radians), until one finds a trusted
+  // pose; returns the index of the next one.
+  const auto sweep = [&](std::size_t first, double upTo) {
+    std::size_t k = first;
+    for (;
+         k < tilts_.size() && !best.valid && std::hypot(tilts_[k][0], tilts_[k][1]) <= upTo + 1e-12;
+         ++k)
+      baseSearch(tilts_[k][0], tilts_[k][1], false);
+    return k;
+  };
+  baseSearch(0, 0);
+  // Nothing trusted: the sensor may be tilted. The base search again on the image brought level
+  // for each tilt of the sweep, nearest to level first, until one finds a trusted pose: the
+  // tilts up to innerTiltDeg, then the bearing search (which is cheap and selective where few
+  // landmarks are in sight, and also finds a sensor off the base's height), then the rest.
+  std::size_t next = best.valid ? tilts_.size() : sweep(0, degToRad(config_.innerTiltDeg));
+  if (!best.valid && config_.bearingSearch) bearingSearch();
+  if (!best.valid) sweep(next, kUnlimited);
+  // A trusted pose that finds the sensor tilted: the base search, on an image that the tilt
+  // moved, may have missed the right position and fitted a wrong one to the moved points (a
+  // quarter of a degree moves landmarks near the horizon by 5 px). Its tilt is about right
+  // either way (the wrong pose fits the same radial offsets): the search again with the points
+  // brought level for it finds the right position, which explains more landmarks.
+  if (best.valid && !tilts_.empty() &&
+      std::hypot(best.pose.r.x() - foundAt[0], best.pose.r.y() - foundAt[1]) >
+          degToRad(config_.tiltAgainDeg))
+    baseSearch(best.pose.r.x(), best.pose.r.y());
   best.extractUs = r.extractUs;
   best.searchUs = r.searchUs;
   best.scanUs = r.scanUs;

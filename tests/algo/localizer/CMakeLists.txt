@@ -12,3 +12,10 @@ syclop_add_test(test_degraded_frames SOURCES test_degraded_frames.cpp LIBS syclo
 # Random poses over the whole floor, rendered at test time (a few seconds): label "frames".
 syclop_add_test(test_random_floor SOURCES test_random_floor.cpp LABEL frames
                 LIBS syclop_localizer_fixture)
+# The office floor at random tilted poses, point level (a few seconds; the map is made by the
+# tests/app build): label "frames".
+syclop_add_test(test_office_floor SOURCES test_office_floor.cpp LABEL frames
+                LIBS syclop_localizer_fixture)
+target_compile_definitions(test_office_floor
+                           PRIVATE SYCLOP_OFFICE_MAP="${CMAKE_BINARY_DIR}/tests/app/maps/office-floor")
+add_dependencies(test_office_floor syclop_office_map)

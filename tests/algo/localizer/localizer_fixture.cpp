@@ -53,12 +53,30 @@ std::vector<RecordedFrame> recordedFrames(const std::string& set) {
   return frames;
 }
 
+void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> r(40, 250), a(0, 2 * kPi<double>);
+  const size_t real = pts->size();
+  while (int(pts->size() - real) < n) {
+    const double rr = r(rng);
+    const double aa = a(rng);
+    const ImagePoint q{float(392.8 + rr * std::cos(aa)), float(283.6 + rr * std::sin(aa)), 500};
+    bool near = false;
+    for (const ImagePoint& p : *pts) near |= std::hypot(p.u - q.u, p.v - q.v) < 8;
+    if (!near) pts->push_back(q);
+  }
+}
+
 double planarErrorMm(const Pose<double>& a, const Pose<double>& truth) {
   return std::hypot(a.t.x() - truth.t.x(), a.t.y() - truth.t.y());
 }
 
 double rzErrorDeg(const Pose<double>& a, const Pose<double>& truth) {
   return std::abs(std::remainder(radToDeg(a.r.z() - truth.r.z()), 360.0));
+}
+
+double angleErrorDeg(const Pose<double>& a, const Pose<double>& truth) {
+  return std::max({radToDeg(std::abs(a.r.x() - truth.r.x())),
+                   radToDeg(std::abs(a.r.y() - truth.r.y())), rzErrorDeg(a, truth)});
 }
 
 void Stats::add(const LocalizeResult& r, const Pose<double>& truth) {

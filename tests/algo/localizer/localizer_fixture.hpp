@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -29,9 +30,15 @@ const PaperLab& paperLab();
 // tests/data/frames/<set>/ with its truth.csv, images loaded.
 std::vector<RecordedFrame> recordedFrames(const std::string& set);
 
+// Appends n clutter points (strength 500) inside the mirror disc of the paper's sensor, 40 to
+// 250 px from its apex image, at least 8 px from every point already there.
+void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng);
+
 // Planar error (mm) and rz error (degrees, wrapped) of a pose against the truth.
 double planarErrorMm(const Pose<double>& a, const Pose<double>& truth);
 double rzErrorDeg(const Pose<double>& a, const Pose<double>& truth);
+// The largest of the rx, ry and rz errors (degrees, rz wrapped).
+double angleErrorDeg(const Pose<double>& a, const Pose<double>& truth);
 
 // The errors of a run of results against their truths: the valid ones' worst planar, z, rz and
 // rx/ry errors and planar RMS.

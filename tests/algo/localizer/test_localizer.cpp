@@ -13,6 +13,8 @@
 namespace syclop {
 namespace {
 
+using test::addSpurious;
+using test::angleErrorDeg;
 using test::expectWithin;
 using test::Limits;
 using test::paperLab;
@@ -147,20 +149,6 @@ Split splitPoints(const std::vector<ImagePoint>& pts, const Pose<double>& truth)
   return s;
 }
 
-// Random clutter points inside the mirror disc, away from the real points.
-void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
-  std::uniform_real_distribution<double> r(40, 250), a(0, 2 * kPi<double>);
-  const size_t real = pts->size();
-  while (int(pts->size() - real) < n) {
-    const double rr = r(rng);
-    const double aa = a(rng);
-    const ImagePoint q{float(392.8 + rr * std::cos(aa)), float(283.6 + rr * std::sin(aa)), 500};
-    bool near = false;
-    for (const ImagePoint& p : *pts) near |= std::hypot(p.u - q.u, p.v - q.v) < 8;
-    if (!near) pts->push_back(q);
-  }
-}
-
 // Robustness (point level, on every Table 4 frame, 5 random draws each): with 2 of the 12
 // landmarks hidden and 10 spurious points every pose is valid and within 15 mm (and within 5 mm,
 // twice the measured worst); with 6 hidden the pose is either not valid or within 15 mm - never
@@ -264,9 +252,7 @@ TEST(Localizer, TiltedAndRaisedSensorsAreLocalizedGlobally) {
     std::shuffle(pts.begin(), pts.end(), rng);
     const LocalizeResult r = loc.locatePoints(pts);
     const double planar = planarErrorMm(r.pose, truth);
-    const double angle = radToDeg(
-        std::max({std::abs(r.pose.r.x() - truth.r.x()), std::abs(r.pose.r.y() - truth.r.y()),
-                  std::abs(std::remainder(r.pose.r.z() - truth.r.z(), 2 * kPi<double>))}));
+    const double angle = angleErrorDeg(r.pose, truth);
     if (r.valid && (planar > 50 || angle > 1)) {
       ++confidentWrong;
       ADD_FAILURE() << "pose " << k << ": valid but " << planar << " mm, " << angle << " deg off";

@@ -98,6 +98,24 @@ struct LocalizerConfig {
   // landmark images move radially, beyond the base's reach, but hardly turn). A landmark's
   // bearing matches a point's within the tolerance; the best `bearingVerify` positions at
   // least bearingApartMm apart are solved and judged like the base search's hypotheses.
+  // The sensor may stand tilted (a ramp, an uneven floor, the robot rocking). A tilt of tau
+  // moves a landmark's image radially by about tau dr/de, tens of pixels a degree near the
+  // horizon where the cone spreads elevation: beyond the base's reach, though the solver
+  // handles it once matched. So the base search can run on the extracted points brought back
+  // to where a level sensor would see them (a first-order model of the tilt's offsets,
+  // measured on the exact model at start-up), and its hypotheses are solved from that tilt.
+  // When the level search trusts no pose: the tilts of a hexagonal grid tiltStepDeg apart
+  // within maxTiltDeg, nearest to level first, until one trusts a pose (0: no sweep); those
+  // beyond innerTiltDeg only after the bearing search below, which is cheaper where the
+  // lattice is small. The base search tolerates about half a step of tilt (with 0.8 degrees,
+  // the 6 tilts of the first ring find all 24 recorded office random frames). When the trusted
+  // pose's own tilt is more than tiltAgainDeg from the one searched: the search again for it,
+  // since a tilt too small to stop the search can still lead it to a wrong position that fits
+  // the moved points (0.26 degrees did, 268 mm off, in the office floor's random-pose test).
+  double maxTiltDeg = 2.4;
+  double tiltStepDeg = 0.8;
+  double innerTiltDeg = 1.2;
+  double tiltAgainDeg = 0.1;
   bool bearingSearch = true;
   double bearingToleranceDeg = 2.0;
   double bearingApartMm = 150;
@@ -266,6 +284,12 @@ class Localizer {
   // it: what a pose a little off leaves.
   int nearMisses(const Pose<double>& pose) const;
 
+  // Start-up: tiltGain_ from the exact model, and the sweep's tilts.
+  void measureTiltGain();
+  // Fills polar_ and searchImage_ from points_, as a level sensor would see them when the
+  // sensor is tilted by rx, ry (radians, sensor frame; 0, 0: the points as extracted).
+  void levelPoints(double rx, double ry);
+
   SensorModel<double> sensor_;
   std::vector<Landmark> landmarks_;
   ImageBaseView base_;
@@ -309,7 +333,16 @@ class Localizer {
   std::vector<BaseEntry16> entries_;
   std::array<ImagePoint, kMaxSetPoints> points_{};
   int nPoints_ = 0;
-  ImagePoints image_;
+  ImagePoints image_;        // points_ as extracted: what the solves match
+  ImagePoints searchImage_;  // the same brought level for the tilt searched: what scans score
+  // Start-up: how a tilt moves a point at image radius r (per unit of the views, up to the
+  // image's corner): dr and d(angle) per radian of rx and of ry, each as the coefficients of
+  // the cosine and sine of the point's angle about the apex image.
+  struct TiltGain {
+    std::array<float, 4> radial{}, angular{};  // rx: [0] cos, [1] sin; ry: [2] cos, [3] sin
+  };
+  std::vector<TiltGain> tiltGain_;
+  std::vector<std::array<double, 2>> tilts_;  // the sweep (radians), nearest to level first
 };
 
 }  // namespace syclop
