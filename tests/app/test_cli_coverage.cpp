@@ -56,22 +56,22 @@ std::vector<Row> readCsv(const std::string& path) {
   return rows;
 }
 
-TEST(CliCoverage, OfficeFloorEveryFreePositionSeesSevenLandmarks) {
+TEST(CliCoverage, OfficeFloorEveryFreePositionSeesEightLandmarks) {
   const std::string dir = tempDir("office");
   const test::CommandResult r =
       runTool(SYCLOP_CLI, "map coverage --sensor " + kSensor + " --map " SYCLOP_OFFICE_MAP " -o " +
                               dir + "/cov.png --csv " + dir + "/cov.csv");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(test::lastLine(r.out));
-  // Measured (targets judged by their size in their wall's plane): 1696 free positions of 2301
-  // at 200 mm, min 7 visible (the issue asks 8), median 21; sigma (0.05 px) median 0.21 mm, max
-  // 1.60 mm, 8 weak positions (room corners beside the doors).
-  EXPECT_GE(j["min_visible"].get<int>(), 7) << r.out;
+  // Measured (targets judged by their span along their wall's plane): 1696 free positions of
+  // 2301 at 200 mm, min 11 visible (the issue asks 8), median 23; sigma (0.05 px) median
+  // 0.17 mm, max 0.82 mm, no weak position.
+  EXPECT_GE(j["min_visible"].get<int>(), 8) << r.out;
   EXPECT_EQ(j["impossible"].get<int>(), 0);
-  EXPECT_LE(j["weak"].get<int>(), 16);
+  EXPECT_EQ(j["weak"].get<int>(), 0);
   EXPECT_GT(j["floor"].get<int>(), 1500);
-  EXPECT_LT(j["max_sigma_planar_mm"].get<double>(), 2.2);
-  EXPECT_LT(j["median_sigma_planar_mm"].get<double>(), 0.38);
+  EXPECT_LT(j["max_sigma_planar_mm"].get<double>(), 1.6);
+  EXPECT_LT(j["median_sigma_planar_mm"].get<double>(), 0.33);
   for (const char* f : {"/cov.png", "/cov.svg", "/cov-visible.png", "/cov-visible.svg"})
     EXPECT_GT(fs::file_size(dir + f), 10000u) << f;
   const std::vector<Row> rows = readCsv(dir + "/cov.csv");
