@@ -55,6 +55,24 @@ if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   endfunction()
   # syclopd from the package on vivid, PL061 and vcan0, one trigger per Table 4 frame.
   syclop_package_stage(emulated_board firmware 600)
+  # The office floor's image base for stage "office", made by the arm64 syclop under the
+  # cross build's emulator from the map tests/app generates, as the package's base is
+  # (board/CMakeLists.txt): what a technician flashes with a new map.
+  set(syclop_office_map_dir ${PROJECT_BINARY_DIR}/tests/app/maps/office-floor)
+  add_custom_command(
+    OUTPUT ${syclop_board_bin}/office-floor.base
+    COMMAND ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:syclop> base build
+            --sensor ${PROJECT_SOURCE_DIR}/board/sensors/syclop-paper.toml
+            --map ${syclop_office_map_dir} -o ${syclop_board_bin}/office-floor.base
+    DEPENDS syclop ${PROJECT_SOURCE_DIR}/board/sensors/syclop-paper.toml
+            ${PROJECT_SOURCE_DIR}/board/maps/generate.py
+    COMMENT "Image base of the office floor for stage office"
+    VERBATIM)
+  add_custom_target(syclop_office_base ALL DEPENDS ${syclop_board_bin}/office-floor.base)
+  add_dependencies(syclop_office_base syclop_office_map)
+  # The same package on the office floor's drive through two doorways (guest/office.sh), with
+  # the allocation tracer.
+  syclop_package_stage(emulated_board_office office 720)
   # The same package through bus-off, camera unplug, a stopped feed, corrupt frames and a
   # trigger storm (guest/faults.sh); judged by check_faults.py.
   syclop_package_stage(emulated_board_faults faults 720)

@@ -25,6 +25,7 @@ import sys
 
 from check_poses import (MAX_ANGLE_DEG, MAX_PLANAR_MM, MAX_Z_MM, REGRESSION_ANGLE_DEG,
                          UNTRIGGERED, finish, load_dbc, pose_error, read_log, read_truth)
+from check_poses import loop_allocations as allocations_in
 
 # Recorded frames after a fault until the first valid pose, at most (the stage's stated figure).
 RESUME_FRAMES = 2
@@ -171,20 +172,16 @@ def main():
             failures.append(f"no {kind} phase in the log")
     # The loop thread's allocations (the LD_PRELOAD tracer's line at the loop's end) and the
     # resident memory syclopd logs when its loop starts and in each report.
-    traced = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps "
-                       r"\(", daemon_log)
-    loop_allocations = int(traced.group(1)) if traced else None
-    loop_steps = int(traced.group(2)) if traced else None
+    loop_allocations, loop_steps = allocations_in(daemon_log)
     total_allocations = loop_allocations
-    if args.steady_from_report and traced:
-        so_far = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps "
-                           r"so far", daemon_log)
+    if args.steady_from_report and loop_allocations is not None:
+        so_far, so_far_steps = allocations_in(daemon_log, so_far=True)
         if so_far is None:
             failures.append("syclopd's log has no report of the loop's allocations so far")
         else:
-            loop_allocations -= int(so_far.group(1))
-            loop_steps -= int(so_far.group(2))
-    if traced is None:
+            loop_allocations -= so_far
+            loop_steps -= so_far_steps
+    if loop_allocations is None:
         failures.append("syclopd's log has no allocation count from the tracer")
     elif loop_allocations != 0:
         failures.append(f"the loop thread allocated {loop_allocations} times over "

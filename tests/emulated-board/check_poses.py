@@ -6,7 +6,12 @@ over the message's E2EDataId and bytes 1..7, alive counter +1 mod 16 per message
 against truth.csv within the localization targets.
 
 Usage: check_poses.py --dbc board/can/syclop.dbc --log can.log --truth DIR/truth.csv
-                      --triggers N [--json OUT]
+                      --triggers N [--json OUT] [--regression-planar-mm MM]
+                      [--regression-rms-mm MM] [--regression-angle-deg DEG]
+                      [--min-tracked N] [--syclopd-log LOG]
+The regression limits default to the firmware stage's (Table 4); --min-tracked asks that many
+groups with Source Tracked; --syclopd-log asks the allocation tracer's line there to count 0
+allocations on the loop thread.
 Prints one line per triggered group, then a JSON summary as the last line; exit 0 on pass.
 Only the Python standard library is used.
 """
@@ -22,8 +27,9 @@ MAX_PLANAR_MM = 5.0
 MAX_PLANAR_RMS_MM = 2.0
 MAX_Z_MM = 5.0
 MAX_ANGLE_DEG = 0.1
-# The regression limits, about 2x what the board measures (README: worst 0.22 mm, RMS 0.08 mm;
-# the angles round to the CAN signals' 0.01 deg), so that a loss of accuracy fails here too.
+# The firmware stage's regression limits, about 2x what the board measures on Table 4 (README:
+# worst 0.22 mm, RMS 0.08 mm; the angles round to the CAN signals' 0.01 deg), so that a loss of
+# accuracy fails here too; another stage gives its own.
 REGRESSION_PLANAR_MM = 0.45
 REGRESSION_PLANAR_RMS_MM = 0.17
 REGRESSION_ANGLE_DEG = 0.02
@@ -170,6 +176,15 @@ def pose_error(g, t):
     return d, dz, dr
 
 
+def loop_allocations(daemon_log, so_far=False):
+    """The loop thread's allocations and steps from the LD_PRELOAD tracer's line in syclopd's log
+    (tests/support/alloc_trace.cpp): at the loop's end, or `so_far` (its report on SIGUSR1);
+    (None, None) when the log has none."""
+    traced = re.search(r"syclop_alloc_trace: loop thread: (\d+) allocations over (\d+) steps " +
+                       (r"so far" if so_far else r"\("), daemon_log)
+    return (int(traced.group(1)), int(traced.group(2))) if traced else (None, None)
+
+
 def finish(program, summary, json_path):
     """Prints the summary's failures on stderr and the summary as the last line (also into
     json_path when given); the exit status: 0 when nothing failed."""
@@ -190,6 +205,12 @@ def main():
     ap.add_argument("--truth", required=True)
     ap.add_argument("--triggers", type=int, required=True)
     ap.add_argument("--json", help="also write the summary here")
+    ap.add_argument("--regression-planar-mm", type=float, default=REGRESSION_PLANAR_MM)
+    ap.add_argument("--regression-rms-mm", type=float, default=REGRESSION_PLANAR_RMS_MM)
+    ap.add_argument("--regression-angle-deg", type=float, default=REGRESSION_ANGLE_DEG)
+    ap.add_argument("--min-tracked", type=int, default=0,
+                    help="groups with Source Tracked needed")
+    ap.add_argument("--syclopd-log", help="judge the allocation tracer's count in this log")
     args = ap.parse_args()
 
     dbc = load_dbc(args.dbc)
@@ -206,7 +227,8 @@ def main():
         failures.append(f"{len(triggered)} triggered groups for {args.triggers} triggers")
     if args.triggers != len(truth):
         failures.append(f"{args.triggers} triggers for the {len(truth)} frames of truth.csv")
-    planar, latency, valid = [], [], 0
+    sources = status[0]["values"].get("Source", {})
+    planar, latency, valid, tracked = [], [], 0, 0
     worst_rz = 0.0
     for k, (g, t) in enumerate(zip(triggered, truth)):
         frame = int(t["frame"])
@@ -215,6 +237,8 @@ def main():
             print(f"frame {frame:3d}: {g['Reason']}")
             continue
         valid += 1
+        source = sources.get(int(g["Source"]), "?") if g.get("Source") is not None else "?"
+        tracked += source == "Tracked"
         d, dz, dr = pose_error(g, t)
         planar.append(d)
         worst_rz = max(worst_rz, dr[2])
@@ -222,24 +246,36 @@ def main():
             latency.append(g["Latency"])
         print(f"frame {frame:3d}: x {g['X']:8.1f} y {g['Y']:8.1f} rz {g['Rz']:7.2f} | "
               f"planar {d:4.1f} mm, z {dz:4.1f} mm, rz {dr[2]:5.2f} deg, "
-              f"latency {g['Latency']} ms, {int(g['Inliers'])} inliers")
+              f"latency {g['Latency']} ms, {int(g['Inliers'])} inliers, {source}")
         if d > MAX_PLANAR_MM or dz > MAX_Z_MM or max(dr) > MAX_ANGLE_DEG:
             failures.append(f"frame {frame}: planar {d:.1f} mm, z {dz:.1f} mm, angles "
                             f"{dr[0]:.2f}/{dr[1]:.2f}/{dr[2]:.2f} deg: beyond the targets")
     rms = math.sqrt(sum(d * d for d in planar) / len(planar)) if planar else None
     if rms is not None and rms > MAX_PLANAR_RMS_MM:
         failures.append(f"planar RMS {rms:.2f} mm is above {MAX_PLANAR_RMS_MM} mm")
-    if planar and (max(planar) > REGRESSION_PLANAR_MM or rms > REGRESSION_PLANAR_RMS_MM or
-                   worst_rz > REGRESSION_ANGLE_DEG):
+    if planar and (max(planar) > args.regression_planar_mm or rms > args.regression_rms_mm or
+                   worst_rz > args.regression_angle_deg):
         failures.append(f"worst planar {max(planar):.2f} mm, RMS {rms:.2f} mm, rz {worst_rz:.3f} "
-                        f"deg: above the regression limits {REGRESSION_PLANAR_MM} mm, "
-                        f"{REGRESSION_PLANAR_RMS_MM} mm, {REGRESSION_ANGLE_DEG} deg")
+                        f"deg: above the regression limits {args.regression_planar_mm} mm, "
+                        f"{args.regression_rms_mm} mm, {args.regression_angle_deg} deg")
+    if tracked < args.min_tracked:
+        failures.append(f"{tracked} groups tracked, {args.min_tracked} needed")
+    allocations = None
+    if args.syclopd_log:
+        log = open(args.syclopd_log, encoding="utf-8", errors="replace").read()
+        allocations, steps = loop_allocations(log)
+        if allocations is None:
+            failures.append("syclopd's log has no allocation count from the tracer")
+        elif allocations != 0:
+            failures.append(f"the loop thread allocated {allocations} times over {steps} steps")
     latency.sort()
     summary = {
         "can_frames": frames,
         "groups": len(groups),
         "poses": len(triggered),
         "valid": valid,
+        "tracked": tracked,
+        "loop_allocations": allocations,
         "max_planar_mm": round(max(planar), 2) if planar else None,
         "rms_planar_mm": round(rms, 2) if rms is not None else None,
         "max_rz_deg": round(worst_rz, 3),

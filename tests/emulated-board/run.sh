@@ -10,6 +10,8 @@
 #                   libcamera: the same syclopd with camera.source = "libcamera" on a USB camera
 #                   (probes/usbredir_camera on the host, through QEMU's usb-redir and xHCI),
 #                   unplugged and plugged back mid-run (guest/libcamera.sh);
+#                   office: the firmware stage on the office floor's drive through two
+#                   doorways, its map and base made by the cross build (guest/office.sh);
 #                   probes: the kernel interfaces, proved with the probe programs
 #   --programs DIR  the cross-arm64 build's tests/emulated-board folder (default: the preset's)
 #   --package DEB   the arm64 package (default: the cross build's syclop_*_arm64.deb; make it
@@ -27,7 +29,7 @@ package=""
 work=""
 while [ $# -gt 0 ]; do
   case $1 in
-    probes | firmware | faults | libcamera) stage=$1; shift ;;
+    probes | firmware | faults | libcamera | office) stage=$1; shift ;;
     --programs) programs=$2; shift 2 ;;
     --package) package=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
@@ -53,10 +55,12 @@ boardLimit=240
 [ "$stage" = firmware ] && boardLimit=420  # 21 frames localized on an emulated CPU
 [ "$stage" = faults ] && boardLimit=600    # 23 frames, 6 unfed triggers and a storm
 [ "$stage" = libcamera ] && boardLimit=600 # 21 frames through USB, an unplug and a replug
+[ "$stage" = office ] && boardLimit=600    # 35 frames, a 175-landmark map
 
 # Each stage names its programs, its guest script, the steps that must pass and the triggers it
 # takes. A new stage adds a block here and guest/STAGE.sh.
-files=(--file "$here/guest/init:/init" --file "$here/guest/lib.sh:/board/lib.sh")
+guest=$here/guest
+files=(--file "$guest/init:/init" --file "$guest/lib.sh:/board/lib.sh")
 modules=(--module vivid --module vcan --module can-raw)
 debArgs=()
 qemuArgs=()
@@ -67,7 +71,7 @@ case $stage in
     expectTriggers=3
     expectCanLines=16
     ;;
-  firmware | faults | libcamera)
+  firmware | faults | libcamera | office)
     if [ -z "$package" ]; then
       package=$(ls -t "$root"/build/cross-arm64/syclop_*_arm64.deb 2>/dev/null | head -n 1 || true)
     fi
@@ -79,9 +83,23 @@ case $stage in
       --file "$root/board/config/emulated-board.toml:/board/emulated-board.toml")
     expectCanLines=0
     tracer=$programs/../support/libsyclop_alloc_trace.so
-    if [ "$stage" = firmware ]; then
-      for f in "$frames"/truth.csv "$frames"/frame_*.pgm; do
-        files+=(--file "$f:/board/frames/$(basename "$f")")
+    if [ "$stage" = office ]; then
+      # The map tests/app generates and the base the cross build's syclop made of it
+      # (tests/emulated-board/CMakeLists.txt), flashed beside the package's map.
+      frames="$root/tests/data/frames/office/drive"
+      officeMap=$programs/../app/maps/office-floor
+      [ -f "$programs/office-floor.base" ] && [ -f "$officeMap/landmarks.csv" ] && [ -f "$tracer" ] ||
+        die "no office-floor map, base or tracer: build the cross preset (syclop_office_base)"
+      files+=(--file "$guest/firmware.sh:/board/firmware.sh"
+        --file "$programs/office-floor.base:/board/maps/office-floor/base.bin"
+        --file "$tracer:/usr/lib/libsyclop_alloc_trace.so")
+      for f in "$officeMap"/*; do
+        files+=(--file "$f:/board/maps/office-floor/$(basename "$f")")
+      done
+    fi
+    if [ "$stage" = firmware ] || [ "$stage" = office ]; then
+      for f in "$frames"/truth.csv "$frames"/frame_*.p?m "$frames"/frame_*.png; do
+        [ -f "$f" ] && files+=(--file "$f:/board/frames/$(basename "$f")")
       done
       expectSteps=board,install,check,feed,stop,record
       expectTriggers=$(($(wc -l <"$frames/truth.csv") - 1))
@@ -126,7 +144,7 @@ case $stage in
     fi
     ;;
 esac
-files+=(--file "$here/guest/$stage.sh:/board/$stage.sh")
+files+=(--file "$guest/$stage.sh:/board/$stage.sh")
 progArgs=()
 for p in "${stagePrograms[@]}"; do
   [ -x "$programs/$p" ] ||
@@ -173,10 +191,15 @@ timeout --foreground --kill-after=10 $((boardLimit + 30)) "$python" "$here/board
 # The firmware stage's poses: the CAN log judged on the host from the DBC, against truth.csv;
 # the fault stage's: every group by the phase it came in (check_faults.py).
 poses="{}"
-if [ "$stage" = firmware ] && [ -f "$work/can.log" ]; then
+if { [ "$stage" = firmware ] || [ "$stage" = office ]; } && [ -f "$work/can.log" ]; then
+  limits=()
+  # The office drive: the host replay's figures (SyclopdReplay.OfficeDriveThroughBothDoorways:
+  # worst 2.40 mm, 0.041 degrees, 31 of 35 tracked) about 2x, and no allocation in the loop.
+  [ "$stage" = office ] && limits=(--regression-planar-mm 4.8 --regression-rms-mm 2.0
+    --regression-angle-deg 0.08 --min-tracked 28 --syclopd-log "$work/syclopd.log")
   "$python" "$here/check_poses.py" --dbc "$root/board/can/syclop.dbc" --log "$work/can.log" \
     --truth "$frames/truth.csv" --triggers "$expectTriggers" --json "$work/poses.json" \
-    >"$work/poses.txt" || rc=1
+    "${limits[@]}" >"$work/poses.txt" || rc=1
   cat "$work/poses.txt"
   poses=$(cat "$work/poses.json")
 elif [ "$stage" != probes ] && [ -f "$work/can.log" ] && [ -f "$work/syclopd.log" ]; then
@@ -263,12 +286,14 @@ elif report["stage"] == "libcamera":
         report["failures"].append(f"libcamera's pipeline: {summary['pipeline']}, uvcvideo expected")
     if lost == 0:
         report["failures"].append("no CameraLost group while the camera was unplugged")
-elif report["stage"] == "firmware":
+elif report["stage"] in ("firmware", "office"):
     events = report.get("events_s", {})
     report["failures"] += poses.get("failures", ["the CAN log was not judged"])
     summary.update({
         "poses": poses.get("poses"),
         "valid": poses.get("valid"),
+        "tracked": poses.get("tracked"),
+        "loop_allocations": poses.get("loop_allocations"),
         "max_planar_mm": poses.get("max_planar_mm"),
         "rms_planar_mm": poses.get("rms_planar_mm"),
         "max_rz_deg": poses.get("max_rz_deg"),

@@ -13,6 +13,15 @@ set -euo pipefail
 step install dpkg-deb -x /board/syclop.deb / || exit 1
 cp /board/emulated-board.toml /etc/syclop/emulated-board.toml
 config=/etc/syclop/emulated-board.toml
+# Stage "office" (guest/office.sh) names its map: flashed beside the package's, the
+# configuration pointed at it, and syclopd under the allocation tracer.
+preload=""
+if [ -n "${STAGE_MAP:-}" ]; then
+  mkdir -p "/etc/syclop/maps/$STAGE_MAP"
+  cp /board/maps/"$STAGE_MAP"/* "/etc/syclop/maps/$STAGE_MAP/"
+  sed -i "s|maps/paper-lab|maps/$STAGE_MAP|" "$config"
+  preload=/usr/lib/libsyclop_alloc_trace.so
+fi
 rc=0
 can_probe record --iface vcan0 --out /tmp/can.log --count 0 --timeout-s 900 &
 recorder=$!
@@ -26,7 +35,7 @@ for _ in $(seq 300); do [ -e /tmp/feed.ready ] && break; sleep 0.1; done
 step check syclopd --config "$config" --check || rc=1
 
 start=$(cut -d' ' -f1 /proc/uptime)
-syclopd --config "$config" >/tmp/syclopd.log 2>&1 &
+LD_PRELOAD=$preload syclopd --config "$config" >/tmp/syclopd.log 2>&1 &
 daemon=$!
 echo "@@EVENT syclopd-started"
 if wait "$feeder"; then echo "@@RESULT feed pass"; else echo "@@RESULT feed fail (exit $?)"; rc=1; fi
