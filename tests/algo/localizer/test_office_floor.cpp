@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <random>
 
 #include "localizer_fixture.hpp"
@@ -23,33 +25,60 @@ using test::addSpurious;
 using test::angleErrorDeg;
 using test::planarErrorMm;
 
-// Property: a sensor anywhere on the free floor (300 mm clear of the walls), turned at random,
-// tilted by up to `maxTiltDeg` in any direction and 505..518 mm high, sees the landmarks it
-// sees (noise 0.05 px) and 5 clutter points. Returns the counts of poses tried, right (planar
-// <= 5 mm, every angle <= 0.1 degree) and confidently wrong (valid, > 50 mm or > 1 degree off),
-// and the worst planar error of the right ones.
+// What the sensor meets at a random pose: a tilt up to maxTiltDeg in any direction, a person
+// (or a cart) beside it hiding every landmark in one sector of `hiddenDeg` of the image, and
+// `clutter` false points.
+struct Conditions {
+  double maxTiltDeg = 0;
+  double hiddenDeg = 0;
+  int clutter = 5;
+};
+
 struct Tally {
   int tried = 0, right = 0, wrong = 0;
   double worst = 0, worstMs = 0;
 };
 
-Tally runPoses(double maxTiltDeg, int poses, std::uint32_t seed) {
+// The office floor's localizer (its base built in memory) and scene, loaded once.
+struct Office {
+  std::unique_ptr<LoadedLocalizer> engine;
+  std::optional<Bvh> bvh;
+};
+Office& office() {
+  static Office o = [] {
+    Office x;
+    auto engine =
+        loadLocalizer(SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml", SYCLOP_OFFICE_MAP, "");
+    auto map = loadMap(SYCLOP_OFFICE_MAP);
+    if (engine && map) {
+      x.engine = std::move(*engine);
+      x.bvh.emplace(map->scene);
+    }
+    return x;
+  }();
+  return o;
+}
+
+// Property: a sensor anywhere on the free floor (300 mm clear of the walls), turned at random,
+// 505..518 mm high, under `c`, sees the landmarks it sees (noise 0.05 px) but those hidden, and
+// the clutter. Returns the counts of poses tried, right (planar <= 5 mm, every angle <= 0.1
+// degree) and confidently wrong (valid, > 50 mm or > 1 degree off), and the worst planar error
+// of the right ones.
+Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
   Tally t;
-  auto engine =
-      loadLocalizer(SYCLOP_SOURCE_DIR "/board/sensors/syclop-paper.toml", SYCLOP_OFFICE_MAP, "");
-  auto map = loadMap(SYCLOP_OFFICE_MAP);
-  if (!engine || !map) {
-    ADD_FAILURE() << "office floor missing (made by the tests/app build): "
-                  << (engine ? map.error().message : engine.error().message);
+  Office& o = office();
+  if (!o.engine) {
+    ADD_FAILURE() << "office floor missing at " SYCLOP_OFFICE_MAP " (made by the tests/app build)";
     return t;
   }
-  const SensorModel<double> model((*engine)->sensor);
-  const Bvh bvh(map->scene);
-  Localizer& loc = *(*engine)->localizer;
+  const SensorModel<double> model(o.engine->sensor);
+  const Bvh& bvh = *o.bvh;
+  Localizer& loc = *o.engine->localizer;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> x(100, 11900), y(100, 7900), z(505, 518),
-      turn(0, 2 * kPi<double>), tilt(0, degToRad(maxTiltDeg));
+      turn(0, 2 * kPi<double>), tilt(0, degToRad(c.maxTiltDeg));
   std::normal_distribution<double> noise(0, 0.05);
+  const Vec2<double> apex(392.8, 283.6);  // the paper's sensor's apex image (px)
   while (t.tried < poses) {
     Pose<double> truth;
     truth.t << x(rng), y(rng), z(rng);
@@ -57,14 +86,17 @@ Tally runPoses(double maxTiltDeg, int poses, std::uint32_t seed) {
     const double tau = tilt(rng);
     const double dir = turn(rng);
     truth.r << tau * std::cos(dir), tau * std::sin(dir), turn(rng);
+    const double hiddenFrom = turn(rng);
     std::vector<ImagePoint> pts;
-    for (const Landmark& l : (*engine)->landmarks) {
+    for (const Landmark& l : o.engine->landmarks) {
       Vec2<double> px;
-      if (landmarkSight(model, bvh, truth, l, SightOptions{}, &px) == Sight::kVisible)
-        pts.push_back({float(px.x() + noise(rng)), float(px.y() + noise(rng)), 1000});
+      if (landmarkSight(model, bvh, truth, l, SightOptions{}, &px) != Sight::kVisible) continue;
+      const double angle = std::atan2(px.y() - apex.y(), px.x() - apex.x());
+      if (radToDeg(wrapAngle(angle - hiddenFrom) + kPi<double>) < c.hiddenDeg) continue;
+      pts.push_back({float(px.x() + noise(rng)), float(px.y() + noise(rng)), 1000});
     }
     ++t.tried;
-    addSpurious(&pts, 5, rng);
+    addSpurious(&pts, c.clutter, rng);
     std::shuffle(pts.begin(), pts.end(), rng);
     const LocalizeResult r = loc.locatePoints(pts);
     const double planar = planarErrorMm(r.pose, truth);
@@ -89,26 +121,40 @@ Tally runPoses(double maxTiltDeg, int poses, std::uint32_t seed) {
 }
 
 // Within the tilt sweep's reach (LocalizerConfig::maxTiltDeg, 2.4 degrees): every pose but a
-// few right, none wrong. Measured on this seed: 199 of 200 right (the other in the corridor,
-// 13 landmarks in sight: too few matched), worst 2.40 mm, 0 wrong; within 1.2 degrees, 1095 of
-// 1100 right on other seeds and none wrong.
+// few right, none wrong. Measured on this seed: 199 of 200 right (the other refused, too few
+// matched), worst 2.78 mm, 0 wrong; within 1.2 degrees, 1095 of 1100 right on other seeds and
+// none wrong.
 TEST(OfficeFloor, TiltedPosesAreLocalizedGlobally) {
-  const Tally t = runPoses(2.4, 200, 1313);
+  const Tally t = runPoses({.maxTiltDeg = 2.4}, 200, 1313);
   std::printf(
       "office, tilt <= 2.4 deg: %d/%d right (worst %.3f mm), %d confidently wrong, "
       "slowest %.1f ms\n",
       t.right, t.tried, t.worst, t.wrong, t.worstMs);
   EXPECT_EQ(t.wrong, 0);
   EXPECT_GE(t.right, t.tried - 2);
-  EXPECT_LE(t.worst, 5.0);  // 2x the measured 2.40 mm
+  EXPECT_LE(t.worst, 5.0);  // the 5 mm: 1.8x the measured 2.78 mm
 }
 
 // Beyond the sweep (up to 4 degrees): poses refused with their reason, never wrong. Measured:
-// 52 of 60 right, the 8 refused tilted 2.8 to 4 degrees.
+// 49 of 60 right, the 11 refused tilted 2.5 to 4 degrees.
 TEST(OfficeFloor, PosesTiltedBeyondTheSweepAreRefusedNotWrong) {
-  const Tally t = runPoses(4.0, 60, 1717);
+  const Tally t = runPoses({.maxTiltDeg = 4.0}, 60, 1717);
   std::printf("office, tilt <= 4 deg: %d/%d right, %d confidently wrong, slowest %.1f ms\n",
               t.right, t.tried, t.wrong, t.worstMs);
+  EXPECT_EQ(t.wrong, 0);
+  EXPECT_GE(t.right, 40);
+}
+
+// People in the way and false corners: a sector of 90 degrees of the image hidden and 15
+// clutter points, tilted up to a degree: what is refused says why, nothing is wrong. Measured:
+// 87 of 100 right (worst 1.2 mm), 11 refused with too few points matched and 2 diverged, with 9
+// to 22 landmarks left in sight; none wrong.
+TEST(OfficeFloor, HiddenSectorAndClutterAreRefusedOrRight) {
+  const Tally t = runPoses({.maxTiltDeg = 1.0, .hiddenDeg = 90, .clutter = 15}, 100, 2121);
+  std::printf(
+      "office, 90 deg hidden, 15 clutter: %d/%d right (worst %.3f mm), %d confidently "
+      "wrong, slowest %.1f ms\n",
+      t.right, t.tried, t.worst, t.wrong, t.worstMs);
   EXPECT_EQ(t.wrong, 0);
 }
 
