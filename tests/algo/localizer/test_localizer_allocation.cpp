@@ -1,12 +1,28 @@
 // The localizer allocates nothing per frame: 1,000 located frames (global and tracking, good and
-// unusable frames) between two readings of the allocation counters.
+// unusable frames) between two readings of the allocation counters; and the searches a tilted
+// or raised sensor takes (the tilt sweep, the bearing search, the search again at the solved
+// tilt) the same.
 #include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "localizer_fixture.hpp"
+#include "syclop/algo/sensor/exact_model.hpp"
 
 namespace syclop {
 namespace {
+
+// No allocation since `before`: printed (`what`, with its count of valid poses), then asserted.
+void expectNoAllocations(const char* what, int valid, const test::AllocCounts& before) {
+  const test::AllocCounts after = test::allocationCounts();
+  std::printf("%s (%d valid): %ld operator new, %ld malloc%s\n", what, valid,
+              after.news - before.news, after.mallocs - before.mallocs,
+              test::kMallocCounted ? "" : " (malloc not counted under a sanitizer)");
+  EXPECT_EQ(after.news - before.news, 0);
+  EXPECT_EQ(after.mallocs - before.mallocs, 0);
+}
 
 TEST(LocalizerAllocation, ThousandFramesAllocateNothing) {
   const auto frames = test::recordedFrames("table4");
@@ -29,13 +45,42 @@ TEST(LocalizerAllocation, ThousandFramesAllocateNothing) {
     have = r.valid;
     prior = r.pose;
   }
-  const test::AllocCounts after = test::allocationCounts();
-  std::printf("1000 frames (%d valid): %ld operator new, %ld malloc%s\n", valid,
-              after.news - before.news, after.mallocs - before.mallocs,
-              test::kMallocCounted ? "" : " (malloc not counted under a sanitizer)");
-  EXPECT_EQ(after.news - before.news, 0);
-  EXPECT_EQ(after.mallocs - before.mallocs, 0);
+  expectNoAllocations("1000 frames", valid, before);
   EXPECT_GT(valid, 900);
+}
+
+TEST(LocalizerAllocation, TiltedAndRaisedSensorsAllocateNothing) {
+  const test::PaperLab& lab = test::paperLab();
+  const SensorModel<double> model(lab.sensor);
+  Localizer loc(model, lab.landmarks, lab.base(), LocalizerConfig{});
+  // The points of 40 poses tilted up to 4 degrees and up to 30 mm off the base's height, made
+  // before counting.
+  std::mt19937 rng(404);
+  std::uniform_real_distribution<double> x(600, 2000), y(500, 1500), turn(0, 2 * kPi<double>),
+      tilt(0, degToRad(4.0)), dz(-30, 30);
+  std::vector<std::vector<ImagePoint>> frames;
+  while (frames.size() < 40) {
+    Pose<double> p;
+    const double t = tilt(rng);
+    const double dir = turn(rng);
+    p.t << x(rng), y(rng), 511.5 + dz(rng);
+    p.r << t * std::cos(dir), t * std::sin(dir), turn(rng);
+    std::vector<ImagePoint> pts;
+    for (const Landmark& l : lab.landmarks) {
+      Vec2<double> px;
+      if (projectExact(model, PoseTransform<double>(p), l.position, &px) == Visibility::kSeen)
+        pts.push_back({float(px.x()), float(px.y()), 1000});
+    }
+    if (pts.size() < 9) continue;
+    test::addSpurious(&pts, 5, rng);
+    frames.push_back(std::move(pts));
+  }
+  loc.locatePoints(frames[0]);  // warm-up
+  int valid = 0;
+  const test::AllocCounts before = test::allocationCounts();
+  for (const auto& pts : frames) valid += loc.locatePoints(pts).valid;
+  expectNoAllocations("40 tilted or raised poses", valid, before);
+  EXPECT_GT(valid, 30);
 }
 
 }  // namespace
