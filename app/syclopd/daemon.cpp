@@ -150,7 +150,9 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
   Result<SensorParams<double>> sensor = loadSensorFile(config.sensorFile);
   if (!sensor) return Error{"sensor.file: " + sensor.error().message};
 
-  LocalizerSetup setup{*sensor, config.mapDir, config.baseFile};
+  // A frame no search can solve must not hold the loop past its cycle: the fallback searches
+  // stop at half the cycle deadline (LocalizerConfig::searchBudgetMs).
+  LocalizerSetup setup{*sensor, config.mapDir, config.baseFile, 0.5 * config.cycleDeadlineMs};
   Result<std::unique_ptr<FrameLocalizer>> localizer = createLocalizer(setup, log);
   if (!localizer) return Error{"map: " + localizer.error().message};
   d->localizer_ = std::move(*localizer);

@@ -6,10 +6,14 @@
 namespace syclop {
 
 Result<std::unique_ptr<FrameLocalizer>> createLocalizer(const LocalizerSetup& setup, Log& log) {
-  auto engine = loadLocalizer(setup.sensor, setup.mapDir, setup.baseFile);
+  LocalizerConfig config;
+  config.searchBudgetMs = setup.searchBudgetMs;
+  auto engine = loadLocalizer(setup.sensor, setup.mapDir, setup.baseFile, config);
   if (!engine) return engine.error();
-  log.printf(LogLevel::kInfo, "localizer: %zu landmarks, base %s", (*engine)->landmarks.size(),
-             setup.baseFile.empty() ? "built in memory" : setup.baseFile.c_str());
+  log.printf(LogLevel::kInfo, "localizer: %zu landmarks, base %s, fallback searches within %.0f ms",
+             (*engine)->landmarks.size(),
+             setup.baseFile.empty() ? "built in memory" : setup.baseFile.c_str(),
+             setup.searchBudgetMs);
   return std::unique_ptr<FrameLocalizer>(std::make_unique<AlgoFrameLocalizer>(std::move(*engine)));
 }
 

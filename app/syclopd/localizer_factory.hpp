@@ -15,6 +15,7 @@ struct LocalizerSetup {
   SensorParams<double> sensor;  // from sensor.file
   std::string mapDir;           // map.dir
   std::string baseFile;         // map.base
+  double searchBudgetMs = 0;    // LocalizerConfig::searchBudgetMs (0: none)
 };
 
 // Builds the engine with all its memory (image base mapped, workspaces sized): loadLocalizer()

@@ -1195,6 +1195,10 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // searches only for those within it, and only when none is trusted does a second pass search
   // for the rest. Two trusted poses far apart that explain about as many landmarks are
   // ambiguous.
+  const auto searchStart = Clock::now();
+  const auto overBudget = [&] {
+    return config_.searchBudgetMs > 0 && microsSince(searchStart) > 1000 * config_.searchBudgetMs;
+  };
   LocalizeResult best = r;
   LocalizeResult runnerUp = r;
   best.valid = runnerUp.valid = false;
@@ -1287,8 +1291,8 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // pose; returns the index of the next one.
   const auto sweep = [&](std::size_t first, double upTo) {
     std::size_t k = first;
-    for (;
-         k < tilts_.size() && !best.valid && std::hypot(tilts_[k][0], tilts_[k][1]) <= upTo + 1e-12;
+    for (; k < tilts_.size() && !best.valid && !overBudget() &&
+           std::hypot(tilts_[k][0], tilts_[k][1]) <= upTo + 1e-12;
          ++k)
       baseSearch(tilts_[k][0], tilts_[k][1], false);
     return k;
@@ -1299,7 +1303,7 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // tilts up to innerTiltDeg, then the bearing search (which is cheap and selective where few
   // landmarks are in sight, and also finds a sensor off the base's height), then the rest.
   std::size_t next = best.valid ? tilts_.size() : sweep(0, degToRad(config_.innerTiltDeg));
-  if (!best.valid && config_.bearingSearch) bearingSearch();
+  if (!best.valid && config_.bearingSearch && !overBudget()) bearingSearch();
   if (!best.valid) sweep(next, kUnlimited);
   // A trusted pose that finds the sensor tilted: the base search, on an image that the tilt
   // moved, may have missed the right position and fitted a wrong one to the moved points (a

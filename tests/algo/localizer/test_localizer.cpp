@@ -270,6 +270,46 @@ TEST(Localizer, TiltedAndRaisedSensorsAreLocalizedGlobally) {
   EXPECT_EQ(confidentWrong, 0);
 }
 
+// The search budget (LocalizerConfig::searchBudgetMs, what syclopd's loop sets): once spent,
+// no fallback search starts, and a frame only they could solve is refused with its reason.
+// Paper-lab poses tilted 3 to 5 degrees, which the level search alone mostly loses: with an
+// exhausted budget (1 ns) fewer are valid than without one, and none wrong either way.
+TEST(Localizer, SearchBudgetStopsTheFallbackSearches) {
+  const SensorModel<double> model(paperLab().sensor);
+  LocalizerConfig bounded;
+  bounded.searchBudgetMs = 1e-6;
+  Localizer unbounded(model, paperLab().landmarks, paperLab().base(), LocalizerConfig{});
+  Localizer spent(model, paperLab().landmarks, paperLab().base(), bounded);
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> x(600, 2000), y(500, 1500), turn(0, 2 * kPi<double>),
+      tilt(degToRad(3.0), degToRad(5.0));
+  int validUnbounded = 0;
+  int validSpent = 0;
+  for (int k = 0; k < 20; ++k) {
+    Pose<double> truth;
+    const double t = tilt(rng);
+    const double dir = turn(rng);
+    truth.t << x(rng), y(rng), 511.5;
+    truth.r << t * std::cos(dir), t * std::sin(dir), turn(rng);
+    std::vector<ImagePoint> pts;
+    for (const Landmark& l : paperLab().landmarks) {
+      Vec2<double> px;
+      if (projectExact(model, PoseTransform<double>(truth), l.position, &px) == Visibility::kSeen)
+        pts.push_back({float(px.x()), float(px.y()), 1000});
+    }
+    for (Localizer* loc : {&unbounded, &spent}) {
+      const LocalizeResult r = loc->locatePoints(pts);
+      if (!r.valid) continue;
+      (loc == &unbounded ? validUnbounded : validSpent) += 1;
+      EXPECT_LE(planarErrorMm(r.pose, truth), 5.0) << "pose " << k;
+    }
+  }
+  std::printf("tilted 3..5 deg: %d/20 valid without a budget, %d/20 with it spent\n",
+              validUnbounded, validSpent);
+  EXPECT_GE(validUnbounded, 19);
+  EXPECT_LT(validSpent, validUnbounded);
+}
+
 // Property: frames that cannot be localized say why: a frame of the wrong size, a black frame.
 TEST(Localizer, UnusableFramesAreReported) {
   Localizer loc(SensorModel<double>(paperLab().sensor), paperLab().landmarks, paperLab().base(),

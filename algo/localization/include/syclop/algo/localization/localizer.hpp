@@ -116,6 +116,13 @@ struct LocalizerConfig {
   double tiltStepDeg = 0.8;
   double innerTiltDeg = 1.2;
   double tiltAgainDeg = 0.1;
+  // A real-time loop must bound its step: once the frame's global search has taken this long,
+  // the fallback searches (the sweep's tilts, the bearing search) start no new search, and the
+  // frame is refused with the reason found so far. A frame no search can solve (a test pattern,
+  // noise) otherwise pays for all of them: 136 ms here for a noise frame of paper-lab, ten
+  // seconds on the emulated board. 0: no bound, so that results do not depend on the
+  // machine's speed (the tests); syclopd takes half its cycle deadline.
+  double searchBudgetMs = 0;
   bool bearingSearch = true;
   double bearingToleranceDeg = 2.0;
   double bearingApartMm = 150;
