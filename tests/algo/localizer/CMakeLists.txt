@@ -4,6 +4,10 @@ target_link_libraries(syclop_localizer_fixture PUBLIC syclop::hal GTest::gtest)
 target_compile_definitions(syclop_localizer_fixture PUBLIC SYCLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 syclop_add_test(test_localizer SOURCES test_localizer.cpp LIBS syclop_localizer_fixture)
+# Properties over hundreds of poses (hidden landmarks and clutter, tilted and raised sensors):
+# seconds here, minutes under qemu-user or a sanitizer, so label "frames" (host only).
+syclop_add_test(test_localizer_properties SOURCES test_localizer_properties.cpp LABEL frames
+                LIBS syclop_localizer_fixture)
 # Its own binary: it replaces the global allocation functions to count them.
 syclop_add_test(test_localizer_alloc SOURCES test_localizer_allocation.cpp
                 LIBS syclop_localizer_fixture syclop_alloc_counter)
