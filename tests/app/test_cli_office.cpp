@@ -22,10 +22,10 @@ TEST(CliOffice, DriveTrackedKidnapRelocalizedNothingConfidentlyWrong) {
       test::runTool(SYCLOP_CLI, "experiment office --map " SYCLOP_OFFICE_MAP " --out " + dir);
   const nlohmann::json j = nlohmann::json::parse(test::lastLine(r.out));
   std::printf("%s", r.out.c_str());
-  // Measured 2026-12-24: 60 frames, all valid; drive 35/35 valid, 31 tracked (4 re-localized by
-  // the global search, within the 150 mm step), worst 2.37 mm, 0.045 degrees; the kidnap
-  // re-localized; the 24 random poses valid (the 9 tilted 0.6..1 degree through the tilt
-  // sweep), none wrong.
+  // Measured 2026-12-24: 60 frames, all valid; drive 35/35 valid, 31 tracked (the first found
+  // globally, 3 re-localized where the drive turns 90 degrees in place between two frames),
+  // worst 2.37 mm, 0.045 degrees; the kidnap re-localized; the 24 random poses valid (the 9 tilted
+  // 0.6..1 degree through the tilt sweep), none wrong.
   EXPECT_EQ(j["frames"].get<int>(), 60);
   EXPECT_EQ(j["wrong"].get<int>(), 0) << "a confident wrong pose";
   EXPECT_EQ(j["drive_valid"].get<int>(), 35);

@@ -84,6 +84,34 @@ int insertSorted(std::span<T> list, int n, int cap, const T& item) {
   return std::min(n + 1, cap);
 }
 
+// The tilts (rx, ry, radians) of a hexagonal grid stepDeg apart within maxDeg, level excluded
+// (it is searched first), nearest to level first and in the order made where as near. Point
+// (i, j) of the grid is step (i + j / 2, j sqrt(3) / 2), at step sqrt(i^2 + i j + j^2) from
+// level: that integer orders them exactly.
+std::vector<std::array<double, 2>> hexagonalTilts(double maxDeg, double stepDeg) {
+  struct Tilt {
+    int ring;
+    std::array<double, 2> r;
+  };
+  std::vector<Tilt> grid;
+  if (maxDeg > 0 && stepDeg > 0) {
+    const int n = int(std::ceil(maxDeg / stepDeg)) + 1;
+    for (int j = -n; j <= n; ++j)
+      for (int i = -2 * n; i <= 2 * n; ++i) {
+        const int ring = i * i + i * j + j * j;
+        if (ring > 0 && stepDeg * std::sqrt(double(ring)) <= maxDeg + 1e-9)
+          grid.push_back(
+              {ring,
+               {degToRad((i + 0.5 * j) * stepDeg), degToRad(j * std::sqrt(3.0) / 2 * stepDeg)}});
+      }
+  }
+  std::stable_sort(grid.begin(), grid.end(),
+                   [](const Tilt& p, const Tilt& q) { return p.ring < q.ring; });
+  std::vector<std::array<double, 2>> tilts;
+  for (const Tilt& t : grid) tilts.push_back(t.r);
+  return tilts;
+}
+
 // Lattice positions along one side of a grid of n positions `step` apart.
 int latticeSide(int n, double step, const SearchGrid& fine) {
   return int(std::lround((n - 1) * step / fine.stepMm)) + GridShape(fine).side();
@@ -150,6 +178,7 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   normal_ = Vec2<double>(scale / au, scale / av);
   normalMax_ = normal_.maxCoeff();
   measureTiltGain();
+  tilts_ = hexagonalTilts(config_.maxTiltDeg, config_.tiltStepDeg);
   // The lattice covers the base's positions and the fine search's reach about them.
   const GridShape fine(config_.fine);
   const double step = config_.fine.stepMm;
@@ -281,24 +310,6 @@ void Localizer::measureTiltGain() {
       tiltGain_[r].angular[std::size_t(c)] =
           (1 - w) * lo.gain.angular[std::size_t(c)] + w * hi->gain.angular[std::size_t(c)];
     }
-  }
-  // A hexagonal grid of tilts within maxTiltDeg, level excluded (searched first), by distance
-  // from level.
-  tilts_.clear();
-  const double step = config_.tiltStepDeg;
-  const double maxTilt = config_.maxTiltDeg;
-  if (maxTilt > 0 && step > 0) {
-    const int n = int(std::ceil(maxTilt / step)) + 1;
-    for (int j = -n; j <= n; ++j)
-      for (int i = -2 * n; i <= 2 * n; ++i) {
-        const double x = (i + 0.5 * j) * step;
-        const double y = j * std::sqrt(3.0) / 2 * step;
-        const double norm = std::hypot(x, y);
-        if (norm > 1e-9 && norm <= maxTilt + 1e-9) tilts_.push_back({degToRad(x), degToRad(y)});
-      }
-    std::stable_sort(tilts_.begin(), tilts_.end(), [](const auto& p, const auto& q) {
-      return std::hypot(p[0], p[1]) < std::hypot(q[0], q[1]) - 1e-12;
-    });
   }
 }
 
@@ -1270,9 +1281,8 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       triedSq = scaledSq(hyps[0].scoreSq, ratio);
     }
   };
-  // Nothing trusted: the sensor may be tilted beyond the sweep or off the base's height, which
-  // moves every landmark's image radially by tens of pixels but hardly turns it. Search by
-  // bearings alone.
+  // The search by bearings alone: a sensor tilted or off the base's height moves every landmark's
+  // image radially by tens of pixels but hardly turns it.
   const auto bearingSearch = [&] {
     auto t0 = Clock::now();
     searching = {0, 0};
@@ -1302,7 +1312,7 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   // for each tilt of the sweep, nearest to level first, until one finds a trusted pose: the
   // tilts up to innerTiltDeg, then the bearing search (which is cheap and selective where few
   // landmarks are in sight, and also finds a sensor off the base's height), then the rest.
-  std::size_t next = best.valid ? tilts_.size() : sweep(0, degToRad(config_.innerTiltDeg));
+  const std::size_t next = sweep(0, degToRad(config_.innerTiltDeg));
   if (!best.valid && config_.bearingSearch && !overBudget()) bearingSearch();
   if (!best.valid) sweep(next, kUnlimited);
   // A trusted pose that finds the sensor tilted: the base search, on an image that the tilt

@@ -59,7 +59,8 @@ void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng) {
   while (int(pts->size() - real) < n) {
     const double rr = r(rng);
     const double aa = a(rng);
-    const ImagePoint q{float(392.8 + rr * std::cos(aa)), float(283.6 + rr * std::sin(aa)), 500};
+    const ImagePoint q{float(kPaperApexPx.x() + rr * std::cos(aa)),
+                       float(kPaperApexPx.y() + rr * std::sin(aa)), 500};
     bool near = false;
     for (const ImagePoint& p : *pts) near |= std::hypot(p.u - q.u, p.v - q.v) < 8;
     if (!near) pts->push_back(q);

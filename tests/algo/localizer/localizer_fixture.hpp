@@ -30,6 +30,9 @@ const PaperLab& paperLab();
 // tests/data/frames/<set>/ with its truth.csv, images loaded.
 std::vector<RecordedFrame> recordedFrames(const std::string& set);
 
+// The paper's sensor's apex image (px).
+inline const Vec2<double> kPaperApexPx(392.8, 283.6);
+
 // Appends n clutter points (strength 500) inside the mirror disc of the paper's sensor, 40 to
 // 250 px from its apex image, at least 8 px from every point already there.
 void addSpurious(std::vector<ImagePoint>* pts, int n, std::mt19937& rng);

@@ -78,7 +78,6 @@ Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
   std::uniform_real_distribution<double> x(100, 11900), y(100, 7900), z(505, 518),
       turn(0, 2 * kPi<double>), tilt(0, degToRad(c.maxTiltDeg));
   std::normal_distribution<double> noise(0, 0.05);
-  const Vec2<double> apex(392.8, 283.6);  // the paper's sensor's apex image (px)
   while (t.tried < poses) {
     Pose<double> truth;
     truth.t << x(rng), y(rng), z(rng);
@@ -91,7 +90,8 @@ Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
     for (const Landmark& l : o.engine->landmarks) {
       Vec2<double> px;
       if (landmarkSight(model, bvh, truth, l, SightOptions{}, &px) != Sight::kVisible) continue;
-      const double angle = std::atan2(px.y() - apex.y(), px.x() - apex.x());
+      const double angle =
+          std::atan2(px.y() - test::kPaperApexPx.y(), px.x() - test::kPaperApexPx.x());
       if (radToDeg(wrapAngle(angle - hiddenFrom) + kPi<double>) < c.hiddenDeg) continue;
       pts.push_back({float(px.x() + noise(rng)), float(px.y() + noise(rng)), 1000});
     }
@@ -106,9 +106,9 @@ Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
       ++t.wrong;
       ADD_FAILURE() << "pose (" << truth.t.x() << ", " << truth.t.y() << ", tilt " << radToDeg(tau)
                     << " deg): valid but " << planar << " mm, " << angle << " deg off; pose "
-                    << r.pose.t.transpose() << " r " << r.pose.r.transpose() * 57.3 << " truth r "
-                    << truth.r.transpose() * 57.3 << " inliers " << r.inliers << " rms " << r.rmsPx
-                    << " points " << pts.size();
+                    << r.pose.t.transpose() << " r " << radToDeg(1.0) * r.pose.r.transpose()
+                    << " truth r " << radToDeg(1.0) * truth.r.transpose() << " inliers "
+                    << r.inliers << " rms " << r.rmsPx << " points " << pts.size();
     } else if (r.valid && planar <= 5 && angle <= 0.1) {
       ++t.right;
       t.worst = std::max(t.worst, planar);
@@ -122,8 +122,8 @@ Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
 
 // Within the tilt sweep's reach (LocalizerConfig::maxTiltDeg, 2.4 degrees): every pose but a
 // few right, none wrong. Measured on this seed: 199 of 200 right (the other refused, too few
-// matched), worst 2.78 mm, 0 wrong; within 1.2 degrees, 1095 of 1100 right on other seeds and
-// none wrong.
+// matched), worst 2.78 mm, 0 wrong; within 1.2 degrees on seeds 1, 2 and 5, 1197 of 1200 right
+// (worst 2.57 mm) and none wrong.
 TEST(OfficeFloor, TiltedPosesAreLocalizedGlobally) {
   const Tally t = runPoses({.maxTiltDeg = 2.4}, 200, 1313);
   std::printf(
@@ -156,6 +156,8 @@ TEST(OfficeFloor, HiddenSectorAndClutterAreRefusedOrRight) {
       "wrong, slowest %.1f ms\n",
       t.right, t.tried, t.worst, t.wrong, t.worstMs);
   EXPECT_EQ(t.wrong, 0);
+  EXPECT_GE(t.right, 75);
+  EXPECT_LE(t.worst, 2.5);  // 2x the measured 1.2 mm
 }
 
 }  // namespace

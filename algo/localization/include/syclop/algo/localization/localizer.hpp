@@ -93,11 +93,6 @@ struct LocalizerConfig {
   double ambiguityRatio = 1.5;
   double ambiguityMm = 100;     // two trusted poses further apart than this are ambiguous
   double trackMaxStepMm = 150;  // tracking accepts a pose this close to the prior
-  // When the base search trusts no pose: a search by bearings alone over the lattice, for a
-  // sensor tilted by up to ~5 degrees or off the base's height by tens of millimetres (whose
-  // landmark images move radially, beyond the base's reach, but hardly turn). A landmark's
-  // bearing matches a point's within the tolerance; the best `bearingVerify` positions at
-  // least bearingApartMm apart are solved and judged like the base search's hypotheses.
   // The sensor may stand tilted (a ramp, an uneven floor, the robot rocking). A tilt of tau
   // moves a landmark's image radially by about tau dr/de, tens of pixels a degree near the
   // horizon where the cone spreads elevation: beyond the base's reach, though the solver
@@ -123,6 +118,11 @@ struct LocalizerConfig {
   // seconds on the emulated board. 0: no bound, so that results do not depend on the
   // machine's speed (the tests); syclopd takes half its cycle deadline.
   double searchBudgetMs = 0;
+  // When the base search trusts no pose: a search by bearings alone over the lattice, for a
+  // sensor tilted by up to ~5 degrees or off the base's height by tens of millimetres (whose
+  // landmark images move radially, beyond the base's reach, but hardly turn). A landmark's
+  // bearing matches a point's within the tolerance; the best `bearingVerify` positions at
+  // least bearingApartMm apart are solved and judged like the base search's hypotheses.
   bool bearingSearch = true;
   double bearingToleranceDeg = 2.0;
   double bearingApartMm = 150;
@@ -291,7 +291,7 @@ class Localizer {
   // it: what a pose a little off leaves.
   int nearMisses(const Pose<double>& pose) const;
 
-  // Start-up: tiltGain_ from the exact model, and the sweep's tilts.
+  // Start-up: tiltGain_ from the exact model.
   void measureTiltGain();
   // Fills polar_ and searchImage_ from points_, as a level sensor would see them when the
   // sensor is tilted by rx, ry (radians, sensor frame; 0, 0: the points as extracted).
