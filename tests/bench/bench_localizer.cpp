@@ -96,8 +96,8 @@ void BM_Locate(benchmark::State& state) {
 }
 
 // {mode, set}: paper-lab global and tracking; the office drive tracking (with the global search
-// where tracking fails); the office random poses global.
-BENCHMARK(BM_Locate)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({0, 2})->Unit(
+// where tracking fails) and global, every frame on its own; the office random poses global.
+BENCHMARK(BM_Locate)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({0, 1})->Args({0, 2})->Unit(
     benchmark::kMicrosecond);
 
 }  // namespace

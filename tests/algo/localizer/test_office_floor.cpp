@@ -1,8 +1,8 @@
 // Global localization on the office floor (issue 13) at poses drawn at random over its whole
 // free floor, tilted, from the points a sensor there would see: the exact projections of the
 // landmarks the scene does not hide and whose squares are large enough to be found, plus
-// clutter. Point level, so hundreds of poses take seconds; the recorded frames are
-// `experiment office`'s.
+// clutter. Point level, so hundreds of poses take seconds. And the recorded drive's frames,
+// each localized on its own (`experiment office` tracks them).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,7 +15,9 @@
 #include "localizer_fixture.hpp"
 #include "syclop/algo/simulator/bvh.hpp"
 #include "syclop/algo/simulator/landmark_sight.hpp"
+#include "syclop/formats/image_io.hpp"
 #include "syclop/formats/map_file.hpp"
+#include "syclop/formats/truth_file.hpp"
 #include "syclop/hal/localizer_loader.hpp"
 
 namespace syclop {
@@ -121,7 +123,7 @@ Tally runPoses(const Conditions& c, int poses, std::uint32_t seed) {
 }
 
 // Within the tilt sweep's reach (LocalizerConfig::maxTiltDeg, 2.4 degrees): every pose but a
-// few right, none wrong. Measured on this seed: 199 of 200 right (the other refused, too few
+// few right, none wrong. Measured on this seed: 198 of 200 right (the others refused, too few
 // matched), worst 2.78 mm, 0 wrong; within 1.2 degrees on seeds 1, 2 and 5, 1197 of 1200 right
 // (worst 2.57 mm) and none wrong.
 TEST(OfficeFloor, TiltedPosesAreLocalizedGlobally) {
@@ -147,8 +149,8 @@ TEST(OfficeFloor, PosesTiltedBeyondTheSweepAreRefusedNotWrong) {
 
 // People in the way and false corners: a sector of 90 degrees of the image hidden and 15
 // clutter points, tilted up to a degree: what is refused says why, nothing is wrong. Measured:
-// 87 of 100 right (worst 1.2 mm), 11 refused with too few points matched and 2 diverged, with 9
-// to 22 landmarks left in sight; none wrong.
+// 81 of 100 right (worst 1.2 mm), the others refused with too few points matched or diverged,
+// with 9 to 22 landmarks left in sight; none wrong.
 TEST(OfficeFloor, HiddenSectorAndClutterAreRefusedOrRight) {
   const Tally t = runPoses({.maxTiltDeg = 1.0, .hiddenDeg = 90, .clutter = 15}, 100, 2121);
   std::printf(
@@ -158,6 +160,32 @@ TEST(OfficeFloor, HiddenSectorAndClutterAreRefusedOrRight) {
   EXPECT_EQ(t.wrong, 0);
   EXPECT_GE(t.right, 75);
   EXPECT_LE(t.worst, 2.5);  // 2x the measured 1.2 mm
+}
+
+// The drive's frames as a robot put down there would see them: every one localized globally, no
+// prior. Its corridor and doorways are where the base search is hardest: landmarks a metre
+// away move by ten pixels and more between a grid position and the sensor 150 mm from it, so
+// a base listing the nearest landmarks first refused frame 13 (beside a doorway) and found 12
+// and 34 only through the tilt sweep. Measured: 35 of 35, worst 2.37 mm.
+TEST(OfficeFloor, EveryDriveFrameIsLocalizedGloballyOnItsOwn) {
+  Office& o = office();
+  ASSERT_TRUE(o.engine) << "office floor missing at " SYCLOP_OFFICE_MAP;
+  const auto truth = loadTruth(SYCLOP_SOURCE_DIR "/tests/data/frames/office/drive");
+  ASSERT_TRUE(truth) << truth.error().message;
+  ASSERT_EQ(truth->size(), 35u);
+  double worst = 0;
+  for (const TruthPose& t : *truth) {
+    const auto frame = readImage(t.image);
+    ASSERT_TRUE(frame) << t.image;
+    const LocalizeResult r = o.engine->localizer->locate(frame->view());
+    const double planar = planarErrorMm(r.pose, t.pose);
+    EXPECT_TRUE(r.valid) << t.image << ": " << localizeStatusName(r.status);
+    if (!r.valid) continue;
+    EXPECT_LE(planar, 5.0) << t.image;
+    EXPECT_LE(angleErrorDeg(r.pose, t.pose), 0.1) << t.image;
+    worst = std::max(worst, planar);
+  }
+  std::printf("office drive, each frame global: worst %.3f mm\n", worst);
 }
 
 }  // namespace

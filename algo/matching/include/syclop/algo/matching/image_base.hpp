@@ -105,7 +105,13 @@ BaseSlots16 visibleFrom(const SensorModel<double>& sensor, std::span<const Landm
 // A grid position lists the landmarks nearer than this many grid steps last: the image of a
 // near one moves most between the position and the sensor up to half a step away, where the
 // global scan must still recognise it. The visibility cells list the largest.
-inline constexpr double kCoarseNearSteps = 2;
+// In the office floor's corridor, with 2 (1 m on its 500 mm grid), landmarks 1 to 1.5 m away
+// moved by 10 px between a position and the sensor 125 mm from it, and 3 of 118 level frames
+// rendered there and at its doorways were refused; with 3 none was (and 79 of 80 degraded
+// frames drawn over the whole floor, against 77). Farther still leaves the landmarks nearest
+// the horizon, which a tilt moves most: with 4, the point-level office tests lost 17 of 200
+// poses tilted up to 2.4 degrees and a pose tilted 3 degrees came out wrong.
+inline constexpr double kCoarseNearSteps = 3;
 
 // Whether the sensor can stand at a position (the robot clear of the walls): a position or cell
 // where it cannot lists no landmark, so that no search ends there. Empty: everywhere.
