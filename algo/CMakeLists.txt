@@ -32,6 +32,7 @@ syclop_algo_stage(extraction syclop::algo_sensor)
 syclop_algo_stage(matching syclop::algo_sensor)
 syclop_algo_stage(solving syclop::algo_sensor)
 syclop_algo_stage(localization syclop::algo_extraction syclop::algo_matching syclop::algo_solving)
+set_source_files_properties(localization/src/localizer.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 syclop_algo_stage(calibration syclop::algo_extraction syclop::algo_solving)
 
 add_library(syclop_algo INTERFACE)

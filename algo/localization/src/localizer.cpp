@@ -464,33 +464,48 @@ template <int kWords>
   };
   const Polar* const first = polar_.data();
   const Polar* const last = first + nPoints_;
-  int missing = 0;  // landmarks with no point near at any turn
+  std::array<float, kMaxSetPoints> turnLo, turnHi;  // per point of a landmark's band
+  int missing = 0;                                  // landmarks with no point near at any turn
   for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
     const int i = std::countr_zero(m);
     const float ri = view.radius[i];
     std::fill(near.begin(), near.begin() + words, 0);
-    const Polar* q = std::lower_bound(first, last, ri - tau,
-                                      [](const Polar& p, float r) { return p.radius < r; });
-    for (; q != last && q->radius <= ri + tau; ++q) {
-      const float dr = ri - q->radius;
-      const float x2 = (tau * tau - dr * dr) / (4 * ri * q->radius);
-      if (!(x2 < 0.5f)) {  // w > 2: wider than any range searched (or radii near zero)
-        mark(0, count - 1);
-        break;
-      }
-      const float w = 2 * std::sqrt(x2 / (1 - x2)) * invStep;
-      float d = imageTurn_ * (q->angle - view.angle[i]) - centre;
+    // The points within tau radially: first each one's range of turns, in a loop of plain
+    // arithmetic that the compiler vectorizes (it is most of the base scan's time), then the
+    // marks.
+    const Polar* const q0 = std::lower_bound(first, last, ri - tau,
+                                             [](const Polar& p, float r) { return p.radius < r; });
+    const Polar* const q1 =
+        std::upper_bound(q0, last, ri + tau, [](float r, const Polar& p) { return r < p.radius; });
+    const int band = int(q1 - q0);
+    const float ai = view.angle[i];
+    int wide = 0;
+    for (int j = 0; j < band; ++j) {
+      const float rq = q0[j].radius;
+      const float dr = ri - rq;
+      const float x2 = (tau * tau - dr * dr) / (4 * ri * rq);
+      wide |= !(x2 < 0.5f);  // w > 2: wider than any range searched (or radii near zero)
+      const float w = 2 * std::sqrt(std::max(x2, 0.0f) / (1 - std::min(x2, 0.5f))) * invStep;
+      float d = imageTurn_ * (q0[j].angle - ai) - centre;
       d -= twoPi * std::nearbyint(d / twoPi);
       d = d * invStep + half;  // in turns from the first
-      const int lo = int(std::ceil(d - w));
-      const int hi = int(std::floor(d + w));
-      if (lo > hi) continue;
-      mark(lo, hi);
-      if (circular) {  // the part beyond either end comes round from the other
-        if (lo < 0) mark(lo + count, count - 1);
-        if (hi > count - 1) mark(0, hi - count);
+      turnLo[std::size_t(j)] = std::ceil(d - w);
+      turnHi[std::size_t(j)] = std::floor(d + w);
+    }
+    if (wide != 0) {
+      mark(0, count - 1);
+    } else {
+      for (int j = 0; j < band; ++j) {
+        const int lo = int(turnLo[std::size_t(j)]);
+        const int hi = int(turnHi[std::size_t(j)]);
+        if (lo > hi) continue;
+        mark(lo, hi);
+        if (circular) {  // the part beyond either end comes round from the other
+          if (lo < 0) mark(lo + count, count - 1);
+          if (hi > count - 1) mark(0, hi - count);
+        }
+        if (kWords == 1 && near[0] == lastWord(0)) break;  // every turn has a point near
       }
-      if (kWords == 1 && near[0] == lastWord(0)) break;  // every turn has a point near
     }
     // A landmark with no point near at any turn of the range (a range wholly outside it marks
     // nothing): too many of them and no turn can reach the rank.

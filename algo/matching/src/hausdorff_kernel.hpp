@@ -137,14 +137,19 @@ SYCLOP_HD_TARGET std::int32_t rankedReverse(const Point16* image, int imagePadde
   const std::int32_t limit = std::min(boundSq, kMaxDistSq);
   int within = 0;
   std::int32_t largestWithin = -1;
+  // The K-th smallest is within the limit when it is within at all: only those are ranked
+  // (a third of the lanes, typically, with the clutter of a building's frames).
+  alignas(64) std::int32_t withinSq[kMaxSetPoints];
   for (int i = 0; i < imagePadded; ++i) {
     const bool in = minsSq[i] <= limit;
+    withinSq[within] = minsSq[i];
     within += in;
     largestWithin = std::max(largestWithin, in ? minsSq[i] : -1);
   }
   if (within < k) return kNoMatchSq;
-  if (k == seenImage) return largestWithin;  // every seen point is within: the largest of them
-  return kthSmallest(minsSq, imagePadded, k);
+  // Every seen point within, or just k: the largest of them.
+  if (k == seenImage || k == within) return largestWithin;
+  return kthSmallest(withinSq, within, k);
 }
 
 // Keeps out->best sorted by score; the caller has checked that `scoreSq` gets in. A later entry
