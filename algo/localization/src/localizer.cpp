@@ -462,6 +462,21 @@ template <int kWords>
                               << a;
     }
   };
+  // Turns of word wd whose count >= c, comparing the bit planes with c from the top bit down.
+  const auto atLeast = [&](const auto& planes, int c, int wd) {
+    std::uint64_t greater = 0;
+    std::uint64_t equal = lastWord(wd);
+    for (int p = kPlanes - 1; p >= 0; --p) {
+      const std::uint64_t bits = planes[std::size_t(p)][std::size_t(wd)];
+      if ((c >> p) & 1) {
+        equal &= bits;
+      } else {
+        greater |= equal & bits;
+        equal &= ~bits;
+      }
+    }
+    return (greater | equal) & lastWord(wd);
+  };
   const Polar* const first = polar_.data();
   const Polar* const last = first + nPoints_;
   std::array<float, kMaxSetPoints> turnLo, turnHi;  // per point of a landmark's band
@@ -520,22 +535,18 @@ template <int kWords>
         pl[std::size_t(wd)] ^= n, n = carry;
       }
     }
+    // A turn whose count cannot reach k with the landmarks left is out; once every turn is,
+    // none can be (most positions of a building's base end here, before their last landmarks).
+    const int needed = k - std::popcount(m & (m - 1));  // landmarks left after this one
+    if (needed >= 2) {
+      bool alive = false;
+      for (int wd = 0; wd < words && !alive; ++wd) alive = atLeast(plane, needed, wd) != 0;
+      if (!alive) return false;
+    }
   }
-  // Turns whose count >= k, comparing the bit planes with k from the top bit down.
   bool found = false;
   for (int wd = 0; wd < words; ++wd) {
-    std::uint64_t greater = 0;
-    std::uint64_t equal = lastWord(wd);
-    for (int p = kPlanes - 1; p >= 0; --p) {
-      const std::uint64_t bits = plane[std::size_t(p)][std::size_t(wd)];
-      if ((k >> p) & 1) {
-        equal &= bits;
-      } else {
-        greater |= equal & bits;
-        equal &= ~bits;
-      }
-    }
-    out[wd] = (greater | equal) & lastWord(wd);
+    out[wd] = atLeast(plane, k, wd);
     found |= out[wd] != 0;
   }
   return found;
