@@ -87,7 +87,7 @@ ImageBase buildBaseParallel(const SensorModel<double>& sensor,
   // they see).
   constexpr std::size_t kChunk = 16;
   std::atomic<std::size_t> done{0};
-  for (const auto [first, last] :
+  for (const auto& [first, last] :
        {std::pair{std::size_t(0), base.positionItems()}, std::pair{base.positionItems(), items}}) {
     std::atomic<std::size_t> next{first};
     const auto work = [&] {

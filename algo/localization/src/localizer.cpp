@@ -348,6 +348,27 @@ void Localizer::levelPoints(double rx, double ry) {
   }
   std::sort(polar_.begin(), polar_.begin() + nPoints_,
             [](const Polar& a, const Polar& b) { return a.radius < b.radius; });
+  int j = 0;
+  for (int r = 0; r <= kRadiusBins; ++r) {
+    while (j < nPoints_ && polar_[std::size_t(j)].radius < float(r)) ++j;
+    radiusStart_[std::size_t(r)] = std::uint8_t(j);
+  }
+}
+
+const Localizer::Polar* Localizer::firstFrom(float r) const {
+  const Polar* const last = polar_.data() + nPoints_;
+  const Polar* q =
+      polar_.data() + radiusStart_[std::size_t(r > 0 ? std::min(r, float(kRadiusBins)) : 0.0f)];
+  while (q != last && q->radius < r) ++q;
+  return q;
+}
+
+const Localizer::Polar* Localizer::firstAbove(float r) const {
+  const Polar* const last = polar_.data() + nPoints_;
+  const Polar* q =
+      polar_.data() + radiusStart_[std::size_t(r > 0 ? std::min(r, float(kRadiusBins)) : 0.0f)];
+  while (q != last && q->radius <= r) ++q;
+  return q;
 }
 
 bool Localizer::project(double x, double y, double cosRz, double sinRz, const Landmark& l,
@@ -477,10 +498,10 @@ template <int kWords>
     }
     return (greater | equal) & lastWord(wd);
   };
-  const Polar* const first = polar_.data();
-  const Polar* const last = first + nPoints_;
   std::array<float, kMaxSetPoints> turnLo, turnHi;  // per point of a landmark's band
-  int missing = 0;                                  // landmarks with no point near at any turn
+  // +-1: in float, what the double gave (the difference of two floats, rounded once).
+  const float turnSign = float(imageTurn_);
+  int missing = 0;  // landmarks with no point near at any turn
   for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
     const int i = std::countr_zero(m);
     const float ri = view.radius[i];
@@ -488,10 +509,8 @@ template <int kWords>
     // The points within tau radially: first each one's range of turns, in a loop of plain
     // arithmetic that the compiler vectorizes (it is most of the base scan's time), then the
     // marks.
-    const Polar* const q0 = std::lower_bound(first, last, ri - tau,
-                                             [](const Polar& p, float r) { return p.radius < r; });
-    const Polar* const q1 =
-        std::upper_bound(q0, last, ri + tau, [](float r, const Polar& p) { return r < p.radius; });
+    const Polar* const q0 = firstFrom(ri - tau);
+    const Polar* const q1 = firstAbove(ri + tau);
     const int band = int(q1 - q0);
     const float ai = view.angle[i];
     int wide = 0;
@@ -501,7 +520,7 @@ template <int kWords>
       const float x2 = (tau * tau - dr * dr) / (4 * ri * rq);
       wide |= !(x2 < 0.5f);  // w > 2: wider than any range searched (or radii near zero)
       const float w = 2 * std::sqrt(std::max(x2, 0.0f) / (1 - std::min(x2, 0.5f))) * invStep;
-      float d = imageTurn_ * (q0[j].angle - ai) - centre;
+      float d = turnSign * (q0[j].angle - ai) - centre;
       d -= twoPi * std::nearbyint(d / twoPi);
       d = d * invStep + half;  // in turns from the first
       turnLo[std::size_t(j)] = std::ceil(d - w);
@@ -670,8 +689,7 @@ std::int32_t Localizer::radialBoundSq(const ModelView& view, int k) const {
   const Polar* const last = first + nPoints_;
   for (std::uint32_t m = view.seen; m != 0; m &= m - 1) {
     const float r = view.radius[std::size_t(std::countr_zero(m))];
-    const Polar* q =
-        std::lower_bound(first, last, r, [](const Polar& p, float v) { return p.radius < v; });
+    const Polar* q = firstFrom(r);
     float g = INFINITY;
     if (q != last) g = q->radius - r;
     if (q != first) g = std::min(g, r - (q - 1)->radius);

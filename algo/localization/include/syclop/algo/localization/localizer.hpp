@@ -330,6 +330,13 @@ class Localizer {
   // Per frame: the extracted points about the apex image (in the views' units), by increasing
   // radius; scratch.
   std::array<Polar, kMaxSetPoints> polar_{};
+  // Per frame: for each whole radius r, the first of polar_ at radius r or more (the filter's
+  // bands start there instead of a binary search); radii beyond the last bin share it.
+  static constexpr int kRadiusBins = 1024;
+  std::array<std::uint8_t, kRadiusBins + 1> radiusStart_{};
+  // The first of polar_[0, nPoints_) with radius >= r (above: > r).
+  const Polar* firstFrom(float r) const;
+  const Polar* firstAbove(float r) const;
   // The bearing search's votes: per one-degree turn, the landmarks voting for it (bit i), and
   // the turns written for the current position.
   std::array<std::uint16_t, 360> bearingMask_{};
