@@ -1,8 +1,8 @@
 // Global localization on the office floor (issue 13) at poses drawn at random over its whole
 // free floor, tilted, from the points a sensor there would see: the exact projections of the
 // landmarks the scene does not hide and whose squares are large enough to be found, plus
-// clutter. Point level, so hundreds of poses take seconds. And the recorded drive's frames,
-// each localized on its own (`experiment office` tracks them).
+// clutter. Point level, so hundreds of poses take seconds. And frames: the recorded drive's,
+// each localized on its own (`experiment office` tracks them), and degraded ones rendered here.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 #include "localizer_fixture.hpp"
 #include "syclop/algo/simulator/bvh.hpp"
 #include "syclop/algo/simulator/landmark_sight.hpp"
+#include "syclop/algo/simulator/renderer.hpp"
 #include "syclop/formats/image_io.hpp"
 #include "syclop/formats/map_file.hpp"
 #include "syclop/formats/truth_file.hpp"
@@ -186,6 +187,56 @@ TEST(OfficeFloor, EveryDriveFrameIsLocalizedGloballyOnItsOwn) {
     worst = std::max(worst, planar);
   }
   std::printf("office drive, each frame global: worst %.3f mm\n", worst);
+}
+
+// Rendered frames, not points: the walls' clutter motifs make false corners, and a camera that
+// is dim, vignetted, noisy and a little out of focus (each drawn at random per frame) at poses
+// drawn over the whole free floor, tilted up to 1.2 degrees: what is refused says why, nothing
+// is wrong. Measured on this seed: 23 of 24 right (one refused, ill-posed), worst 1.23 mm; on
+// seeds 77 and 991, 24 and 23 of 24 (the other refused, too few points), worst 1.68 and 2.65 mm.
+TEST(OfficeFloor, DegradedTiltedFramesAreRightOrRefused) {
+  Office& o = office();
+  ASSERT_TRUE(o.engine) << "office floor missing at " SYCLOP_OFFICE_MAP;
+  const Renderer renderer(o.engine->sensor, *o.bvh);
+  Localizer& loc = *o.engine->localizer;
+  std::mt19937 rng(2412);
+  std::uniform_real_distribution<double> x(100, 11900), y(100, 7900), z(509, 514),
+      turn(0, 2 * kPi<double>), tilt(0, degToRad(1.2)), gain(0.4, 1.2), rim(0.4, 1.0), noise(1, 4),
+      blur(0.5, 1.2);
+  constexpr int kPoses = 24;
+  int tried = 0, right = 0;
+  double worst = 0;
+  while (tried < kPoses) {
+    Pose<double> truth;
+    truth.t << x(rng), y(rng), z(rng);
+    if (!isFreeFloor(*o.bvh, truth.t.head<2>(), truth.t.z(), 300)) continue;
+    const double tau = tilt(rng);
+    const double dir = turn(rng);
+    truth.r << tau * std::cos(dir), tau * std::sin(dir), turn(rng);
+    RenderOptions ro;
+    ro.supersample = 2;
+    ro.gain = gain(rng);
+    ro.vignettingRim = rim(rng);
+    ro.noiseSigma = noise(rng);
+    ro.blurSigma = blur(rng);
+    ro.seed = std::uint64_t(5000 + tried);
+    ro.threads = 2;
+    ++tried;
+    const LocalizeResult r = loc.locate(renderer.render(truth, ro).view());
+    const double planar = planarErrorMm(r.pose, truth);
+    const double angle = angleErrorDeg(r.pose, truth);
+    std::printf(
+        "pose (%.0f, %.0f mm, tilt %.2f deg, gain %.2f, rim %.2f, noise %.1f, blur %.2f): "
+        "%s, %.3f mm\n",
+        truth.t.x(), truth.t.y(), radToDeg(tau), ro.gain, ro.vignettingRim, ro.noiseSigma,
+        ro.blurSigma, localizeStatusName(r.status), r.valid ? planar : 0.0);
+    EXPECT_FALSE(r.valid && (planar > 50 || angle > 1))
+        << "confidently wrong: " << planar << " mm, " << angle << " deg";
+    if (r.valid && planar <= 5 && angle <= 0.1) ++right, worst = std::max(worst, planar);
+  }
+  std::printf("office, degraded tilted frames: %d/%d right, worst %.3f mm\n", right, tried, worst);
+  EXPECT_GE(right, kPoses - 2);
+  EXPECT_LE(worst, 5.0);  // the issue's 5 mm (2.65 mm measured on another seed)
 }
 
 }  // namespace
