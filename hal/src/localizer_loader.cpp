@@ -13,6 +13,15 @@
 
 namespace syclop {
 
+void LoadedLocalizer::useThreads(int n) {
+  localizer->useRunner(nullptr);
+  team.reset();
+  if (n > 1) {
+    team = std::make_unique<WorkerTeam>(n);
+    localizer->useRunner(team.get());
+  }
+}
+
 Result<std::unique_ptr<LoadedLocalizer>> loadLocalizer(const std::string& sensorPath,
                                                        const std::string& mapDir,
                                                        const std::string& basePath,

@@ -33,12 +33,11 @@ Data load(const std::string& map, const std::string& frames) {
 }
 
 // Set 0: paper-lab's Table 4 frames; 1: the office floor's drive; 2: its random poses.
-const Data& data(int set) {
-  static const Data paper = load(SYCLOP_SOURCE_DIR "/board/maps/paper-lab",
-                                 SYCLOP_SOURCE_DIR "/tests/data/frames/table4");
-  static const Data drive =
-      load(SYCLOP_OFFICE_MAP, SYCLOP_SOURCE_DIR "/tests/data/frames/office/drive");
-  static const Data random =
+Data& data(int set) {
+  static Data paper = load(SYCLOP_SOURCE_DIR "/board/maps/paper-lab",
+                           SYCLOP_SOURCE_DIR "/tests/data/frames/table4");
+  static Data drive = load(SYCLOP_OFFICE_MAP, SYCLOP_SOURCE_DIR "/tests/data/frames/office/drive");
+  static Data random =
       load(SYCLOP_OFFICE_MAP, SYCLOP_SOURCE_DIR "/tests/data/frames/office/random");
   return set == 0 ? paper : set == 1 ? drive : random;
 }
@@ -55,11 +54,12 @@ std::size_t sequenceFrame(std::size_t k, std::size_t n) {
 // by stage: p50 and p99 (microseconds), and extraction against a copy of the frame measured in
 // the same run. "search" is the base scan ("scan") and the fine search.
 void BM_Locate(benchmark::State& state) {
-  const Data& d = data(int(state.range(1)));
+  Data& d = data(int(state.range(1)));
   if (d.frames.empty()) {
     state.SkipWithError("frames or map missing (the office floor is made by the tests/app build)");
     return;
   }
+  d.engine->useThreads(int(state.range(2)));
   Localizer& loc = *d.engine->localizer;
   const bool tracking = state.range(0) != 0;
   const double copyUs = bench::copyFrameUs(d.frames.at(0));
@@ -95,10 +95,17 @@ void BM_Locate(benchmark::State& state) {
   extract.report(state, "extract");
 }
 
-// {mode, set}: paper-lab global and tracking; the office drive tracking (with the global search
-// where tracking fails) and global, every frame on its own; the office random poses global.
-BENCHMARK(BM_Locate)->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({0, 1})->Args({0, 2})->Unit(
-    benchmark::kMicrosecond);
+// {mode, set, threads}: paper-lab global and tracking; the office drive tracking (with the
+// global search where tracking fails) and global, every frame on its own, on one thread and
+// with the base scan on two; the office random poses global.
+BENCHMARK(BM_Locate)
+    ->Args({0, 0, 1})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 1})
+    ->Args({0, 1, 1})
+    ->Args({0, 1, 2})
+    ->Args({0, 2, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace syclop

@@ -72,10 +72,17 @@ std::int32_t scaledSq(std::int32_t distSq, double ratio) {
 
 // Inserts `item` into list[0, n), kept sorted by scoreSq (later equal scores after earlier ones)
 // and at most `cap` long; returns the new length.
+std::int32_t scoreOf(std::int32_t scoreSq) {
+  return scoreSq;
+}
+template <class T>
+std::int32_t scoreOf(const T& item) {
+  return item.scoreSq;
+}
 template <class T>
 int insertSorted(std::span<T> list, int n, int cap, const T& item) {
   int at = std::min(n, cap);
-  while (at > 0 && list[at - 1].scoreSq > item.scoreSq) {
+  while (at > 0 && scoreOf(list[at - 1]) > scoreOf(item)) {
     if (at < cap) list[at] = list[at - 1];
     --at;
   }
@@ -231,6 +238,18 @@ Localizer::Localizer(const SensorModel<double>& sensor, std::span<const Landmark
   candidates_.resize(std::size_t(std::max(candidates, views)));
   views_.resize(std::size_t(views));
   entries_.resize(std::size_t(std::max(yaws, 64)));
+  useRunner(nullptr);
+}
+
+void Localizer::useRunner(ShareRunner* runner) {
+  runner_ = runner;
+  const int shares = runner == nullptr ? 1 : std::max(runner->shares(), 1);
+  scanShares_.resize(std::size_t(shares));
+  for (ScanShare& share : scanShares_) {
+    share.entries.resize(entries_.size());
+    share.candidates.resize(candidates_.size());
+  }
+  merged_.resize(std::size_t(shares) * kMaxWindows);
 }
 
 void Localizer::measureTiltGain() {
@@ -649,8 +668,9 @@ int Localizer::writeTurns(const Candidate& cand, const ModelView& view, double f
 
 // Branch and bound: a candidate's turns are scored only where the filter lets them beat the
 // best so far. The result is that of scoring every pose.
-Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz,
-                                        const SearchGrid& grid, std::int32_t boundSq) {
+Localizer::Hypothesis Localizer::bestOf(const Candidate* candidates, int n, const ModelView* views,
+                                        double rz, const SearchGrid& grid, std::int32_t boundSq,
+                                        BaseEntry16* entries) const {
   const GridShape shape(grid);
   const double stepRad = degToRad(grid.yawStepDeg);
   const double firstRad = rz - shape.nYaw * stepRad;
@@ -661,15 +681,14 @@ Localizer::Hypothesis Localizer::bestOf(int n, const ModelView* views, double rz
   for (int c = 0; c < n; ++c) {
     const std::int32_t bound = std::min({boundSq, best.scoreSq - 1, kMaxDistSq});
     if (bound < 0) break;
-    const Candidate& cand = candidates_[c];
+    const Candidate& cand = candidates[c];
     const std::uint64_t turns =
         turnsWithin(views[cand.view], firstRad, stepRad, shape.yaws(), bound);
     if (turns == 0) continue;
     sp.modelRank = modelRankOf(views[cand.view]);
-    const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries_.data());
+    const int count = writeTurns(cand, views[cand.view], firstRad, stepRad, turns, entries);
     sp.maxScoreSq = bound;
-    const ScanResult scan =
-        kernel_->scan({entries_.data(), std::size_t(count)}, searchImage_.view(), sp);
+    const ScanResult scan = kernel_->scan({entries, std::size_t(count)}, searchImage_.view(), sp);
     if (scan.count == 0) continue;
     std::uint64_t t = turns;  // the entry-th set bit is the turn
     for (int e = 0; e < scan.best[0].entry; ++e) t &= t - 1;
@@ -706,78 +725,46 @@ std::int32_t Localizer::radialBoundSq(const ModelView& view, int k) const {
 // The base scan, rotation-invariant: each position is stored once, at rz = 0; the filter of
 // turnsWithin tells at which of its turns the landmarks can score within the bound, and only
 // those are projected and scored. Per position, the best turn of each sector goes in the list.
+// With a runner, the positions are split into interleaved shares, each scanned into a list of
+// its own; the lists merged by score, then by the order one pass takes them in, make the list
+// that one pass makes: a share only leaves out windows that its own list, or another's full
+// one, already has kMaxWindows better than.
 int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
-  constexpr int kMaxSectors = 64;
   const int cap = std::clamp(config_.windows, 1, kMaxWindows);
-  const int turns = base_.grid.orientations;
-  const int sectors = std::clamp(config_.orientationSectors, 1, std::min(turns, kMaxSectors));
   const double stepRad = base_.grid.orientationStep();
-  const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
   ScanParams sp;
   sp.modelRank = config_.modelRank;
   sp.imageRank = std::min(config_.imageRank, searchImage_.size());
-  std::array<Hypothesis, kMaxSectors> sectorBest;
-  std::array<std::uint64_t, kMaxTurnWords> mask;
   // Best first: the positions by a bound on their score at any turn, so that the list fills
   // with good windows early and the rest are passed over once their bound exceeds its worst.
   for (std::size_t pos = 0; pos < baseViews_.size(); ++pos)
     positionOrder_[pos] = {radialBoundSq(baseViews_[pos], modelRankOf(baseViews_[pos])),
                            std::int32_t(pos)};
   std::sort(positionOrder_.begin(), positionOrder_.end());
-  int n = 0;
-  for (const auto& [lowerSq, position] : positionOrder_) {
-    const std::size_t pos = std::size_t(position);
-    const ModelView& view = baseViews_[pos];
-    // Once the list is full, only turns that would get in are worth scoring.
-    const std::int32_t bound = n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq;
-    if (bound < 0 || lowerSq > bound) break;
-    const Pose<double> at = base_.grid.pose(pos);
-    sp.modelRank = modelRankOf(view);
-    std::fill(sectorBest.begin(), sectorBest.begin() + sectors, Hypothesis{});
-    for (int first = 0; first < turns; first += kMaxTurns) {
-      const int count = std::min(kMaxTurns, turns - first);
-      if (!turnsWithin(view, first * stepRad, stepRad, count, bound, count == turns, mask.data()))
-        continue;
-      // Chunks of one word and one sector.
-      for (int t = 0; t < count;) {
-        const int k = first + t;
-        const int sector = int(std::int64_t(k) * sectors / turns);
-        const int sectorEnd = int((std::int64_t(sector + 1) * turns + sectors - 1) / sectors);
-        const int end = std::min({count, sectorEnd - first, (t / 64 + 1) * 64});
-        const int bits = end - t;
-        std::uint64_t chunk = mask[std::size_t(t / 64)] >> (t % 64);
-        if (bits < 64) chunk &= (std::uint64_t(1) << bits) - 1;
-        Hypothesis& best = sectorBest[std::size_t(sector)];
-        sp.maxScoreSq = std::min(bound, best.scoreSq == kNoMatchSq ? kMaxDistSq : best.scoreSq - 1);
-        if (chunk != 0 && sp.maxScoreSq >= 0) {
-          const int m = writeRigidTurns(view, k, chunk, entries_.data());
-          const ScanResult scan =
-              kernel_->scan({entries_.data(), std::size_t(m)}, searchImage_.view(), sp);
-          if (scan.count > 0) {
-            std::uint64_t c = chunk;  // the entry-th set bit is the turn
-            for (int e = 0; e < scan.best[0].entry; ++e) c &= c - 1;
-            best = {at.t.x(), at.t.y(), (k + std::countr_zero(c)) * stepRad, scan.best[0].scoreSq};
-          }
-        }
-        t = end;
-      }
-    }
-    for (int sector = 0; sector < sectors; ++sector) {
-      const Hypothesis& w = sectorBest[std::size_t(sector)];
-      if (w.scoreSq == kNoMatchSq || (n == cap && w.scoreSq >= windows[cap - 1].scoreSq)) continue;
-      // A minimum at a sector boundary shows in both sectors: keep the better one only.
-      int same = 0;
-      while (same < n && !(windows[same].x == w.x && windows[same].y == w.y &&
-                           std::abs(wrapAngle(windows[same].rz - w.rz)) < sameWindowRad))
-        ++same;
-      if (same < n) {
-        if (windows[same].scoreSq <= w.scoreSq) continue;
-        std::copy(windows.begin() + same + 1, windows.begin() + n, windows.begin() + same);
-        --n;
-      }
-      n = insertSorted(std::span<Hypothesis>(windows), n, cap, w);
-    }
+  const int shares = int(scanShares_.size());
+  sharedBoundSq_.store(kMaxDistSq, std::memory_order_relaxed);
+  boundCount_ = 0;
+  if (shares == 1) {
+    scanShare(0, 1);
+  } else {
+    runner_->run(
+        [](void* self, int share) {
+          auto* loc = static_cast<Localizer*>(self);
+          loc->scanShare(share, int(loc->scanShares_.size()));
+        },
+        this);
   }
+  int found = 0;
+  for (const ScanShare& share : scanShares_)
+    for (int w = 0; w < share.n; ++w) merged_[std::size_t(found++)] = share.windows[std::size_t(w)];
+  for (int w = 1; w < found; ++w)  // insertion sort: no buffer from the heap
+    for (int v = w; v > 0 && (merged_[v - 1].scoreSq > merged_[v].scoreSq ||
+                              (merged_[v - 1].scoreSq == merged_[v].scoreSq &&
+                               merged_[v - 1].order > merged_[v].order));
+         --v)
+      std::swap(merged_[std::size_t(v - 1)], merged_[std::size_t(v)]);
+  const int n = std::min(found, cap);
+  for (int w = 0; w < n; ++w) windows[std::size_t(w)] = merged_[std::size_t(w)];
   // The fine search starts from each window's score: that of its projection (the best of the
   // turns about the rigid one's best), not of the rigid turn, which may be lower by up to the
   // turn slack.
@@ -804,6 +791,94 @@ int Localizer::selectWindows(std::span<Hypothesis, kMaxWindows> windows) {
   return n;
 }
 
+void Localizer::scanShare(int share, int shares) {
+  constexpr int kMaxSectors = 64;
+  const int cap = std::clamp(config_.windows, 1, kMaxWindows);
+  const int turns = base_.grid.orientations;
+  const int sectors = std::clamp(config_.orientationSectors, 1, std::min(turns, kMaxSectors));
+  const double stepRad = base_.grid.orientationStep();
+  const double sameWindowRad = degToRad(config_.fine.yawHalfDeg);
+  ScanShare& out = scanShares_[std::size_t(share)];
+  std::span<Window, kMaxWindows> windows(out.windows);
+  ScanParams sp;
+  sp.modelRank = config_.modelRank;
+  sp.imageRank = std::min(config_.imageRank, searchImage_.size());
+  std::array<Hypothesis, kMaxSectors> sectorBest;
+  std::array<std::uint64_t, kMaxTurnWords> mask;
+  int n = 0;
+  for (std::size_t k = std::size_t(share); k < positionOrder_.size(); k += std::size_t(shares)) {
+    const auto [lowerSq, position] = positionOrder_[k];
+    const std::size_t pos = std::size_t(position);
+    const ModelView& view = baseViews_[pos];
+    // Once the list is full, only turns that would get in are worth scoring; nor those above
+    // another share's full list.
+    const std::int32_t bound = std::min(n == cap ? windows[cap - 1].scoreSq - 1 : kMaxDistSq,
+                                        sharedBoundSq_.load(std::memory_order_relaxed));
+    if (bound < 0 || lowerSq > bound) break;
+    const Pose<double> at = base_.grid.pose(pos);
+    sp.modelRank = modelRankOf(view);
+    std::fill(sectorBest.begin(), sectorBest.begin() + sectors, Hypothesis{});
+    for (int first = 0; first < turns; first += kMaxTurns) {
+      const int count = std::min(kMaxTurns, turns - first);
+      if (!turnsWithin(view, first * stepRad, stepRad, count, bound, count == turns, mask.data()))
+        continue;
+      // Chunks of one word and one sector.
+      for (int t = 0; t < count;) {
+        const int turn = first + t;
+        const int sector = int(std::int64_t(turn) * sectors / turns);
+        const int sectorEnd = int((std::int64_t(sector + 1) * turns + sectors - 1) / sectors);
+        const int end = std::min({count, sectorEnd - first, (t / 64 + 1) * 64});
+        const int bits = end - t;
+        std::uint64_t chunk = mask[std::size_t(t / 64)] >> (t % 64);
+        if (bits < 64) chunk &= (std::uint64_t(1) << bits) - 1;
+        Hypothesis& best = sectorBest[std::size_t(sector)];
+        sp.maxScoreSq = std::min(bound, best.scoreSq == kNoMatchSq ? kMaxDistSq : best.scoreSq - 1);
+        if (chunk != 0 && sp.maxScoreSq >= 0) {
+          const int m = writeRigidTurns(view, turn, chunk, out.entries.data());
+          const ScanResult scan =
+              kernel_->scan({out.entries.data(), std::size_t(m)}, searchImage_.view(), sp);
+          if (scan.count > 0) {
+            std::uint64_t c = chunk;  // the entry-th set bit is the turn
+            for (int e = 0; e < scan.best[0].entry; ++e) c &= c - 1;
+            best = {at.t.x(), at.t.y(), (turn + std::countr_zero(c)) * stepRad,
+                    scan.best[0].scoreSq};
+          }
+        }
+        t = end;
+      }
+    }
+    for (int sector = 0; sector < sectors; ++sector) {
+      Window w;
+      static_cast<Hypothesis&>(w) = sectorBest[std::size_t(sector)];
+      w.order = std::int32_t(k) * kMaxSectors + sector;
+      if (w.scoreSq == kNoMatchSq || (n == cap && w.scoreSq >= windows[cap - 1].scoreSq)) continue;
+      // A minimum at a sector boundary shows in both sectors: keep the better one only.
+      int same = 0;
+      while (same < n && !(windows[same].x == w.x && windows[same].y == w.y &&
+                           std::abs(wrapAngle(windows[same].rz - w.rz)) < sameWindowRad))
+        ++same;
+      if (same < n) {
+        if (windows[same].scoreSq <= w.scoreSq) continue;
+        std::copy(windows.begin() + same + 1, windows.begin() + n, windows.begin() + same);
+        --n;
+      }
+      n = insertSorted(std::span<Window>(windows), n, cap, w);
+    }
+    // This position's windows are final now: their scores, with every share's, bound the
+    // scans once there are cap of them.
+    if (shares > 1) {
+      const std::lock_guard lock(boundMutex_);
+      for (int w = 0; w < n; ++w)
+        if (windows[w].x == at.t.x() && windows[w].y == at.t.y())
+          boundCount_ = insertSorted(std::span<std::int32_t>(boundScores_), boundCount_, cap,
+                                     windows[w].scoreSq);
+      if (boundCount_ == cap)
+        sharedBoundSq_.store(boundScores_[std::size_t(cap - 1)], std::memory_order_relaxed);
+    }
+  }
+  out.n = n;
+}
+
 int Localizer::latticeIndex(double x, double y) const {
   // Clamped before the conversion: a pose far off the lattice (or not finite) must not
   // overflow the int.
@@ -817,7 +892,8 @@ int Localizer::latticeIndex(double x, double y) const {
 // About a window's pose: the lattice positions within the fine grid, at its orientations. The
 // window's own pose is among them, so nothing worse than its score (plus the virtual model's
 // difference from the base's exact one) needs scoring.
-Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32_t boundSq) {
+Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32_t boundSq,
+                                            Candidate* candidates, BaseEntry16* entries) const {
   const GridShape shape(config_.fine);
   const int ci = latticeIndex(window.x, window.y);
   const int i0 = ci / latticeNy_;
@@ -825,33 +901,72 @@ Localizer::Hypothesis Localizer::fineSearch(const Hypothesis& window, std::int32
   int n = 0;
   for (int i = std::max(i0 - shape.n, 0); i <= std::min(i0 + shape.n, latticeNx_ - 1); ++i)
     for (int j = std::max(j0 - shape.n, 0); j <= std::min(j0 + shape.n, latticeNy_ - 1); ++j)
-      candidates_[n++] = {i * latticeNy_ + j, latticeX0_ + i * config_.fine.stepMm,
-                          latticeY0_ + j * config_.fine.stepMm};
-  return bestOf(n, lattice_.data(), window.rz, config_.fine,
-                std::min(boundSq, widenedSq(window.scoreSq, kModelSlackPx)));
+      candidates[n++] = {i * latticeNy_ + j, latticeX0_ + i * config_.fine.stepMm,
+                         latticeY0_ + j * config_.fine.stepMm};
+  return bestOf(candidates, n, lattice_.data(), window.rz, config_.fine,
+                std::min(boundSq, widenedSq(window.scoreSq, kModelSlackPx)), entries);
 }
 
+// With a runner, the windows' fine searches run in interleaved shares first, each within ratio
+// of the best score the windows before it have found so far (a bound above the one a single
+// pass would use there, so each finds what that pass would, when that pass finds anything);
+// then the pass below takes their results in order instead of searching.
 int Localizer::searchWindows(std::span<const Hypothesis> windows, double ratio,
                              std::span<Hypothesis, kMaxWindows> hyps) {
   const int verify = std::clamp(config_.verify, 1, kMaxWindows);
   const double sameRad = degToRad(2 * config_.fine.yawStepDeg);
+  const int shares = int(scanShares_.size());
+  const int count = int(std::min(windows.size(), std::size_t(kMaxWindows)));
+  if (shares > 1) {
+    for (int w = 0; w < count; ++w) fineDone_[std::size_t(w)].store(false);
+    fineWindows_ = windows.first(std::size_t(count));
+    fineRatio_ = ratio;
+    runner_->run([](void* self, int share) { static_cast<Localizer*>(self)->fineShare(share); },
+                 this);
+  }
   int n = 0;
-  for (const Hypothesis& window : windows) {
+  for (int w = 0; w < count; ++w) {
     // Only what would get into the list needs to be found.
     std::int32_t boundSq = n == verify ? hyps[verify - 1].scoreSq - 1 : kMaxDistSq;
     if (n > 0) boundSq = std::min(boundSq, scaledSq(hyps[0].scoreSq, ratio));
-    const Hypothesis h = fineSearch(window, boundSq);
+    Hypothesis h;
+    if (shares == 1) {
+      h = fineSearch(windows[std::size_t(w)], boundSq, candidates_.data(), entries_.data());
+    } else if (fineFound_[std::size_t(w)].scoreSq <= boundSq) {
+      h = fineFound_[std::size_t(w)];
+    }
     if (h.scoreSq == kNoMatchSq) continue;
-    // Neighbouring windows often lead to one pose: keep it once.
-    bool known = false;
-    for (int k = 0; k < n && !known; ++k)
-      known = std::hypot(hyps[k].x - h.x, hyps[k].y - h.y) <= config_.fine.stepMm &&
-              std::abs(wrapAngle(hyps[k].rz - h.rz)) <= sameRad;
-    if (!known) n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
+    // Neighbouring windows often lead to one pose: keep it once, the better.
+    int same = 0;
+    while (same < n &&
+           !(std::hypot(hyps[same].x - h.x, hyps[same].y - h.y) <= config_.fine.stepMm &&
+             std::abs(wrapAngle(hyps[same].rz - h.rz)) <= sameRad))
+      ++same;
+    if (same < n) {
+      if (hyps[same].scoreSq <= h.scoreSq) continue;
+      std::copy(hyps.begin() + same + 1, hyps.begin() + n, hyps.begin() + same);
+      --n;
+    }
+    n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
   }
   // Those found before a better one set the bound.
   while (n > 0 && hyps[n - 1].scoreSq > scaledSq(hyps[0].scoreSq, ratio)) --n;
   return n;
+}
+
+void Localizer::fineShare(int share) {
+  ScanShare& own = scanShares_[std::size_t(share)];
+  const int count = int(fineWindows_.size());
+  for (int w = share; w < count; w += int(scanShares_.size())) {
+    std::int32_t bestSq = kNoMatchSq;
+    for (int v = 0; v < w; ++v)
+      if (fineDone_[std::size_t(v)].load(std::memory_order_acquire))
+        bestSq = std::min(bestSq, fineFound_[std::size_t(v)].scoreSq);
+    const std::int32_t boundSq = bestSq == kNoMatchSq ? kMaxDistSq : scaledSq(bestSq, fineRatio_);
+    fineFound_[std::size_t(w)] = fineSearch(fineWindows_[std::size_t(w)], boundSq,
+                                            own.candidates.data(), own.entries.data());
+    fineDone_[std::size_t(w)].store(true, std::memory_order_release);
+  }
 }
 
 Localizer::Hypothesis Localizer::refine(const Hypothesis& start) {
@@ -868,7 +983,8 @@ Localizer::Hypothesis Localizer::refine(const Hypothesis& start) {
         candidates_[n] = {n, x, y};
       }
     // The centre pose is among the samples; from other approximations, though.
-    const Hypothesis h = bestOf(n, views_.data(), 0, stage, widenedSq(best.scoreSq, kModelSlackPx));
+    const Hypothesis h = bestOf(candidates_.data(), n, views_.data(), 0, stage,
+                                widenedSq(best.scoreSq, kModelSlackPx), entries_.data());
     if (h.scoreSq != kNoMatchSq) best = {h.x, h.y, best.rz + h.rz, h.scoreSq};
   }
   return best;

@@ -1,7 +1,7 @@
 // The localizer allocates nothing per frame: 1,000 located frames (global and tracking, good and
 // unusable frames) between two readings of the allocation counters; and the searches a tilted
 // or raised sensor takes (the tilt sweep, the bearing search, the search again at the solved
-// tilt) the same.
+// tilt) the same; and with the base scan and the fine search on a team of threads.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -10,6 +10,7 @@
 #include "alloc_counter.hpp"
 #include "localizer_fixture.hpp"
 #include "syclop/algo/sensor/exact_model.hpp"
+#include "syclop/hal/worker_team.hpp"
 
 namespace syclop {
 namespace {
@@ -81,6 +82,22 @@ TEST(LocalizerAllocation, TiltedAndRaisedSensorsAllocateNothing) {
   for (const auto& pts : frames) valid += loc.locatePoints(pts).valid;
   expectNoAllocations("40 tilted or raised poses", valid, before);
   EXPECT_GT(valid, 30);
+}
+
+TEST(LocalizerAllocation, SearchesOnThreadsAllocateNothing) {
+  const auto frames = test::recordedFrames("table4");
+  ASSERT_FALSE(frames.empty());
+  const test::PaperLab& lab = test::paperLab();
+  Localizer loc(SensorModel<double>(lab.sensor), lab.landmarks, lab.base(), LocalizerConfig{});
+  WorkerTeam team(3);  // threads started here, at start-up
+  loc.useRunner(&team);
+  loc.locate(frames[0].image.view());  // warm-up
+  int valid = 0;
+  const test::AllocCounts before = test::allocationCounts();
+  for (int i = 0; i < 200; ++i)
+    valid += loc.locate(frames[size_t(i) % frames.size()].image.view()).valid;
+  expectNoAllocations("200 frames, searches on 3 threads", valid, before);
+  EXPECT_EQ(valid, 200);
 }
 
 }  // namespace

@@ -11,6 +11,8 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "localizer_fixture.hpp"
 #include "syclop/algo/simulator/bvh.hpp"
@@ -187,6 +189,39 @@ TEST(OfficeFloor, EveryDriveFrameIsLocalizedGloballyOnItsOwn) {
     worst = std::max(worst, planar);
   }
   std::printf("office drive, each frame global: worst %.3f mm\n", worst);
+}
+
+// The searches on a team of threads (LoadedLocalizer::useThreads) find what one thread finds,
+// to the bit: the recorded drive's frames and the random ones (tilted: the sweep's searches
+// too), each located globally on one thread and on three.
+TEST(OfficeFloor, ResultsDoNotDependOnTheThreads) {
+  Office& o = office();
+  ASSERT_TRUE(o.engine) << "office floor missing at " SYCLOP_OFFICE_MAP;
+  std::vector<Image> frames;
+  for (const char* set : {"drive", "random"}) {
+    const auto truth = loadTruth(std::string(SYCLOP_SOURCE_DIR "/tests/data/frames/office/") + set);
+    ASSERT_TRUE(truth) << truth.error().message;
+    for (const TruthPose& t : *truth) {
+      auto frame = readImage(t.image);
+      ASSERT_TRUE(frame) << t.image;
+      frames.push_back(std::move(*frame));
+    }
+  }
+  std::vector<LocalizeResult> one;
+  for (const Image& f : frames) one.push_back(o.engine->localizer->locate(f.view()));
+  o.engine->useThreads(3);
+  int valid = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const LocalizeResult r = o.engine->localizer->locate(frames[i].view());
+    EXPECT_EQ(r.valid, one[i].valid) << "frame " << i;
+    EXPECT_EQ(r.status, one[i].status) << "frame " << i;
+    EXPECT_EQ(r.inliers, one[i].inliers) << "frame " << i;
+    EXPECT_EQ(r.pose.t, one[i].pose.t) << "frame " << i;
+    EXPECT_EQ(r.pose.r, one[i].pose.r) << "frame " << i;
+    valid += r.valid;
+  }
+  o.engine->useThreads(1);
+  EXPECT_EQ(valid, int(frames.size()));
 }
 
 // Rendered frames, not points: the walls' clutter motifs make false corners, and a camera that

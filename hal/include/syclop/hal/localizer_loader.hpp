@@ -11,6 +11,7 @@
 #include "syclop/algo/localization/localizer.hpp"
 #include "syclop/formats/base_file.hpp"
 #include "syclop/hal/frame_localizer.hpp"
+#include "syclop/hal/worker_team.hpp"
 
 namespace syclop {
 
@@ -19,7 +20,12 @@ struct LoadedLocalizer {
   std::vector<Landmark> landmarks;
   std::optional<MappedBase> mapped;  // the base file, or
   ImageBase built;                   // a base built in memory
+  std::unique_ptr<WorkerTeam> team;  // the threads of the base scan (useThreads), or none
   std::unique_ptr<Localizer> localizer;
+
+  // The base scan on n threads, the caller's and n - 1 started here (1: the caller's alone);
+  // the results do not depend on it. At start-up: it allocates.
+  void useThreads(int n);
 };
 
 // The base is held in memory while it is built and mapped whole on the robot (a Raspberry Pi

@@ -4,14 +4,17 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <span>
 #include <vector>
 
 #include "syclop/algo/core/image.hpp"
 #include "syclop/algo/extraction/landmark_extractor.hpp"
+#include "syclop/algo/localization/share_runner.hpp"
 #include "syclop/algo/matching/hausdorff.hpp"
 #include "syclop/algo/matching/image_base.hpp"
 #include "syclop/algo/solving/pose_solver.hpp"
@@ -182,6 +185,11 @@ class Localizer {
   // The points extracted from the last frame.
   std::span<const ImagePoint> lastPoints() const { return {points_.data(), size_t(nPoints_)}; }
 
+  // Runs the base scan's positions in runner->shares() shares at once (nullptr: on the caller's
+  // thread). The results do not depend on it. Sizes the shares' buffers: call at start-up. The
+  // runner must outlive the localizer or the next call.
+  void useRunner(ShareRunner* runner);
+
  private:
   struct Hypothesis {
     double x = 0;
@@ -261,10 +269,10 @@ class Localizer {
   // order; returns how many.
   int writeTurns(const Candidate& cand, const ModelView& view, double firstRad, double stepRad,
                  std::uint64_t turns, BaseEntry16* out) const;
-  // The best pose within boundSq among candidates_[0, n), each at the orientations of `grid`
+  // The best pose within boundSq among candidates[0, n), each at the orientations of `grid`
   // about rz (kNoMatchSq when there is none).
-  Hypothesis bestOf(int n, const ModelView* views, double rz, const SearchGrid& grid,
-                    std::int32_t boundSq);
+  Hypothesis bestOf(const Candidate* candidates, int n, const ModelView* views, double rz,
+                    const SearchGrid& grid, std::int32_t boundSq, BaseEntry16* entries) const;
   // K of the partial distance from a view to the image: modelRank, or more where the view
   // has many landmarks (modelRankShare of them), so that a view of 16 is not matched by half.
   int modelRankOf(const ModelView& view) const {
@@ -277,7 +285,25 @@ class Localizer {
   std::int32_t radialBoundSq(const ModelView& view, int k) const;
   // The base entries that start the fine search, best first; returns how many.
   int selectWindows(std::span<Hypothesis, kMaxWindows> windows);
-  Hypothesis fineSearch(const Hypothesis& window, std::int32_t boundSq);
+  // A window of the base scan and where it was found: positionOrder_ index x 64 + sector (the
+  // order a single pass takes them in, which breaks ties between equal scores).
+  struct Window : Hypothesis {
+    std::int32_t order = 0;
+  };
+  // One share's part of the base scan: the positions share, share + shares, ... of
+  // positionOrder_ into its own list of windows, within its own bound and sharedBoundSq_.
+  struct ScanShare {
+    std::vector<BaseEntry16> entries;
+    std::vector<Candidate> candidates;
+    std::array<Window, kMaxWindows> windows;
+    int n = 0;
+  };
+  void scanShare(int share, int shares);
+  // `candidates` and `entries`: the buffers of the share that searches.
+  Hypothesis fineSearch(const Hypothesis& window, std::int32_t boundSq, Candidate* candidates,
+                        BaseEntry16* entries) const;
+  // One share's fine searches (see searchWindows): windows share, share + shares, ...
+  void fineShare(int share);
   int latticeIndex(double x, double y) const;  // of the lattice position nearest to x, y
   // The fine search of every window: the `verify` best distinct hypotheses that score within
   // ratio of the best of them, best first; returns how many.
@@ -345,6 +371,21 @@ class Localizer {
   std::vector<Candidate> candidates_;
   std::vector<ModelView> views_;  // the refinement's positions
   std::vector<BaseEntry16> entries_;
+  ShareRunner* runner_ = nullptr;
+  std::vector<ScanShare> scanShares_;  // one per share of the runner (one without)
+  std::vector<Window> merged_;         // their windows together
+  // The scores of the windows every share has found, the best `windows` of them: once there
+  // are that many, no window above the worst can make the merged list (sharedBoundSq_;
+  // kMaxDistSq before).
+  std::mutex boundMutex_;
+  std::array<std::int32_t, kMaxWindows> boundScores_{};
+  int boundCount_ = 0;
+  std::atomic<std::int32_t> sharedBoundSq_{kMaxDistSq};
+  // The fine searches' shares: the windows, the ratio, and per window its result once done.
+  std::span<const Hypothesis> fineWindows_;
+  double fineRatio_ = 1;
+  std::array<Hypothesis, kMaxWindows> fineFound_{};
+  std::array<std::atomic<bool>, kMaxWindows> fineDone_{};
   std::array<ImagePoint, kMaxSetPoints> points_{};
   int nPoints_ = 0;
   ImagePoints image_;        // points_ as extracted: what the solves match
