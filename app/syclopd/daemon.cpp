@@ -152,7 +152,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const DaemonConfig& config,
 
   // A frame no search can solve must not hold the loop past its cycle: the fallback searches
   // stop at half the cycle deadline (LocalizerConfig::searchBudgetMs).
-  LocalizerSetup setup{*sensor, config.mapDir, config.baseFile, 0.5 * config.cycleDeadlineMs};
+  LocalizerSetup setup{*sensor, config.mapDir, config.baseFile, 0.5 * config.cycleDeadlineMs,
+                       config.searchThreads};
   Result<std::unique_ptr<FrameLocalizer>> localizer = createLocalizer(setup, log);
   if (!localizer) return Error{"map: " + localizer.error().message};
   d->localizer_ = std::move(*localizer);

@@ -238,6 +238,7 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   r.integer("output.udp.port", &c.udpPort, 1, 65535);
 
   r.number("loop.cycle_deadline_ms", &c.cycleDeadlineMs, 1, 60000);
+  r.integer("loop.search_threads", &c.searchThreads, 1, 16);
   r.number("loop.max_latency_ms", &c.maxLatencyMs, 1, 60000);
   r.number("loop.startup_grace_ms", &c.startupGraceMs, 0, 600000);
   r.number("loop.status_period_ms", &c.statusPeriodMs, 10, 600000);

@@ -60,6 +60,7 @@ struct DaemonConfig {
 
   // [loop]
   double cycleDeadlineMs = 120;
+  int searchThreads = 1;  // the global search's threads (LoadedLocalizer::useThreads)
   double maxLatencyMs = 200;
   double startupGraceMs = 3000;
   double statusPeriodMs = 1000;

@@ -10,10 +10,13 @@ Result<std::unique_ptr<FrameLocalizer>> createLocalizer(const LocalizerSetup& se
   config.searchBudgetMs = setup.searchBudgetMs;
   auto engine = loadLocalizer(setup.sensor, setup.mapDir, setup.baseFile, config);
   if (!engine) return engine.error();
-  log.printf(LogLevel::kInfo, "localizer: %zu landmarks, base %s, fallback searches within %.0f ms",
+  (*engine)->useThreads(setup.threads);
+  log.printf(LogLevel::kInfo,
+             "localizer: %zu landmarks, base %s, fallback searches within %.0f ms, global search "
+             "on %d thread%s",
              (*engine)->landmarks.size(),
              setup.baseFile.empty() ? "built in memory" : setup.baseFile.c_str(),
-             setup.searchBudgetMs);
+             setup.searchBudgetMs, setup.threads, setup.threads == 1 ? "" : "s");
   return std::unique_ptr<FrameLocalizer>(std::make_unique<AlgoFrameLocalizer>(std::move(*engine)));
 }
 

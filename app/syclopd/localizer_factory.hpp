@@ -16,6 +16,7 @@ struct LocalizerSetup {
   std::string mapDir;           // map.dir
   std::string baseFile;         // map.base
   double searchBudgetMs = 0;    // LocalizerConfig::searchBudgetMs (0: none)
+  int threads = 1;              // LoadedLocalizer::useThreads
 };
 
 // Builds the engine with all its memory (image base mapped, workspaces sized): loadLocalizer()

@@ -91,6 +91,20 @@ int insertSorted(std::span<T> list, int n, int cap, const T& item) {
   return std::min(n + 1, cap);
 }
 
+// insertSorted, unless an entry of list[0, n) that `same` says is the same as `item` scores as
+// well or better: one that scores worse is replaced.
+template <class T, class Same>
+int insertDistinct(std::span<T> list, int n, int cap, const T& item, const Same& same) {
+  int k = 0;
+  while (k < n && !same(list[k])) ++k;
+  if (k < n) {
+    if (list[k].scoreSq <= item.scoreSq) return n;
+    std::copy(list.begin() + k + 1, list.begin() + n, list.begin() + k);
+    --n;
+  }
+  return insertSorted(list, n, cap, item);
+}
+
 // The tilts (rx, ry, radians) of a hexagonal grid stepDeg apart within maxDeg, level excluded
 // (it is searched first), nearest to level first and in the order made where as near. Point
 // (i, j) of the grid is step (i + j / 2, j sqrt(3) / 2), at step sqrt(i^2 + i j + j^2) from
@@ -853,16 +867,9 @@ void Localizer::scanShare(int share, int shares) {
       w.order = std::int32_t(k) * kMaxSectors + sector;
       if (w.scoreSq == kNoMatchSq || (n == cap && w.scoreSq >= windows[cap - 1].scoreSq)) continue;
       // A minimum at a sector boundary shows in both sectors: keep the better one only.
-      int same = 0;
-      while (same < n && !(windows[same].x == w.x && windows[same].y == w.y &&
-                           std::abs(wrapAngle(windows[same].rz - w.rz)) < sameWindowRad))
-        ++same;
-      if (same < n) {
-        if (windows[same].scoreSq <= w.scoreSq) continue;
-        std::copy(windows.begin() + same + 1, windows.begin() + n, windows.begin() + same);
-        --n;
-      }
-      n = insertSorted(std::span<Window>(windows), n, cap, w);
+      n = insertDistinct(std::span<Window>(windows), n, cap, w, [&](const Window& a) {
+        return a.x == w.x && a.y == w.y && std::abs(wrapAngle(a.rz - w.rz)) < sameWindowRad;
+      });
     }
     // This position's windows are final now: their scores, with every share's, bound the
     // scans once there are cap of them.
@@ -937,17 +944,10 @@ int Localizer::searchWindows(std::span<const Hypothesis> windows, double ratio,
     }
     if (h.scoreSq == kNoMatchSq) continue;
     // Neighbouring windows often lead to one pose: keep it once, the better.
-    int same = 0;
-    while (same < n &&
-           !(std::hypot(hyps[same].x - h.x, hyps[same].y - h.y) <= config_.fine.stepMm &&
-             std::abs(wrapAngle(hyps[same].rz - h.rz)) <= sameRad))
-      ++same;
-    if (same < n) {
-      if (hyps[same].scoreSq <= h.scoreSq) continue;
-      std::copy(hyps.begin() + same + 1, hyps.begin() + n, hyps.begin() + same);
-      --n;
-    }
-    n = insertSorted(std::span<Hypothesis>(hyps), n, verify, h);
+    n = insertDistinct(std::span<Hypothesis>(hyps), n, verify, h, [&](const Hypothesis& a) {
+      return std::hypot(a.x - h.x, a.y - h.y) <= config_.fine.stepMm &&
+             std::abs(wrapAngle(a.rz - h.rz)) <= sameRad;
+    });
   }
   // Those found before a better one set the bound.
   while (n > 0 && hyps[n - 1].scoreSq > scaledSq(hyps[0].scoreSq, ratio)) --n;

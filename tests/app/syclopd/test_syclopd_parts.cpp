@@ -89,6 +89,29 @@ TEST(DaemonConfig, ExposureKeysNameTheKeyInTheirErrors) {
   EXPECT_EQ(error("target = 100\n"), "t.toml:11: unknown key 'exposure.target'");
 }
 
+// loop.search_threads: the robot's configuration runs the global search on two threads; the
+// key is ranged like every integer key, and one thread without it.
+TEST(DaemonConfig, SearchThreadsAreRanged) {
+  Result<DaemonConfig> robot = loadDaemonConfig(SYCLOP_SOURCE_DIR "/board/config/syclopd.toml");
+  ASSERT_TRUE(robot.ok()) << robot.error().message;
+  EXPECT_EQ(robot->searchThreads, 2);
+  auto parsed = [](const std::string& loop) {
+    const std::string text =
+        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
+        "[can]\nsink = \"socketcan\"\n[camera]\nsource = \"v4l2\"\ndevice = \"/dev/video0\"\n"
+        "[loop]\n" +
+        loop;
+    Result<DaemonConfig> c = parseDaemonConfig(text, "t.toml");
+    return c.ok() ? "ok " + std::to_string(c->searchThreads) : c.error().message;
+  };
+  EXPECT_EQ(parsed(""), "ok 1");
+  EXPECT_EQ(parsed("search_threads = 4\n"), "ok 4");
+  EXPECT_EQ(parsed("search_threads = 0\n"),
+            "t.toml:11: key 'loop.search_threads' = 0: must be 1 .. 16");
+  EXPECT_EQ(parsed("search_threads = 2.5\n"),
+            "t.toml:11: key 'loop.search_threads' = 2.5: must be an integer");
+}
+
 // camera.replay_frames (a replay of that many frames, the folder again as often as needed) is
 // ranged like every integer key, and refused where it means nothing.
 TEST(DaemonConfig, ReplayFramesIsRangedAndForAFiniteReplayOnly) {
