@@ -61,15 +61,19 @@ TEST(DaemonConfig, RobotConfigurationEnablesTheExposureController) {
   EXPECT_FALSE(replay->exposure.enabled);
 }
 
+// A v4l2 camera's configuration, parsed as t.toml, with `keys` in `section` (from line 11).
+Result<DaemonConfig> parseWith(const std::string& section, const std::string& keys) {
+  const std::string text =
+      "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
+      "[can]\nsink = \"socketcan\"\n[camera]\nsource = \"v4l2\"\ndevice = \"/dev/video0\"\n[" +
+      section + "]\n" + keys;
+  return parseDaemonConfig(text, "t.toml");
+}
+
 // [exposure] keys are typed and ranged like the others, and the limits must be consistent.
 TEST(DaemonConfig, ExposureKeysNameTheKeyInTheirErrors) {
   auto error = [](const std::string& exposure) {
-    const std::string text =
-        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
-        "[can]\nsink = \"socketcan\"\n[camera]\nsource = \"v4l2\"\ndevice = \"/dev/video0\"\n"
-        "[exposure]\n" +
-        exposure;
-    Result<DaemonConfig> c = parseDaemonConfig(text, "t.toml");
+    Result<DaemonConfig> c = parseWith("exposure", exposure);
     return c.ok() ? std::string("ok") : c.error().message;
   };
   EXPECT_EQ(error("enabled = true\ntarget_brightness = 120\nmax_exposure_us = 20000\n"), "ok");
@@ -96,12 +100,7 @@ TEST(DaemonConfig, SearchThreadsAreRanged) {
   ASSERT_TRUE(robot.ok()) << robot.error().message;
   EXPECT_EQ(robot->searchThreads, 2);
   auto parsed = [](const std::string& loop) {
-    const std::string text =
-        "[sensor]\nfile = \"s.toml\"\n[trigger]\nmode = \"free-running\"\n"
-        "[can]\nsink = \"socketcan\"\n[camera]\nsource = \"v4l2\"\ndevice = \"/dev/video0\"\n"
-        "[loop]\n" +
-        loop;
-    Result<DaemonConfig> c = parseDaemonConfig(text, "t.toml");
+    Result<DaemonConfig> c = parseWith("loop", loop);
     return c.ok() ? "ok " + std::to_string(c->searchThreads) : c.error().message;
   };
   EXPECT_EQ(parsed(""), "ok 1");
