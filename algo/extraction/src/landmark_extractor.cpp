@@ -66,7 +66,7 @@ constexpr int kMaxRingRadius = kReach - 4;
 constexpr int kNoiseBlock = 8;
 constexpr int kNoiseStep = 40;
 
-#if defined(__x86_64__)
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)  // ThreadSanitizer cannot run ifuncs
 #define SYCLOP_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define SYCLOP_VECTOR_CLONES

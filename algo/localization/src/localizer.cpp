@@ -604,7 +604,7 @@ template <int kWords>
   return found;
 }
 
-#if defined(__x86_64__)
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)  // ThreadSanitizer cannot run ifuncs
 __attribute__((target_clones("arch=x86-64-v2", "default")))
 #endif
 bool
@@ -613,7 +613,7 @@ Localizer::turnsWithin(const ModelView& view, double firstRad, double stepRad, i
   return turnsWithinWords<kMaxTurnWords>(view, firstRad, stepRad, count, boundSq, circular, out);
 }
 
-#if defined(__x86_64__)
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)  // ThreadSanitizer cannot run ifuncs
 __attribute__((target_clones("arch=x86-64-v2", "default")))
 #endif
 std::uint64_t
