@@ -5,8 +5,28 @@
 namespace syclop {
 
 WorkerTeam::WorkerTeam(int size) {
-  for (int member = 1; member < std::max(size, 1); ++member)
-    threads_.emplace_back([this, member] { serve(member); });
+  const int members = std::max(size, 1);
+  starts_.reserve(std::size_t(members));  // stable addresses for the threads' arguments
+  threads_.reserve(std::size_t(members));
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, kStackBytes);
+  for (int member = 1; member < members; ++member) {
+    starts_.push_back({this, int(threads_.size()) + 1});
+    pthread_t t;
+    if (pthread_create(&t, &attr, entry, &starts_.back()) != 0) {
+      starts_.pop_back();
+      break;
+    }
+    threads_.push_back(t);
+  }
+  pthread_attr_destroy(&attr);
+}
+
+void* WorkerTeam::entry(void* start) {
+  const Start& s = *static_cast<const Start*>(start);
+  s.team->serve(s.member);
+  return nullptr;
 }
 
 WorkerTeam::~WorkerTeam() {
@@ -15,7 +35,7 @@ WorkerTeam::~WorkerTeam() {
     stop_ = true;
   }
   start_.notify_all();
-  for (std::thread& t : threads_) t.join();
+  for (const pthread_t t : threads_) pthread_join(t, nullptr);
 }
 
 void WorkerTeam::run(Trampoline call, void* task) {

@@ -2,10 +2,12 @@
 // hands every member one share of a task and waits for all, allocating nothing.
 #pragma once
 
+#include <pthread.h>
+
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 #include "syclop/algo/localization/share_runner.hpp"
@@ -14,7 +16,10 @@ namespace syclop {
 
 class WorkerTeam final : public ShareRunner {
  public:
-  // `size` members: the caller's thread and size - 1 started here (size >= 1).
+  // `size` members: the caller's thread and size - 1 started here (size >= 1), each on a stack
+  // of kStackBytes (the default of 8 MB would all be resident in a process that locks its
+  // memory, as syclopd does). A thread the system refuses is left out: shares() says how many.
+  static constexpr std::size_t kStackBytes = 512 * 1024;
   explicit WorkerTeam(int size);
   ~WorkerTeam();
   WorkerTeam(const WorkerTeam&) = delete;
@@ -26,9 +31,15 @@ class WorkerTeam final : public ShareRunner {
 
  private:
   using Trampoline = void (*)(void*, int);
+  struct Start {
+    WorkerTeam* team;
+    int member;
+  };
+  static void* entry(void* start);
   void serve(int member);
 
-  std::vector<std::thread> threads_;
+  std::vector<Start> starts_;
+  std::vector<pthread_t> threads_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
   std::uint64_t generation_ = 0;  // of the run the members are to do
