@@ -396,14 +396,6 @@ const Localizer::Polar* Localizer::firstFrom(float r) const {
   return q;
 }
 
-const Localizer::Polar* Localizer::firstAbove(float r) const {
-  const Polar* const last = polar_.data() + nPoints_;
-  const Polar* q =
-      polar_.data() + radiusStart_[std::size_t(r > 0 ? std::min(r, float(kRadiusBins)) : 0.0f)];
-  while (q != last && q->radius <= r) ++q;
-  return q;
-}
-
 bool Localizer::project(double x, double y, double cosRz, double sinRz, const Landmark& l,
                         Vec2<double>* px) const {
   const Vec3<double> d = l.position - Vec3<double>(x, y, base_.grid.z);
@@ -543,7 +535,7 @@ template <int kWords>
     // arithmetic that the compiler vectorizes (it is most of the base scan's time), then the
     // marks.
     const Polar* const q0 = firstFrom(ri - tau);
-    const Polar* const q1 = firstAbove(ri + tau);
+    const Polar* const q1 = firstFrom(std::nextafter(ri + tau, INFINITY));  // radius > ri + tau
     const int band = int(q1 - q0);
     const float ai = view.angle[i];
     int wide = 0;

@@ -360,9 +360,8 @@ class Localizer {
   // bands start there instead of a binary search); radii beyond the last bin share it.
   static constexpr int kRadiusBins = 1024;
   std::array<std::uint8_t, kRadiusBins + 1> radiusStart_{};
-  // The first of polar_[0, nPoints_) with radius >= r (above: > r).
+  // The first of polar_[0, nPoints_) with radius >= r.
   const Polar* firstFrom(float r) const;
-  const Polar* firstAbove(float r) const;
   // The bearing search's votes: per one-degree turn, the landmarks voting for it (bit i), and
   // the turns written for the current position.
   std::array<std::uint16_t, 360> bearingMask_{};
