@@ -50,7 +50,9 @@ std::size_t sequenceFrame(std::size_t k, std::size_t n) {
   return p < n ? p : period - p;
 }
 
-// mode 0: global search; 1: tracking from the previous frame's pose. Per frame, end to end and
+// mode 0: global search; 1: tracking from the previous frame's pose; 2: lost, the prior 5 m
+// from the frame's truth but with its tilt (a sensor tilted on its mounting, the robot carried
+// off: the global search starts from that tilt). Per frame, end to end and
 // by stage: p50 and p99 (microseconds), and extraction against a copy of the frame measured in
 // the same run. "search" is the base scan ("scan") and the fine search.
 void BM_Locate(benchmark::State& state) {
@@ -61,7 +63,7 @@ void BM_Locate(benchmark::State& state) {
   }
   d.engine->useThreads(int(state.range(2)));
   Localizer& loc = *d.engine->localizer;
-  const bool tracking = state.range(0) != 0;
+  const int mode = int(state.range(0));
   const double copyUs = bench::copyFrameUs(d.frames.at(0));
   bench::Samples total, extract, scan, search, refine, solve;
   int valid = 0;
@@ -73,11 +75,12 @@ void BM_Locate(benchmark::State& state) {
   for (auto _ : state) {
     const std::size_t i = sequenceFrame(k++, d.frames.size());
     const auto t0 = bench::Clock::now();
-    const LocalizeResult r = loc.locate(d.frames[i].view(), tracking ? &prior : nullptr);
+    if (mode == 2) prior = d.truth[i], prior.t.x() += 5000;
+    const LocalizeResult r = loc.locate(d.frames[i].view(), mode != 0 ? &prior : nullptr);
     total.add(bench::microsSince(t0));
     extract.add(r.extractUs), solve.add(r.solveUs);
     if (!r.tracked) scan.add(r.scanUs), search.add(r.searchUs), refine.add(r.refineUs);
-    if (r.valid) prior = r.pose;
+    if (r.valid && mode == 1) prior = r.pose;
     valid += r.valid, tracked += r.tracked, points += r.extracted, ++n;
   }
   state.counters["valid"] = double(valid) / n;
@@ -97,7 +100,7 @@ void BM_Locate(benchmark::State& state) {
 
 // {mode, set, threads}: paper-lab global and tracking; the office drive tracking (with the
 // global search where tracking fails) and global, every frame on its own, on one thread and
-// with the base scan on two; the office random poses global.
+// with the base scan on two; the office random poses global, and lost with their tilt known.
 BENCHMARK(BM_Locate)
     ->Args({0, 0, 1})
     ->Args({1, 0, 1})
@@ -105,6 +108,7 @@ BENCHMARK(BM_Locate)
     ->Args({0, 1, 1})
     ->Args({0, 1, 2})
     ->Args({0, 2, 1})
+    ->Args({2, 2, 1})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -1400,6 +1400,7 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   const auto baseSearch = [&](double rx, double ry, bool thorough = true) {
     auto t0 = Clock::now();
     searching = {rx, ry};
+    ++r.baseSearches;
     levelPoints(rx, ry);
     std::array<Hypothesis, kMaxWindows> windows, hyps;
     const int nWindows = selectWindows(windows);
@@ -1459,7 +1460,10 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
       baseSearch(tilts_[k][0], tilts_[k][1], false);
     return k;
   };
-  baseSearch(0, 0);
+  if (prior != nullptr && !tilts_.empty() &&
+      std::hypot(prior->r.x(), prior->r.y()) > degToRad(config_.tiltAgainDeg))
+    baseSearch(prior->r.x(), prior->r.y());
+  if (!best.valid) baseSearch(0, 0);
   // Nothing trusted: the sensor may be tilted. The base search again on the image brought level
   // for each tilt of the sweep, nearest to level first, until one finds a trusted pose: the
   // tilts up to innerTiltDeg, then the bearing search (which is cheap and selective where few
@@ -1481,6 +1485,7 @@ LocalizeResult Localizer::locateFromPoints(LocalizeResult r, const Pose<double>*
   best.scanUs = r.scanUs;
   best.refineUs = r.refineUs;
   best.solveUs = r.solveUs;
+  best.baseSearches = r.baseSearches;
   if (best.valid && runnerUp.valid && runnerUp.inliers + 1 >= best.inliers &&
       (runnerUp.pose.t - best.pose.t).head<2>().norm() > config_.ambiguityMm) {
     best.valid = false;

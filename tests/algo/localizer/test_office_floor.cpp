@@ -274,5 +274,65 @@ TEST(OfficeFloor, DegradedTiltedFramesAreRightOrRefused) {
   EXPECT_LE(worst, 5.0);  // the 5 mm (2.65 mm measured on another seed)
 }
 
+// A robot whose sensor stands tilted on its mounting (0.8 degrees here, rocking by a few
+// hundredths), lost and put down elsewhere on every frame: the global search starts from the
+// last pose's tilt and so needs one base search, where without it each frame needs the level
+// one, which the tilt misleads or stops, and another for the pose's own tilt (or the sweep).
+TEST(OfficeFloor, ALostTiltedSensorIsFoundByOneSearchForItsLastTilt) {
+  Office& o = office();
+  ASSERT_TRUE(o.engine) << "office floor missing at " SYCLOP_OFFICE_MAP;
+  const Renderer renderer(o.engine->sensor, *o.bvh);
+  Localizer& loc = *o.engine->localizer;
+  std::mt19937 rng(808);
+  std::uniform_real_distribution<double> x(100, 11900), y(100, 7900), turn(0, 2 * kPi<double>);
+  std::normal_distribution<double> rock(0, degToRad(0.02));
+  const double mount = degToRad(0.8);
+  const double dir = degToRad(40);
+  constexpr int kFrames = 12;
+  std::optional<Pose<double>> last;
+  int frames = 0, right = 0, oneSearch = 0, searchesWith = 0, searchesWithout = 0;
+  while (frames < kFrames) {
+    Pose<double> truth;
+    truth.t << x(rng), y(rng), 511.5;
+    if (!isFreeFloor(*o.bvh, truth.t.head<2>(), truth.t.z(), 300)) continue;
+    truth.r << mount * std::cos(dir) + rock(rng), mount * std::sin(dir) + rock(rng), turn(rng);
+    RenderOptions ro;
+    ro.supersample = 2;
+    ro.noiseSigma = 2;
+    ro.blurSigma = 0.7;
+    ro.seed = std::uint64_t(7000 + frames);
+    ro.threads = 2;
+    const Image frame = renderer.render(truth, ro);
+    const LocalizeResult alone = loc.locate(frame.view());
+    if (last && (last->t - truth.t).norm() > 1000) {  // lost: the last pose is elsewhere
+      const LocalizeResult r = loc.locate(frame.view(), &*last);
+      const double planar = planarErrorMm(r.pose, truth);
+      const double angle = angleErrorDeg(r.pose, truth);
+      EXPECT_FALSE(r.valid && (planar > 50 || angle > 1))
+          << "confidently wrong: " << planar << " mm, " << angle << " deg";
+      EXPECT_FALSE(r.tracked);
+      std::printf(
+          "pose (%.0f, %.0f mm): %s, %.3f mm, %d base searches (%d without the prior, "
+          "%.1f against %.1f ms)\n",
+          truth.t.x(), truth.t.y(), localizeStatusName(r.status), r.valid ? planar : 0.0,
+          r.baseSearches, alone.baseSearches, 1e-3 * (r.searchUs + r.refineUs + r.solveUs),
+          1e-3 * (alone.searchUs + alone.refineUs + alone.solveUs));
+      ++frames;
+      right += r.valid && planar <= 5 && angle <= 0.1;
+      oneSearch += r.baseSearches == 1;
+      searchesWith += r.baseSearches;
+      searchesWithout += alone.baseSearches;
+    }
+    if (alone.valid) last = alone.pose;
+  }
+  std::printf(
+      "lost on a 0.8 degree mounting: %d/%d right, %d found by one search; %d base "
+      "searches in all, %d without the prior\n",
+      right, frames, oneSearch, searchesWith, searchesWithout);
+  EXPECT_EQ(right, kFrames);
+  EXPECT_GE(oneSearch, kFrames - 1);
+  EXPECT_GE(searchesWithout, 2 * kFrames);  // each frame on its own: two at the least
+}
+
 }  // namespace
 }  // namespace syclop

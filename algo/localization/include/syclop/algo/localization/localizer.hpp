@@ -110,6 +110,9 @@ struct LocalizerConfig {
   // pose's own tilt is more than tiltAgainDeg from the one searched: the search again for it,
   // since a tilt too small to stop the search can still lead it to a wrong position that fits
   // the moved points (0.26 degrees did, 268 mm off, in the office floor's random-pose test).
+  // A sensor keeps its tilt from one frame to the next (its mounting, the floor's slope): when
+  // tracking fails, the first search is for the prior's tilt when that is more than
+  // tiltAgainDeg, then the level one, then the sweep.
   double maxTiltDeg = 2.4;
   double tiltStepDeg = 0.8;
   double innerTiltDeg = 1.2;
@@ -159,7 +162,8 @@ struct LocalizeResult {
   double searchUs = 0;
   double refineUs = 0;
   double solveUs = 0;
-  double scanUs = 0;  // of searchUs, the base scan alone
+  double scanUs = 0;     // of searchUs, the base scan alone
+  int baseSearches = 0;  // base scans the global search ran (0 when tracked)
 };
 
 class Localizer {
