@@ -74,8 +74,8 @@ void BM_Locate(benchmark::State& state) {
   std::size_t k = 0;
   for (auto _ : state) {
     const std::size_t i = sequenceFrame(k++, d.frames.size());
-    const auto t0 = bench::Clock::now();
     if (mode == 2) prior = d.truth[i], prior.t.x() += 5000;
+    const auto t0 = bench::Clock::now();
     const LocalizeResult r = loc.locate(d.frames[i].view(), mode != 0 ? &prior : nullptr);
     total.add(bench::microsSince(t0));
     extract.add(r.extractUs), solve.add(r.solveUs);

@@ -224,6 +224,21 @@ TEST(OfficeFloor, ResultsDoNotDependOnTheThreads) {
   EXPECT_EQ(valid, int(frames.size()));
 }
 
+// A camera drawn at random: dim (gain 0.4..1.2), vignetted (0.4..1 at the rim), noisy (1..4 grey
+// levels) and a little out of focus (blur 0.5..1.2 px); 2 x 2 supersampling, on two threads.
+RenderOptions randomCamera(std::mt19937& rng, std::uint64_t seed) {
+  std::uniform_real_distribution<double> gain(0.4, 1.2), rim(0.4, 1.0), noise(1, 4), blur(0.5, 1.2);
+  RenderOptions ro;
+  ro.supersample = 2;
+  ro.gain = gain(rng);
+  ro.vignettingRim = rim(rng);
+  ro.noiseSigma = noise(rng);
+  ro.blurSigma = blur(rng);
+  ro.seed = seed;
+  ro.threads = 2;
+  return ro;
+}
+
 // Rendered frames, not points: the walls' clutter motifs make false corners, and a camera that
 // is dim, vignetted, noisy and a little out of focus (each drawn at random per frame) at poses
 // drawn over the whole free floor, tilted up to 1.2 degrees: what is refused says why, nothing
@@ -236,8 +251,7 @@ TEST(OfficeFloor, DegradedTiltedFramesAreRightOrRefused) {
   Localizer& loc = *o.engine->localizer;
   std::mt19937 rng(2412);
   std::uniform_real_distribution<double> x(100, 11900), y(100, 7900), z(509, 514),
-      turn(0, 2 * kPi<double>), tilt(0, degToRad(1.2)), gain(0.4, 1.2), rim(0.4, 1.0), noise(1, 4),
-      blur(0.5, 1.2);
+      turn(0, 2 * kPi<double>), tilt(0, degToRad(1.2));
   constexpr int kPoses = 24;
   int tried = 0, right = 0;
   double worst = 0;
@@ -248,14 +262,7 @@ TEST(OfficeFloor, DegradedTiltedFramesAreRightOrRefused) {
     const double tau = tilt(rng);
     const double dir = turn(rng);
     truth.r << tau * std::cos(dir), tau * std::sin(dir), turn(rng);
-    RenderOptions ro;
-    ro.supersample = 2;
-    ro.gain = gain(rng);
-    ro.vignettingRim = rim(rng);
-    ro.noiseSigma = noise(rng);
-    ro.blurSigma = blur(rng);
-    ro.seed = std::uint64_t(5000 + tried);
-    ro.threads = 2;
+    const RenderOptions ro = randomCamera(rng, std::uint64_t(5000 + tried));
     ++tried;
     const LocalizeResult r = loc.locate(renderer.render(truth, ro).view());
     const double planar = planarErrorMm(r.pose, truth);
@@ -275,9 +282,13 @@ TEST(OfficeFloor, DegradedTiltedFramesAreRightOrRefused) {
 }
 
 // A robot whose sensor stands tilted on its mounting (0.8 degrees here, rocking by a few
-// hundredths), lost and put down elsewhere on every frame: the global search starts from the
-// last pose's tilt and so needs one base search, where without it each frame needs the level
-// one, which the tilt misleads or stops, and another for the pose's own tilt (or the sweep).
+// hundredths), lost and put down elsewhere on every frame, each through a camera drawn at random:
+// the global search starts from the last pose's tilt and so needs one base search, where without
+// it each frame needs the level one, which the tilt misleads or stops, and another for the
+// pose's own tilt (or the sweep). A prior whose tilt is wrong (the robot carried onto another
+// slope: 1.6 degrees the other way) costs searches, never the pose. Measured: 11 of 12 right
+// either way, each with the right tilt after one search; the twelfth (8476, 6514 mm) refused,
+// too few points, with any prior or none; 49 searches in all with the right tilt, 71 with none.
 TEST(OfficeFloor, ALostTiltedSensorIsFoundByOneSearchForItsLastTilt) {
   Office& o = office();
   ASSERT_TRUE(o.engine) << "office floor missing at " SYCLOP_OFFICE_MAP;
@@ -290,47 +301,54 @@ TEST(OfficeFloor, ALostTiltedSensorIsFoundByOneSearchForItsLastTilt) {
   const double dir = degToRad(40);
   constexpr int kFrames = 12;
   std::optional<Pose<double>> last;
-  int frames = 0, right = 0, oneSearch = 0, searchesWith = 0, searchesWithout = 0;
+  int frames = 0, right = 0, rightAlone = 0, rightWrongTilt = 0, oneSearch = 0;
+  int searchesWith = 0, searchesWithout = 0;
   while (frames < kFrames) {
     Pose<double> truth;
     truth.t << x(rng), y(rng), 511.5;
     if (!isFreeFloor(*o.bvh, truth.t.head<2>(), truth.t.z(), 300)) continue;
     truth.r << mount * std::cos(dir) + rock(rng), mount * std::sin(dir) + rock(rng), turn(rng);
-    RenderOptions ro;
-    ro.supersample = 2;
-    ro.noiseSigma = 2;
-    ro.blurSigma = 0.7;
-    ro.seed = std::uint64_t(7000 + frames);
-    ro.threads = 2;
-    const Image frame = renderer.render(truth, ro);
+    const Image frame = renderer.render(truth, randomCamera(rng, std::uint64_t(7000 + frames)));
     const LocalizeResult alone = loc.locate(frame.view());
     if (last && (last->t - truth.t).norm() > 1000) {  // lost: the last pose is elsewhere
+      Pose<double> otherSlope = *last;
+      otherSlope.r.x() = -degToRad(1.6) * std::cos(dir);
+      otherSlope.r.y() = -degToRad(1.6) * std::sin(dir);
       const LocalizeResult r = loc.locate(frame.view(), &*last);
-      const double planar = planarErrorMm(r.pose, truth);
-      const double angle = angleErrorDeg(r.pose, truth);
-      EXPECT_FALSE(r.valid && (planar > 50 || angle > 1))
-          << "confidently wrong: " << planar << " mm, " << angle << " deg";
-      EXPECT_FALSE(r.tracked);
+      const LocalizeResult q = loc.locate(frame.view(), &otherSlope);
+      const auto isRight = [&](const LocalizeResult& p, const char* which) {
+        const double planar = planarErrorMm(p.pose, truth);
+        const double angle = angleErrorDeg(p.pose, truth);
+        EXPECT_FALSE(p.valid && (planar > 50 || angle > 1))
+            << which << ": confidently wrong, " << planar << " mm, " << angle << " deg";
+        EXPECT_FALSE(p.tracked) << which;
+        return p.valid && planar <= 5 && angle <= 0.1;
+      };
       std::printf(
-          "pose (%.0f, %.0f mm): %s, %.3f mm, %d base searches (%d without the prior, "
-          "%.1f against %.1f ms)\n",
-          truth.t.x(), truth.t.y(), localizeStatusName(r.status), r.valid ? planar : 0.0,
-          r.baseSearches, alone.baseSearches, 1e-3 * (r.searchUs + r.refineUs + r.solveUs),
-          1e-3 * (alone.searchUs + alone.refineUs + alone.solveUs));
+          "pose (%.0f, %.0f mm): %s, %.3f mm, base searches %d with the last tilt, %d with "
+          "another, %d with none\n",
+          truth.t.x(), truth.t.y(), localizeStatusName(r.status),
+          r.valid ? planarErrorMm(r.pose, truth) : 0.0, r.baseSearches, q.baseSearches,
+          alone.baseSearches);
       ++frames;
-      right += r.valid && planar <= 5 && angle <= 0.1;
-      oneSearch += r.baseSearches == 1;
+      const bool ok = isRight(r, "last tilt");
+      right += ok;
+      oneSearch += ok && r.baseSearches == 1;
+      rightWrongTilt += isRight(q, "another tilt");
+      rightAlone += isRight(alone, "no prior");
       searchesWith += r.baseSearches;
       searchesWithout += alone.baseSearches;
     }
     if (alone.valid) last = alone.pose;
   }
   std::printf(
-      "lost on a 0.8 degree mounting: %d/%d right, %d found by one search; %d base "
-      "searches in all, %d without the prior\n",
-      right, frames, oneSearch, searchesWith, searchesWithout);
-  EXPECT_EQ(right, kFrames);
-  EXPECT_GE(oneSearch, kFrames - 1);
+      "lost on a 0.8 degree mounting: %d/%d right (%d with another tilt, %d with none), %d by one "
+      "search; %d base searches in all, %d without the prior\n",
+      right, frames, rightWrongTilt, rightAlone, oneSearch, searchesWith, searchesWithout);
+  EXPECT_GE(right, kFrames - 1);
+  EXPECT_GE(right, rightAlone);  // the prior's tilt loses no frame
+  EXPECT_EQ(rightWrongTilt, rightAlone);
+  EXPECT_GE(oneSearch, right - 1);
   EXPECT_GE(searchesWithout, 2 * kFrames);  // each frame on its own: two at the least
 }
 
