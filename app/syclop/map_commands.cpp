@@ -162,7 +162,24 @@ std::string surveyReport(const SurveyArgs& a, const std::vector<Landmark>& landm
                   s.correction.norm(), s.sigmaMm, s.frames, s.rmsPx);
     out += buf;
   }
-  out += "\n(mm; sigma: the largest standard deviation of the surveyed position)\n\nframes:\n";
+  out += "\n(mm; sigma: the largest standard deviation of the surveyed position)\n\n";
+  // What the landmarks' remaining uncertainty costs a pose, and what would bring it down.
+  std::snprintf(buf, sizeof buf,
+                "map cost: with these landmarks a pose's planar sigma is %.0f %% above what an "
+                "exact map gives (at these frames, from the covariance).\n",
+                100 * r.mapCost);
+  out += buf;
+  const SurveyOptions defaults;
+  const int used = int(std::count(r.frameUsed.begin(), r.frameUsed.end(), true));
+  if (r.mapCost > defaults.mapCostTarget) {
+    std::snprintf(buf, sizeof buf,
+                  "  More frames shrink it: about %d frames like these (%d more, from across the "
+                  "room) bring it to %.0f %%.\n",
+                  r.framesForTarget, std::max(r.framesForTarget - used, 0),
+                  100 * defaults.mapCostTarget);
+    out += buf;
+  }
+  out += "\nframes:\n";
   for (size_t f = 0; f < a.frames.size(); ++f) {
     const Pose<double>& p = r.poses[f];
     int seen = 0;
@@ -338,6 +355,8 @@ int runSurvey(const SurveyArgs& a) {
   summary["rms_px"] = jsonNumber(result.rmsPx);
   summary["max_correction_mm"] = jsonNumber(maxCorrection);
   summary["max_sigma_mm"] = jsonNumber(maxSigma);
+  summary["map_cost_pct"] = jsonNumber(100 * result.mapCost);
+  summary["frames_for_10pct"] = result.framesForTarget;
   std::printf("%s\n", summary.dump().c_str());
   return 0;
 }

@@ -129,6 +129,13 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
   EXPECT_LT(jsonField(summary, "rms_px"), 0.03) << summary;  // measured 0.016
   EXPECT_GT(jsonField(summary, "max_correction_mm"), 30) << summary;
   EXPECT_LT(jsonField(summary, "max_sigma_mm"), 0.6) << summary;  // measured 0.30
+  // What the map costs a pose at these frames, from the covariance (measured 22.4 %: twenty
+  // frames of this room cannot bring a map within 10 % of an exact one, on average), and the
+  // frames that would (measured 48).
+  EXPECT_GT(jsonField(summary, "map_cost_pct"), 11) << summary;
+  EXPECT_LT(jsonField(summary, "map_cost_pct"), 45) << summary;
+  EXPECT_GT(jsonField(summary, "frames_for_10pct"), 30) << summary;
+  EXPECT_LT(jsonField(summary, "frames_for_10pct"), 96) << summary;
   auto surveyed = loadLandmarks(out + "/landmarks.csv");
   ASSERT_TRUE(surveyed.ok()) << surveyed.error().message;
   ASSERT_EQ(surveyed->size(), truth.size());
@@ -146,7 +153,8 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
   EXPECT_LT(worst, 1.7);  // 2x the measured 0.83 mm
   // The README: "0.1 mm for 7 of them"; here within twice that.
   EXPECT_GE(withinATenth, 7);
-  EXPECT_TRUE(fs::exists(out + "/survey.txt"));
+  EXPECT_NE(test::slurp(out + "/survey.txt").find("map cost: with these landmarks"),
+            std::string::npos);
   EXPECT_GT(fs::file_size(out + "/survey.png"), 10000u);  // the corrections on the floor plan
   EXPECT_NE(test::slurp(out + "/survey.svg").find("<svg"), std::string::npos);
   EXPECT_TRUE(fs::exists(out + "/scene.obj"));
@@ -159,7 +167,9 @@ TEST(CliMapSurvey, TapeMeasuredRoomComesBackWithinTwoMillimetres) {
     EXPECT_LE(worstMm, 1.1 * trueWorst) << set;
     // The random frames' RMS is 15 % above the true map's (0.063 against 0.055 mm): the survey
     // frames are these, and landmarks 2 and 4 (near the sensor's horizon, 1.5..3 m away, where
-    // only the azimuths across frames fix their range) come back 0.75 mm off.
+    // only the azimuths across frames fix their range) come back 0.75 mm off. The bound at
+    // these frames is 22 % (map_cost_pct above): the 10 % asks for more than 20 frames
+    // of this room give on average (docs/new-room.md, "How many frames").
     EXPECT_LE(rmsMm, (set == "table4" ? 1.1 : 1.2) * trueRms) << set;
   }
 }

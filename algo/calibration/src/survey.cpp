@@ -403,12 +403,34 @@ SurveyResult LandmarkSurvey::solve(std::span<const Landmark> landmarks,
   out.rmsPx = out.inliers ? std::sqrt(sumSq / out.inliers) : 0;
   const int dof = 2 * out.inliers - problem.layout.count;
   out.sigmaPx = dof > 0 ? std::sqrt(sumSq / dof) : 0;
-  MatX covariance = MatX::Constant(problem.layout.count, problem.layout.count,
-                                   std::numeric_limits<double>::infinity());
+  // The inverse of the normal matrix: times sigma^2, the covariance.
+  MatX inverse = MatX::Constant(problem.layout.count, problem.layout.count,
+                                std::numeric_limits<double>::infinity());
   const Eigen::LDLT<MatX> ldlt(fin.normal);
   if (ldlt.info() == Eigen::Success)
-    covariance = out.sigmaPx * out.sigmaPx *
-                 ldlt.solve(MatX::Identity(problem.layout.count, problem.layout.count));
+    inverse = ldlt.solve(MatX::Identity(problem.layout.count, problem.layout.count));
+  const MatX covariance =
+      ldlt.info() == Eigen::Success ? MatX(out.sigmaPx * out.sigmaPx * inverse) : inverse;
+
+  // The used frames' planar pose variance: here, and with every landmark exact (a frame's own
+  // block of the normal matrix, its observations alone).
+  double withMap = 0, exact = 0;
+  int used = 0;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const int c = problem.layout.frameColumn[f];
+    if (c < 0) continue;
+    ++used;
+    withMap += inverse(c, c) + inverse(c + 1, c + 1);
+    const Mat<double, kPoseParams, kPoseParams> own =
+        fin.normal.block<kPoseParams, kPoseParams>(c, c).inverse();
+    exact += own(0, 0) + own(1, 1);
+  }
+  if (exact > 0 && std::isfinite(withMap)) {
+    out.mapCost = std::sqrt(std::max(withMap / exact, 1.0)) - 1;
+    const double excess = (1 + out.mapCost) * (1 + out.mapCost) - 1;
+    const double target = (1 + opt.mapCostTarget) * (1 + opt.mapCostTarget) - 1;
+    out.framesForTarget = target > 0 ? int(std::ceil(used * excess / target)) : 0;
+  }
 
   for (size_t l = 0; l < landmarks.size(); ++l) {
     SurveyedLandmark& s = out.landmarks[l];

@@ -48,6 +48,8 @@ struct SurveyOptions {
   double outlierPx = 0.5;
   double outlierSigmas = 5;
   int maxOutlierPasses = 4;
+  // The map's cost to a pose (SurveyResult::mapCost) that framesForTarget is for.
+  double mapCostTarget = 0.10;
 };
 
 enum class SurveyStatus : std::uint8_t {
@@ -86,6 +88,14 @@ struct SurveyResult {
   double rmsPx = 0;                             // over the inliers
   double sigmaPx = 0;  // per-coordinate residual sigma that scales the covariances
   int inliers = 0;
+  // What the surveyed landmarks' own uncertainty costs a pose, at the survey's frames: how much
+  // larger the planar standard deviation of their poses is with the landmarks estimated than it
+  // would be with every landmark exact, from the covariance (0.2: 20 %). Any estimator from the
+  // same frames pays about that much (the Cramer-Rao bound); its excess variance
+  // ((1 + mapCost)^2 - 1) falls as 1 / frames.
+  double mapCost = 0;
+  // About how many frames like these bring mapCost to SurveyOptions::mapCostTarget.
+  int framesForTarget = 0;
 };
 
 // The landmarks seen from `pose`, each paired with the nearest of `points` within gatePx when no
