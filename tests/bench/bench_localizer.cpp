@@ -100,7 +100,8 @@ void BM_Locate(benchmark::State& state) {
 
 // {mode, set, threads}: paper-lab global and tracking; the office drive tracking (with the
 // global search where tracking fails) and global, every frame on its own, on one thread and
-// with the base scan on two; the office random poses global, and lost with their tilt known.
+// with the base scan on two (syclopd's default, loop.search_threads); the office random poses
+// global, and lost with their tilt known, on one thread and on two.
 BENCHMARK(BM_Locate)
     ->Args({0, 0, 1})
     ->Args({1, 0, 1})
@@ -108,7 +109,9 @@ BENCHMARK(BM_Locate)
     ->Args({0, 1, 1})
     ->Args({0, 1, 2})
     ->Args({0, 2, 1})
+    ->Args({0, 2, 2})
     ->Args({2, 2, 1})
+    ->Args({2, 2, 2})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
