@@ -156,6 +156,12 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
   const std::string summary = lastLine(surveyed.out);
   EXPECT_EQ(field(summary, "landmarks"), 17) << summary;
   EXPECT_EQ(field(summary, "frames"), 20) << summary;
+  // The map's cost at the drive's frames and the frames for 10 % (measured 29.5 % and 65): the
+  // technician is told that 20 frames of this loop are not enough.
+  EXPECT_GT(field(summary, "map_cost_pct"), 15) << summary;
+  EXPECT_LT(field(summary, "map_cost_pct"), 60) << summary;
+  EXPECT_GT(field(summary, "frames_for_10pct"), 32) << summary;
+  EXPECT_LT(field(summary, "frames_for_10pct"), 130) << summary;
   auto truth = loadMapLandmarks(SYCLOP_SOURCE_DIR "/" + kRoom);
   auto result = loadMapLandmarks(dir + "/surveyed");
   ASSERT_TRUE(truth.ok() && result.ok());
@@ -165,7 +171,7 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
   std::printf("survey: %s (%.2f s for 20 frames x 17 landmarks), worst landmark %.3f mm\n",
               summary.c_str(), seconds, worst);
   EXPECT_LT(worst, 2.0);  // the target
-  EXPECT_LT(worst, 1.1);  // 2x the measured 0.53 mm
+  EXPECT_LT(worst, 1.1);  // 2x the measured 0.57 mm
 
   // 5. Build the base from the surveyed map, and from the true one to compare.
   for (const std::string map : {dir + "/surveyed", std::string(kRoom)}) {
@@ -189,7 +195,7 @@ TEST(Walkthrough, FromAnEmptyRoomToALocalizedRobot) {
   const double withSurveyed = worstPlanar(dir + "/surveyed", dir + "/room.base", test);
   std::printf("worst planar error: true map %.3f mm, surveyed map %.3f mm\n", withTrue,
               withSurveyed);
-  // Measured: 0.13 mm with the true map, 0.42 mm with the surveyed one. The survey moves the
+  // Measured: 0.085 mm with the true map, 0.37 mm with the surveyed one. The survey moves the
   // wall targets 0.3..0.5 mm into the room (about 3 sigma, all the same way): the extraction's
   // small systematic error on these obliquely seen corners is absorbed by the free landmarks'
   // range, which only the azimuths across frames fix; the localizer then meets it again.
