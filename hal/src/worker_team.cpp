@@ -1,11 +1,43 @@
 #include "syclop/hal/worker_team.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
+#include <chrono>
 
 namespace syclop {
+namespace {
+
+// Calls ready() until it says yes or kPollMicros have passed; returns what it said last.
+template <typename Ready>
+bool pollFor(Ready ready) {
+  using Clock = std::chrono::steady_clock;
+  const auto until = Clock::now() + std::chrono::microseconds(WorkerTeam::kPollMicros);
+  while (!ready()) {
+    if (Clock::now() >= until) return false;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    asm volatile("yield");
+#endif
+  }
+  return true;
+}
+
+// The CPUs this process may run on.
+int cpusAllowed() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  return sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+}
+
+}  // namespace
 
 WorkerTeam::WorkerTeam(int size) {
   const int members = std::max(size, 1);
+  // Polling where members share a CPU would take it from the one that has work. Set before
+  // the members start, who read it.
+  poll_ = members > 1 && members <= cpusAllowed();
   starts_.reserve(std::size_t(members));  // stable addresses for the threads' arguments
   threads_.reserve(std::size_t(members));
   pthread_attr_t attr;
@@ -32,7 +64,7 @@ void* WorkerTeam::entry(void* start) {
 WorkerTeam::~WorkerTeam() {
   {
     const std::lock_guard lock(mutex_);
-    stop_ = true;
+    stop_.store(true);
   }
   start_.notify_all();
   for (const pthread_t t : threads_) pthread_join(t, nullptr);
@@ -47,13 +79,15 @@ void WorkerTeam::run(Trampoline call, void* task) {
     const std::lock_guard lock(mutex_);
     task_ = task;
     call_ = call;
-    pending_ = int(threads_.size());
-    ++generation_;
+    pending_.store(int(threads_.size()));
+    generation_.fetch_add(1);
   }
   start_.notify_all();
   call(task, 0);
+  const auto finished = [this] { return pending_.load() == 0; };
+  if (poll_ && pollFor(finished)) return;
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [this] { return pending_ == 0; });
+  done_.wait(lock, finished);
 }
 
 void WorkerTeam::serve(int member) {
@@ -61,21 +95,23 @@ void WorkerTeam::serve(int member) {
   for (;;) {
     void* task = nullptr;
     Trampoline call = nullptr;
+    const auto due = [&] { return stop_.load() || generation_.load() != seen; };
+    if (poll_) pollFor(due);
     {
       std::unique_lock lock(mutex_);
-      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
+      start_.wait(lock, due);
+      if (stop_.load()) return;
+      seen = generation_.load();
       task = task_;
       call = call_;
     }
     call(task, member);
-    bool last = false;
-    {
+    // The last member wakes the caller; under the mutex, so that a caller about to sleep on
+    // done_ (it checked pending_ holding it) is already waiting.
+    if (pending_.fetch_sub(1) == 1) {
       const std::lock_guard lock(mutex_);
-      last = --pending_ == 0;
+      done_.notify_one();
     }
-    if (last) done_.notify_one();
   }
 }
 

@@ -1,7 +1,9 @@
 // The thread team the localizer's parallel stages run on: each run calls every share once, on
 // as many threads, and returns only when all have returned.
 #include <gtest/gtest.h>
+#include <sched.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <set>
@@ -58,6 +60,25 @@ TEST(WorkerTeam, SizeBelowOneRunsOnTheCallerAlone) {
   team.run(count, &t);
   EXPECT_EQ(t.calls[0], 1);
   EXPECT_EQ(t.thread[0], std::this_thread::get_id());
+}
+
+// Members poll for work only when each has a CPU of its own: on fewer CPUs (the emulated
+// board's one) a polling member would take the CPU from the share that has work. Either way
+// every run completes.
+TEST(WorkerTeam, PollsOnlyWithACpuPerMember) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  ASSERT_EQ(sched_getaffinity(0, sizeof set, &set), 0);
+  const int cpus = CPU_COUNT(&set);
+  for (const int size : {1, 2, cpus, cpus + 1, 2 * cpus + 1}) {
+    if (size > 8) continue;  // the tally's room
+    WorkerTeam team(size);
+    EXPECT_EQ(team.polls(), team.shares() > 1 && team.shares() <= cpus) << "size " << size;
+    Tally t;
+    for (int run = 0; run < 50; ++run) team.run(count, &t);
+    for (int share = 0; share < std::min(team.shares(), 8); ++share)
+      EXPECT_EQ(t.calls[std::size_t(share)], 50) << "size " << size;
+  }
 }
 
 TEST(WorkerTeam, AnIdleTeamStopsWhenDestroyed) {

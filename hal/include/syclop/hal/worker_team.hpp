@@ -4,6 +4,7 @@
 
 #include <pthread.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -28,6 +29,12 @@ class WorkerTeam final : public ShareRunner {
   int shares() const override { return int(threads_.size()) + 1; }
   // Share 0 on the caller's thread.
   void run(void (*task)(void*, int), void* context) override;
+  // Runs come in bursts (a search's base scan, then its fine search, then the next tilt's):
+  // when every member has a CPU of its own, a member polls this long for the next run after
+  // one, and the caller for the members' end, before sleeping. Waking a sleeping thread took
+  // 32 us p50, 54 us p99 here, twice a run.
+  static constexpr int kPollMicros = 1000;
+  bool polls() const { return poll_; }
 
  private:
   using Trampoline = void (*)(void*, int);
@@ -42,9 +49,10 @@ class WorkerTeam final : public ShareRunner {
   std::vector<pthread_t> threads_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
-  std::uint64_t generation_ = 0;  // of the run the members are to do
-  int pending_ = 0;               // members of this run still working
-  bool stop_ = false;
+  std::atomic<std::uint64_t> generation_{0};  // of the run the members are to do
+  std::atomic<int> pending_{0};               // members of this run still working
+  std::atomic<bool> stop_{false};
+  bool poll_ = false;  // every member has a CPU of its own
   void* task_ = nullptr;
   Trampoline call_ = nullptr;
 };
