@@ -138,7 +138,7 @@ struct SurveyArgs {
 
 // The report: per landmark its correction, sigma and frames; per frame its pose and residuals.
 std::string surveyReport(const SurveyArgs& a, const std::vector<Landmark>& landmarks,
-                         const SurveyResult& r) {
+                         const SurveyOptions& options, const SurveyResult& r) {
   std::string out;
   char buf[320];
   std::snprintf(buf, sizeof buf,
@@ -169,14 +169,13 @@ std::string surveyReport(const SurveyArgs& a, const std::vector<Landmark>& landm
                 "exact map gives (at these frames, from the covariance).\n",
                 100 * r.mapCost);
   out += buf;
-  const SurveyOptions defaults;
   const int used = int(std::count(r.frameUsed.begin(), r.frameUsed.end(), true));
-  if (r.mapCost > defaults.mapCostTarget) {
+  if (r.mapCost > options.mapCostTarget) {
     std::snprintf(buf, sizeof buf,
                   "  More frames shrink it: about %d frames like these (%d more, from across the "
                   "room) bring it to %.0f %%.\n",
                   r.framesForTarget, std::max(r.framesForTarget - used, 0),
-                  100 * defaults.mapCostTarget);
+                  100 * options.mapCostTarget);
     out += buf;
   }
   out += "\nframes:\n";
@@ -306,7 +305,8 @@ int runSurvey(const SurveyArgs& a) {
   std::vector<bool> placed;
   auto start = firstPoses(*sensor, *landmarks, *frames, &placed);
   if (!start) return fail(start.error());
-  const LandmarkSurvey survey{SensorModel<double>(*sensor)};
+  const SurveyOptions options;  // the survey's and its report's
+  const LandmarkSurvey survey{SensorModel<double>(*sensor), options};
   SurveyResult result = survey.solve(*landmarks, *fixed, *start);
   if (std::count(result.frameUsed.begin(), result.frameUsed.end(), false) > 0 &&
       result.status == SurveyStatus::kOk) {
@@ -338,7 +338,7 @@ int runSurvey(const SurveyArgs& a) {
     maxCorrection = std::max(maxCorrection, s.correction.norm());
     if (!s.fixed) maxSigma = std::max(maxSigma, s.sigmaMm);
   }
-  const std::string report = surveyReport(a, *landmarks, result);
+  const std::string report = surveyReport(a, *landmarks, options, result);
   Status done = makeDirectory(a.output);
   if (done) done = copySceneFiles(a.map, a.output);
   if (done) done = writeFileAtomically(a.output + "/landmarks.csv", formatLandmarks(surveyed));
